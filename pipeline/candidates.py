@@ -1,0 +1,250 @@
+"""Valid IK configurations per seam waypoint, with the reason every rejected branch failed.
+
+For each waypoint pose ``T_world_tcp`` (and each tool spin angle, if the torch may spin about its
+axis) the closed-form IK gives up to 8 *physical branches*. Each branch ends in exactly one bucket:
+
+``no_ik``            the pose is out of reach for that branch (no real solution),
+``limits``           no 2π shift of the branch lies inside the joint limits,
+``singular``         manipulability |det J| < ε_sing (for a square 6×6 Jacobian √det(JJᵀ) = |det J|,
+                     independent of the reference point and frame),
+``self_collision``   robot/tool links touch each other,
+``collision:<name>`` robot or tool touches environment object ``<name>`` (first one found),
+``valid``            kept; then expanded to every 2π shift inside the limits.
+
+Collision and manipulability are the same for all 2π shifts of a branch, so they are evaluated
+once per physical branch. Counts are kept per waypoint: ``sum over reasons == 8 × spins`` for
+every waypoint (users see *why* a stretch cannot be welded).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from pipeline.collision import CollisionWorld
+from pipeline.ik import expand_shifts, ik_branches
+from pipeline.robot import Robot, Tool
+from pipeline.transforms import inv_T, rot_z
+
+REASONS_FIXED = ("no_ik", "limits", "singular", "self_collision")
+
+
+def _readonly(*arrays: np.ndarray) -> None:
+    for a in arrays:
+        a.setflags(write=False)
+
+
+@dataclass(frozen=True)
+class Candidates:
+    """All valid configurations of one seam (or a set of seam points).
+
+    Attributes:
+        q: every valid configuration (M, 6) [rad], grouped by waypoint (ascending).
+        waypoint: waypoint index of each configuration (M,), non-decreasing.
+        branch: closed-form branch id 0..7 of each configuration (M,).
+        spin: tool-spin index of each configuration (M,) (0 when the tool does not spin).
+        manipulability: |det J| of each configuration (M,) [m³ rad⁻⁰, dimensionally mixed].
+        n_waypoints: number of waypoints N.
+        spins: tool spin angles about z_tcp [rad] (S,); ``(0.0,)`` without spin.
+        reasons: names of the rejection buckets (R,), ``valid`` last.
+        counts: physical branches per waypoint and bucket (N, R); rows sum to 8·S.
+    """
+
+    q: np.ndarray
+    waypoint: np.ndarray
+    branch: np.ndarray
+    spin: np.ndarray
+    manipulability: np.ndarray
+    n_waypoints: int
+    spins: tuple[float, ...]
+    reasons: tuple[str, ...]
+    counts: np.ndarray
+    _starts: np.ndarray = field(repr=False, default=None)  # type: ignore[assignment]
+
+    def __post_init__(self) -> None:
+        m = self.q.shape[0]
+        if self.q.shape != (m, 6):
+            raise ValueError(f"Candidates.q must be (M, 6), got {self.q.shape}")
+        for name in ("waypoint", "branch", "spin", "manipulability"):
+            if getattr(self, name).shape != (m,):
+                raise ValueError(f"Candidates.{name} must be ({m},)")
+        if self.counts.shape != (self.n_waypoints, len(self.reasons)):
+            raise ValueError("Candidates.counts must be (N, R)")
+        starts = np.searchsorted(self.waypoint, np.arange(self.n_waypoints + 1))
+        object.__setattr__(self, "_starts", starts)
+        _readonly(self.q, self.waypoint, self.branch, self.spin, self.manipulability, self.counts, starts)
+
+    def slice_of(self, i: int) -> slice:
+        """Index range of waypoint ``i``'s candidates in the flat arrays."""
+        return slice(int(self._starts[i]), int(self._starts[i + 1]))
+
+    @property
+    def per_waypoint(self) -> np.ndarray:
+        """Number of valid configurations at each waypoint (N,)."""
+        return np.diff(self._starts)
+
+    def reason_totals(self) -> dict[str, int]:
+        """Total physical branches per bucket over the whole seam."""
+        return {r: int(c) for r, c in zip(self.reasons, self.counts.sum(axis=0), strict=True)}
+
+
+def dh_jacobian_det(robot: Robot, Q: np.ndarray) -> np.ndarray:
+    """Det of the 6×6 geometric Jacobian of the DH chain, vectorised over Q (M, 6) [rad] -> (M,).
+
+    Columns are [z_i × (p_e − p_i); z_i] in the ``base`` frame; the determinant (hence
+    manipulability |det J|) does not depend on the reference point or frame orientation.
+    """
+    dh = robot.dh
+    d = np.array([dh.d1, 0.0, 0.0, dh.d4, dh.d5, dh.d6])
+    a = np.array([0.0, dh.a2, dh.a3, 0.0, 0.0, 0.0])
+    alpha = np.array([np.pi / 2, 0.0, 0.0, np.pi / 2, -np.pi / 2, 0.0])
+    m = Q.shape[0]
+    T = np.broadcast_to(np.eye(4), (m, 4, 4)).copy()
+    zs = np.empty((m, 6, 3))
+    ps = np.empty((m, 6, 3))
+    ca, sa = np.cos(alpha), np.sin(alpha)
+    for j in range(6):  # 6 joints, vectorised over M
+        zs[:, j] = T[:, :3, 2]
+        ps[:, j] = T[:, :3, 3]
+        ct, st = np.cos(Q[:, j]), np.sin(Q[:, j])
+        A = np.zeros((m, 4, 4))
+        A[:, 0, 0], A[:, 0, 1], A[:, 0, 2], A[:, 0, 3] = ct, -st * ca[j], st * sa[j], a[j] * ct
+        A[:, 1, 0], A[:, 1, 1], A[:, 1, 2], A[:, 1, 3] = st, ct * ca[j], -ct * sa[j], a[j] * st
+        A[:, 2, 1], A[:, 2, 2], A[:, 2, 3] = sa[j], ca[j], d[j]
+        A[:, 3, 3] = 1.0
+        T = T @ A
+    pe = T[:, None, :3, 3]
+    J = np.concatenate([np.cross(zs, pe - ps), zs], axis=2)  # (M, 6 cols, 6 rows)
+    return np.linalg.det(J)
+
+
+def tool_spins(tool_spin: tuple[float, float, float] | None) -> tuple[float, ...]:
+    """Spin angles [rad] from ``planner.tool_spin`` = (min, max, step) [rad], or ``(0.0,)``."""
+    if tool_spin is None:
+        return (0.0,)
+    lo, hi, step = tool_spin
+    n = int(np.floor((hi - lo) / step + 1e-9)) + 1
+    return tuple(float(lo + k * step) for k in range(n))
+
+
+def compute_candidates(
+    robot: Robot,
+    tool: Tool,
+    world: CollisionWorld,
+    Ts_world_tcp: np.ndarray,
+    *,
+    eps_sing: float,
+    spins: tuple[float, ...] = (0.0,),
+) -> Candidates:
+    """Valid configurations for waypoint poses Ts_world_tcp (N, 4, 4) [m].
+
+    Args:
+        robot: the arm (DH, limits, ``T_world_base``).
+        tool: the tool (``T_tool0_tcp``).
+        world: collision world (robot + tool + environment) that classifies configurations.
+        Ts_world_tcp: TCP target poses (N, 4, 4) in the world (= ``base_link``) frame [m].
+        eps_sing: manipulability threshold on |det J| (same units as the Jacobian determinant).
+        spins: tool spin angles about z_tcp [rad]; every angle multiplies the candidates.
+
+    Returns:
+        The valid candidates and per-waypoint rejection counts.
+    """
+    Ts = np.asarray(Ts_world_tcp, dtype=float)
+    n = Ts.shape[0]
+    n_spin = len(spins)
+    Rz = np.stack([np.eye(4) for _ in spins])
+    for k, phi in enumerate(spins):
+        Rz[k, :3, :3] = rot_z(phi)
+    # (N, S, 4, 4) TCP targets -> tool0 targets in the IK's `base` frame
+    T_base_world = inv_T(robot.T_world_base)
+    T_tcp_tool0 = inv_T(tool.T_tool0_tcp)
+    Ts_base_tool0 = T_base_world @ (Ts[:, None] @ Rz[None]) @ T_tcp_tool0
+    q_all, ok = ik_branches(robot.dh, Ts_base_tool0.reshape(-1, 4, 4))  # (N*S, 8, 6), (N*S, 8)
+
+    env_names = list(world.env_names)
+    reasons = (*REASONS_FIXED, *(f"collision:{nm}" for nm in env_names), "valid")
+    bucket = np.zeros(ok.shape, dtype=np.int64)  # 0 = no_ik by default
+    flat_q = q_all.reshape(-1, 6)
+    flat_idx = np.flatnonzero(ok.ravel())
+    qv = flat_q[flat_idx]
+
+    # limits: does any 2π shift of the branch lie inside the limits?
+    qx, parent = expand_shifts(qv, robot.lower, robot.upper)
+    has_shift = np.zeros(len(qv), dtype=bool)
+    has_shift[parent] = True
+    stage = np.full(len(qv), 1)  # 1 = limits
+    alive = has_shift
+    manip = np.zeros(len(qv))
+    if alive.any():
+        manip[alive] = np.abs(dh_jacobian_det(robot, qv[alive]))
+    sing = alive & (manip < eps_sing)
+    stage[sing] = 2
+    alive = alive & ~sing
+    if alive.any():
+        cls = world.classify(qv[alive])  # 0 free, 1 self, 2+k env k
+        st = np.where(cls == 0, len(reasons) - 1, np.where(cls == 1, 3, 4 + (cls - 2)))
+        stage[np.flatnonzero(alive)] = st
+    bucket.ravel()[flat_idx] = stage
+
+    counts = np.zeros((n, len(reasons)), dtype=np.int64)
+    wp_of = np.repeat(np.arange(n), n_spin * 8)
+    np.add.at(counts, (wp_of, bucket.ravel()), 1)
+
+    valid_phys = stage == len(reasons) - 1
+    keep = valid_phys[parent]
+    qx, parent = qx[keep], parent[keep]
+    src = flat_idx[parent]  # index into (N*S*8)
+    waypoint = src // (8 * n_spin)
+    spin = (src // 8) % n_spin
+    branch = src % 8
+    order = np.lexsort((branch, spin, waypoint))  # stable and deterministic grouping by waypoint
+    return Candidates(
+        q=np.ascontiguousarray(qx[order]),
+        waypoint=waypoint[order].astype(np.int64),
+        branch=branch[order].astype(np.int64),
+        spin=spin[order].astype(np.int64),
+        manipulability=manip[parent][order],
+        n_waypoints=n,
+        spins=tuple(spins),
+        reasons=reasons,
+        counts=counts,
+    )
+
+
+def merge_candidates(parts: list[Candidates], order: np.ndarray) -> Candidates:
+    """Concatenate candidate sets of disjoint waypoint batches and reorder their waypoints.
+
+    Args:
+        parts: candidate sets; their waypoints are numbered consecutively in list order.
+        order: permutation (N_total,) such that new waypoint k is old (concatenated) waypoint order[k].
+    """
+    reasons = parts[0].reasons
+    if any(p.reasons != reasons or p.spins != parts[0].spins for p in parts):
+        raise ValueError("merge_candidates: parts disagree on reasons or spins")
+    offsets = np.cumsum([0] + [p.n_waypoints for p in parts])
+    new_of_old = np.empty(offsets[-1], dtype=np.int64)
+    new_of_old[order] = np.arange(offsets[-1])
+    wp = np.concatenate([new_of_old[p.waypoint + off] for p, off in zip(parts, offsets, strict=False)])
+    perm = np.argsort(wp, kind="stable")
+    fields = ("q", "branch", "spin", "manipulability")
+    cat = {k: np.concatenate([getattr(p, k) for p in parts])[perm] for k in fields}
+    counts = np.concatenate([p.counts for p in parts])[order]
+    return Candidates(
+        waypoint=wp[perm],
+        n_waypoints=int(offsets[-1]),
+        spins=parts[0].spins,
+        reasons=reasons,
+        counts=counts,
+        **cat,
+    )
+
+
+__all__ = [
+    "REASONS_FIXED",
+    "Candidates",
+    "compute_candidates",
+    "dh_jacobian_det",
+    "merge_candidates",
+    "tool_spins",
+]

@@ -1,0 +1,48 @@
+"""The ``seamplan`` command line (typer). One module per command; ``main`` is the entry point.
+
+Exit codes: 0 success; 1 unexpected internal error; 2 bad input (spec, mesh, robot/tool files,
+usage); 3 planning failed; 4 output could not be written/read; 5 ``verify`` found violations;
+130 interrupted (Ctrl-C). Errors print one line on stderr, no traceback (``SEAMPLAN_DEBUG=1``
+shows it).
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+
+import typer
+
+# Importing the command modules registers their commands on `app`.
+from pipeline.cli import cmd_catalog  # noqa: F401
+from pipeline.cli.app import app
+from pipeline.errors import SeamplanError
+
+
+def main() -> None:
+    """Console-script entry point: run the app, turn project errors into one-line messages."""
+    try:
+        app(standalone_mode=False)
+    except SeamplanError as err:
+        if os.environ.get("SEAMPLAN_DEBUG"):
+            raise
+        print(f"seamplan: error: {err}", file=sys.stderr)
+        sys.exit(err.exit_code)
+    except KeyboardInterrupt:
+        print("seamplan: interrupted", file=sys.stderr)
+        sys.exit(130)
+    except typer.Exit as e:
+        sys.exit(e.exit_code)
+    except typer.Abort:
+        print("seamplan: aborted", file=sys.stderr)
+        sys.exit(130)
+    except Exception as e:  # click usage errors etc.
+        import click
+
+        if isinstance(e, click.exceptions.ClickException):
+            e.show()
+            sys.exit(e.exit_code)
+        raise
+
+
+__all__ = ["app", "main"]

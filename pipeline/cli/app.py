@@ -1,0 +1,32 @@
+"""The typer application object shared by the command modules."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+import typer
+
+app = typer.Typer(
+    name="seamplan",
+    help="Plan UR-arm weld-seam trajectories with the fewest reconfigurations (MCAP output).",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+
+def _version(value: bool) -> None:
+    if value:
+        from pipeline import __version__
+
+        typer.echo(f"seamplan {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(
+    version: Annotated[
+        bool, typer.Option("--version", callback=_version, is_eager=True, help="Print the version and exit.")
+    ] = False,
+) -> None:
+    """Plan UR-arm weld-seam trajectories with the fewest reconfigurations (MCAP output)."""

@@ -1,0 +1,44 @@
+"""``seamplan robots`` and ``seamplan tools``: what is installed."""
+
+from __future__ import annotations
+
+from rich.console import Console
+from rich.table import Table
+
+from pipeline.cli.app import app
+from pipeline.resources import list_robots, list_tools, robots_dir, tools_dir
+
+
+@app.command("robots")
+def robots_cmd() -> None:
+    """List the bundled robot models (name, DH reach, controller rate)."""
+    from pipeline.robot import load_robot
+
+    table = Table(title=f"robots in {robots_dir()}")
+    for col in ("name", "description", "reach [m]", "rate [Hz]", "joint limits"):
+        table.add_column(col)
+    for name in list_robots():
+        r = load_robot(name)
+        reach = abs(r.dh.a2) + abs(r.dh.a3) + r.dh.d5 + r.dh.d6
+        limits = ", ".join(f"±{max(abs(lo), abs(hi)):.2f}" for lo, hi in zip(r.lower, r.upper, strict=True))
+        table.add_row(name, r.description, f"{reach:.3f}", f"{r.controller_rate:g}", limits)
+    Console().print(table)
+
+
+@app.command("tools")
+def tools_cmd() -> None:
+    """List the bundled tools (name, TCP offset from the flange)."""
+    from pipeline.robot import load_tool
+
+    table = Table(title=f"tools in {tools_dir()}")
+    for col in ("name", "TCP xyz from tool0 [m]", "|TCP| [m]", "collision shapes"):
+        table.add_column(col)
+    for name in list_tools():
+        t = load_tool(name)
+        p = t.T_tool0_tcp[:3, 3]
+        xyz = "[" + ", ".join(f"{v:.4f}" for v in p) + "]"
+        table.add_row(name, xyz, f"{(p @ p) ** 0.5:.4f}", str(len(t.shapes)))
+    Console().print(table)
+
+
+__all__ = ["robots_cmd", "tools_cmd"]

@@ -1,0 +1,208 @@
+"""Continuity states (paper §III-A) with automatic local resampling.
+
+Two candidates at consecutive waypoints are *connectable* when ``max_j |Δq_j| < ε_cont`` — no
+angle wrapping: a 2π shift of a joint is a different configuration (cables, limits).
+
+Rules (paper §III-A):
+
+1. a candidate connectable to exactly one previous candidate (which connects to no other)
+   inherits its state;
+2. a candidate connectable to none gets a new state;
+3. a candidate connectable to several previous candidates, or several candidates connectable to
+   the same previous one, means the spacing or ε_cont is too coarse (near a singularity): the
+   interval is bisected (a seam point is inserted at the mid arc length, its candidates computed)
+   and re-examined, up to ``max_depth`` times; if it cannot be resolved a :class:`PlanningError`
+   names the arc-length position. Nothing is ever silently picked.
+
+Beyond the paper, a *suspicious break* — a state that ends at waypoint i while a state of the
+same closed-form branch begins at i+1 within ``break_factor·ε_cont`` — is also bisected: a fast
+joint near a singularity may move more than ε_cont per step on a genuinely continuous branch.
+If bisection does not join them they are accepted as distinct states. This makes the result
+invariant to the initial spacing (tested at 2× density).
+
+Waypoints with no candidate split the seam; their arc-length ranges are recorded.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
+
+from pipeline.candidates import Candidates, merge_candidates
+from pipeline.errors import PlanningError
+
+
+@dataclass(frozen=True)
+class States:
+    """Waypoints (possibly refined), their candidates and a continuity state per candidate.
+
+    Attributes:
+        s: arc length of each waypoint [m] (N,), strictly increasing.
+        Ts_world_tcp: TCP target pose of each waypoint (N, 4, 4) [m].
+        candidates: valid configurations of these N waypoints.
+        state: state label of each candidate (M,), 0..n_states-1, numbered by first appearance.
+        n_states: number of distinct states.
+        inserted: number of waypoints inserted by resampling.
+        unreachable: waypoint index ranges (i0, i1) inclusive with no candidate.
+    """
+
+    s: np.ndarray
+    Ts_world_tcp: np.ndarray
+    candidates: Candidates
+    state: np.ndarray
+    n_states: int
+    inserted: int
+    unreachable: tuple[tuple[int, int], ...]
+
+    def __post_init__(self) -> None:
+        n = self.s.shape[0]
+        if self.Ts_world_tcp.shape != (n, 4, 4) or self.candidates.n_waypoints != n:
+            raise ValueError("States: s, Ts_world_tcp and candidates disagree on N")
+        if self.state.shape != (self.candidates.q.shape[0],):
+            raise ValueError("States.state must be (M,)")
+        for a in (self.s, self.Ts_world_tcp, self.state):
+            a.setflags(write=False)
+
+    def state_sets(self) -> list[np.ndarray]:
+        """Per waypoint, the state labels present (list of N int arrays): the input of solve_tntp."""
+        c = self.candidates
+        return [np.unique(self.state[c.slice_of(i)]) for i in range(c.n_waypoints)]
+
+
+@dataclass(frozen=True)
+class Links:
+    """Connectivity between consecutive waypoints' candidates.
+
+    Attributes:
+        src: candidate index at waypoint i (E,).
+        dst: candidate index at waypoint i+1 (E,).
+        ambiguous: transitions i (waypoint index of the left end) that violate rule 3.
+        suspicious: transitions i with a suspicious break (see module docstring).
+    """
+
+    src: np.ndarray
+    dst: np.ndarray
+    ambiguous: np.ndarray
+    suspicious: np.ndarray
+
+
+def link_candidates(cands: Candidates, eps_cont: float, break_factor: float = 3.0) -> Links:
+    """Find all connectable pairs (max-norm < eps_cont [rad]) between consecutive waypoints.
+
+    One Chebyshev k-d tree over (q, waypoint·0.999·r) finds the pairs of consecutive waypoints
+    in a single query (the scaled waypoint coordinate keeps waypoints two apart out of range).
+    """
+    q, wp = cands.q, cands.waypoint
+    m = q.shape[0]
+    empty = np.zeros(0, dtype=np.int64)
+    if m == 0:
+        return Links(empty, empty, empty, empty)
+    r = break_factor * eps_cont
+    pts = np.column_stack([q, wp * (0.999 * r)])
+    pairs = cKDTree(pts).query_pairs(r, p=np.inf, output_type="ndarray")
+    if len(pairs):
+        a, b = pairs[:, 0], pairs[:, 1]
+        swap = wp[a] > wp[b]
+        a, b = np.where(swap, b, a), np.where(swap, a, b)
+        consecutive = wp[b] == wp[a] + 1
+        a, b = a[consecutive], b[consecutive]
+        dist = np.abs(q[a] - q[b]).max(axis=1)
+    else:
+        a = b = empty
+        dist = np.zeros(0)
+    close = dist < eps_cont
+    src, dst = a[close], b[close]
+    out_deg = np.bincount(src, minlength=m)
+    in_deg = np.bincount(dst, minlength=m)
+    multi = (out_deg[src] > 1) | (in_deg[dst] > 1)
+    ambiguous = np.unique(wp[src[multi]])
+    # suspicious breaks: a dead end at i and a birth at i+1, same branch, within break_factor*eps
+    near = ~close & (cands.branch[a] == cands.branch[b]) & (out_deg[a] == 0) & (in_deg[b] == 0)
+    suspicious = np.unique(wp[a[near]])
+    return Links(src, dst, ambiguous, suspicious)
+
+
+def label_states(cands: Candidates, links: Links) -> tuple[np.ndarray, int]:
+    """State label per candidate (M,) from unambiguous links: connected chains = states."""
+    m = cands.q.shape[0]
+    if m == 0:
+        return np.zeros(0, dtype=np.int64), 0
+    g = coo_matrix((np.ones(len(links.src)), (links.src, links.dst)), shape=(m, m))
+    _, comp = connected_components(g, directed=True, connection="weak")
+    # renumber components by first appearance (candidates are ordered by waypoint)
+    _, first = np.unique(comp, return_index=True)
+    rank = np.empty(len(first), dtype=np.int64)
+    rank[np.argsort(first, kind="stable")] = np.arange(len(first))
+    return rank[comp], len(first)
+
+
+def _runs(mask: np.ndarray) -> tuple[tuple[int, int], ...]:
+    """Inclusive index ranges where ``mask`` is True."""
+    d = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))
+    starts, ends = np.flatnonzero(d == 1), np.flatnonzero(d == -1) - 1
+    return tuple((int(a), int(b)) for a, b in zip(starts, ends, strict=True))
+
+
+def assign_states(
+    s: np.ndarray,
+    Ts_world_tcp: np.ndarray,
+    compute: Callable[[np.ndarray], Candidates],
+    poses_at: Callable[[np.ndarray], np.ndarray],
+    *,
+    eps_cont: float,
+    max_depth: int = 6,
+    break_factor: float = 3.0,
+    seam_name: str = "seam",
+) -> States:
+    """Candidates and continuity states along a seam, bisecting ambiguous intervals.
+
+    Args:
+        s: initial waypoint arc lengths [m] (N,).
+        Ts_world_tcp: their TCP poses (N, 4, 4) [m].
+        compute: candidates for a batch of poses (K, 4, 4) -> Candidates with K waypoints.
+        poses_at: TCP poses (K, 4, 4) at arc lengths (K,) [m] on the same smooth seam curve.
+        eps_cont: continuity threshold on max_j |Δq_j| [rad].
+        max_depth: bisection depth limit (interval shrinks by 2**max_depth at most).
+        break_factor: suspicious-break radius as a multiple of eps_cont.
+        seam_name: used in error messages.
+
+    Raises:
+        PlanningError: a rule-3 ambiguity persists after max_depth bisections.
+    """
+    s = np.asarray(s, dtype=float)
+    Ts = np.asarray(Ts_world_tcp, dtype=float)
+    cands = compute(Ts)
+    inserted = 0
+    for depth in range(max_depth + 1):
+        links = link_candidates(cands, eps_cont, break_factor)
+        refine = np.union1d(links.ambiguous, links.suspicious)
+        if refine.size == 0:
+            break
+        if depth == max_depth:
+            if links.ambiguous.size:
+                where = ", ".join(f"s={s[i]:.4f}..{s[i + 1]:.4f} m" for i in links.ambiguous[:5])
+                raise PlanningError(
+                    f"{seam_name}: IK branches stay ambiguous (rule 3) after {max_depth} bisections at "
+                    f"{where}; lower planner.eps_cont or raise planner.eps_sing"
+                )
+            break
+        s_new = 0.5 * (s[refine] + s[refine + 1])
+        T_new = poses_at(s_new)
+        c_new = compute(T_new)
+        s_all = np.concatenate([s, s_new])
+        order = np.argsort(s_all, kind="stable")
+        cands = merge_candidates([cands, c_new], order)
+        s = s_all[order]
+        Ts = np.concatenate([Ts, T_new])[order]
+        inserted += len(s_new)
+    state, n_states = label_states(cands, links)
+    unreachable = _runs(cands.per_waypoint == 0)
+    return States(s, Ts, cands, state, n_states, inserted, unreachable)
+
+
+__all__ = ["Links", "States", "assign_states", "label_states", "link_candidates"]
