@@ -39,6 +39,7 @@ from pipeline.transforms import inv_T
 __all__ = [
     "DEFAULT_CLEARANCE",
     "DEFAULT_MAX_STEP",
+    "DEFAULT_PLANNER_RANGE",
     "DEFAULT_RESOLUTION",
     "Bridge",
     "Lift",
@@ -57,6 +58,11 @@ DEFAULT_RESOLUTION = 0.015
 
 DEFAULT_CLEARANCE = 0.03
 """Default lift-off / landing distance along -z_tcp [m]."""
+
+DEFAULT_PLANNER_RANGE = 0.5
+"""Default RRTConnect range (longest tree edge, L2 in joint space) [rad]. OMPL's own default (0.2 x the
+space's extent, about 5.8 rad for UR limits) gave 2-5x longer simplified paths on the walled UR5
+benchmark at similar planning time."""
 
 DEFAULT_MAX_STEP = 0.1
 """Default bound on max_j |Δq_j| between consecutive lift-off samples [rad] (like ε_cont)."""
@@ -79,6 +85,15 @@ def _vec6(x: Any, name: str) -> np.ndarray:
     a = np.asarray(x, dtype=float)
     if a.shape != (6,) or not np.all(np.isfinite(a)):
         raise PlanningError(f"bridge.py: {name} must be 6 finite joint values [rad], got shape {a.shape}")
+    return a
+
+
+def _limits6(x: Any, name: str) -> np.ndarray:
+    a = np.asarray(x, dtype=float)
+    if a.shape != (6,) or np.any(np.isnan(a)):
+        raise PlanningError(
+            f"bridge.py: {name} must be 6 joint limits [rad] (±inf allowed), got shape {a.shape}"
+        )
     return a
 
 
@@ -139,7 +154,11 @@ def first_invalid_segment(Q: np.ndarray, are_valid: BatchValidity, max_step: flo
     samples, seg = densify(Q, max_step)
     ok = np.asarray(are_valid(samples), dtype=bool)
     bad = np.flatnonzero(~ok)
-    return None if bad.size == 0 else int(seg[bad[0]])
+    if bad.size == 0:
+        return None
+    i = int(bad[0])
+    # An invalid interior via point is the first sample of its segment but also ends the previous one.
+    return int(seg[i]) - 1 if i > 0 and seg[i] != seg[i - 1] else int(seg[i])
 
 
 # ----------------------------------------------------------------------------------------------
@@ -152,25 +171,53 @@ def _ompl_seed(seed: int) -> int:
     return int(seed) % 0xFFFFFFFF + 1
 
 
+@dataclass(frozen=True)
+class _Opts:
+    """Planner options shared by the public functions (see :func:`plan_joint_path`)."""
+
+    seed: int
+    time_budget: float = 5.0
+    resolution: float = DEFAULT_RESOLUTION
+    simplify: bool = True
+    planner_range: float | None = DEFAULT_PLANNER_RANGE
+
+
 def _ompl_plan(
     q_start: np.ndarray,
     q_goal: np.ndarray,
     is_valid: Validity,
     lower: np.ndarray,
     upper: np.ndarray,
-    seed: int,
-    time_budget: float,
-    resolution: float,
-    simplify: bool,
+    o: _Opts,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Runs RRTConnect (+ simplifier); returns (raw path, simplified path), each (V, 6) [rad]."""
+    from ompl import util as ou
+
+    level = ou.getLogLevel()
+    ou.setLogLevel(ou.LogLevel.LOG_NONE)  # OMPL logs to stderr (info, and a re-seeding error, below)
+    try:
+        return _ompl_plan_quiet(q_start, q_goal, is_valid, lower, upper, o)
+    finally:
+        ou.setLogLevel(level)
+
+
+def _ompl_plan_quiet(
+    q_start: np.ndarray,
+    q_goal: np.ndarray,
+    is_valid: Validity,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    o: _Opts,
+) -> tuple[np.ndarray, np.ndarray]:
     from ompl import base as ob
     from ompl import geometric as og
     from ompl import util as ou
 
     # The global seed must be set before any OMPL object that owns an RNG (state sampler, planner,
-    # simplifier) is created; every RNG made afterwards draws its seed from this sequence.
-    ou.RNG.setSeed(_ompl_seed(seed))
+    # simplifier) is created; every RNG made afterwards draws its seed from this sequence. OMPL logs
+    # "Random number generation already started" when re-seeding, but it does re-seed the generator of
+    # the per-instance seeds: same seed -> same sequence (tested in tests/test_bridge.py).
+    ou.RNG.setSeed(_ompl_seed(o.seed))
 
     space = ob.RealVectorStateSpace(6)
     bounds = ob.RealVectorBounds(6)
@@ -195,8 +242,11 @@ def _ompl_plan(
     si = ss.getSpaceInformation()
     # OMPL's resolution is a fraction of the space's maximum extent (L2 diameter); an L2 step of at
     # most `resolution` bounds every joint's step by `resolution` too.
-    si.setStateValidityCheckingResolution(resolution / space.getMaximumExtent())
-    ss.setPlanner(og.RRTConnect(si))
+    si.setStateValidityCheckingResolution(o.resolution / space.getMaximumExtent())
+    planner = og.RRTConnect(si)
+    if o.planner_range is not None:
+        planner.setRange(float(o.planner_range))
+    ss.setPlanner(planner)
 
     start = space.allocState()
     goal = space.allocState()
@@ -205,17 +255,19 @@ def _ompl_plan(
         goal[j] = float(q_goal[j])
     ss.setStartAndGoalStates(start, goal)
 
-    ss.solve(float(time_budget))
+    deadline = time.perf_counter() + float(o.time_budget)
+    # Stop at the deadline, or at once if the validity function raised (checked every iteration).
+    ss.solve(ob.PlannerTerminationCondition(lambda: bool(errors) or time.perf_counter() > deadline))
     if errors:
         raise errors[0]
     if not ss.haveExactSolutionPath():
         raise PlanningError(
-            f"bridge.py: no collision-free joint path found within time_budget={time_budget:g} s "
-            f"(OMPL RRTConnect, seed={seed})"
+            f"bridge.py: no collision-free joint path found within time_budget={o.time_budget:g} s "
+            f"(OMPL RRTConnect, seed={o.seed})"
         )
     path = ss.getSolutionPath()
     raw = _path_array(path)
-    if simplify:
+    if o.simplify:
         ps = og.PathSimplifier(si)
         # A fixed sequence (no wall-clock limits) so the result depends only on the seed:
         # remove vertices, collapse neighbours, then partial shortcuts, then remove vertices again.
@@ -255,6 +307,7 @@ def plan_joint_path(
     time_budget: float = 5.0,
     resolution: float = DEFAULT_RESOLUTION,
     simplify: bool = True,
+    planner_range: float | None = DEFAULT_PLANNER_RANGE,
     are_valid: BatchValidity | None = None,
 ) -> np.ndarray:
     """Collision-free joint-space path as straight-segment via points (OMPL RRTConnect + simplifier).
@@ -265,7 +318,8 @@ def plan_joint_path(
     wall-clock limit) shortens the result. The returned path is re-validated here, independently of
     OMPL, by sampling every segment with a joint step <= ``resolution``; if the simplified path fails
     that check the unsimplified one is tried, and if that fails too a :class:`PlanningError` is raised.
-    Same inputs and same ``seed`` give an identical path (OMPL runs single-threaded).
+    Same inputs and same ``seed`` give an identical path (OMPL runs single-threaded; the wall-clock
+    budget only decides *whether* a path is found, not which).
 
     Args:
         q_start: Start configuration (6,) [rad]; exactly the first returned via point.
@@ -273,12 +327,13 @@ def plan_joint_path(
         is_valid: ``is_valid(q (6,)) -> bool``, True if the configuration is collision-free.
         lower: Lower joint limits (6,) [rad].
         upper: Upper joint limits (6,) [rad].
-        seed: Seed of OMPL's random number generator.
+        seed: Seed of OMPL's random number generator (any int).
         time_budget: Planner time limit [s].
         resolution: Collision-checking step along straight segments [rad], absolute: OMPL checks
             motions with an L2 joint step <= ``resolution`` (so every joint moves <= ``resolution``
             between checks), and the dense re-validation uses a per-joint step <= ``resolution``.
         simplify: Run OMPL's path simplifier (otherwise return RRTConnect's raw via points).
+        planner_range: RRTConnect range [rad] (longest tree edge); None = OMPL's default.
         are_valid: Optional batched validity ``Q (M, 6) -> bool (M,)`` used for the straight-line and
             dense re-validation checks (faster than calling ``is_valid`` per sample).
 
@@ -289,18 +344,8 @@ def plan_joint_path(
         PlanningError: Bad inputs, start or goal invalid or outside the limits, or no path found
             within ``time_budget`` (one line; the caller adds the seam positions).
     """
-    return _plan(
-        q_start,
-        q_goal,
-        is_valid,
-        lower,
-        upper,
-        seed=seed,
-        time_budget=time_budget,
-        resolution=resolution,
-        simplify=simplify,
-        are_valid=are_valid,
-    )[0]
+    o = _Opts(seed, time_budget, resolution, simplify, planner_range)
+    return _plan(q_start, q_goal, is_valid, lower, upper, o, are_valid)[0]
 
 
 def _plan(
@@ -309,11 +354,7 @@ def _plan(
     is_valid: Validity,
     lower: np.ndarray,
     upper: np.ndarray,
-    *,
-    seed: int,
-    time_budget: float,
-    resolution: float,
-    simplify: bool,
+    o: _Opts,
     are_valid: BatchValidity | None,
 ) -> tuple[np.ndarray, bool]:
     """:func:`plan_joint_path`, also returning whether the straight-line shortcut was taken."""
@@ -323,8 +364,10 @@ def _plan(
     upper = _vec6(upper, "upper")
     if not np.all(lower < upper):
         raise PlanningError("bridge.py: joint limits must satisfy lower < upper for every joint")
-    if not (time_budget > 0 and resolution > 0):
+    if not (o.time_budget > 0 and o.resolution > 0):
         raise PlanningError("bridge.py: time_budget [s] and resolution [rad] must be > 0")
+    if o.planner_range is not None and not o.planner_range > 0:
+        raise PlanningError("bridge.py: planner_range [rad] must be > 0 or None (OMPL default)")
     for name, q in (("q_start", q_start), ("q_goal", q_goal)):
         out = np.flatnonzero((q < lower) | (q > upper))
         if out.size:
@@ -337,19 +380,17 @@ def _plan(
         raise PlanningError("bridge.py: q_goal of the joint path is in collision (invalid)")
 
     straight = np.stack([q_start, q_goal])
-    if first_invalid_segment(straight, check, resolution) is None:
+    if first_invalid_segment(straight, check, o.resolution) is None:
         return _frozen(straight), True
 
-    raw, simplified = _ompl_plan(
-        q_start, q_goal, is_valid, lower, upper, seed, time_budget, resolution, simplify
-    )
+    raw, simplified = _ompl_plan(q_start, q_goal, is_valid, lower, upper, o)
     for Q in (simplified, raw):
         Q[0], Q[-1] = q_start, q_goal  # OMPL copies them; make the ends bit-exact regardless
-        if np.all((Q >= lower) & (Q <= upper)) and first_invalid_segment(Q, check, resolution) is None:
+        if np.all((Q >= lower) & (Q <= upper)) and first_invalid_segment(Q, check, o.resolution) is None:
             return _frozen(Q), False
     raise PlanningError(
-        f"bridge.py: OMPL's joint path failed the dense re-validation at resolution={resolution:g} rad "
-        f"(seed={seed}); try a smaller resolution"
+        f"bridge.py: OMPL's joint path failed the dense re-validation at resolution={o.resolution:g} rad "
+        f"(seed={o.seed}); try a smaller resolution"
     )
 
 
@@ -404,7 +445,8 @@ def liftoff_path(
         ik: ``ik(Ts_base_tool0 (N,4,4)) -> (q (N,8,6) [rad], valid (N,8) bool)``, or a DH object for
             ``pipeline.ik.ik_branches``.
         distance: Lift distance along -z_tcp [m], >= 0.
-        steps: Number of poses including d = 0 (default: 1 mm spacing, at least 2).
+        steps: Number of poses including d = 0 (default: 1 mm spacing, at least 2; 1 for distance 0,
+            which returns just ``q0`` after checking it solves ``T_base_tcp0``).
         max_step: Largest allowed joint step between consecutive poses [rad].
         lower: Optional lower joint limits (6,) [rad]; leaving them fails the lift.
         upper: Optional upper joint limits (6,) [rad].
@@ -418,11 +460,11 @@ def liftoff_path(
     if not (distance >= 0 and math.isfinite(distance)):
         raise PlanningError(f"bridge.py: lift distance must be a finite length >= 0 [m], got {distance}")
     if steps is None:
-        steps = max(2, math.ceil(distance / _LIFT_STEP) + 1)
-    if steps < 2:
-        raise PlanningError(f"bridge.py: lift steps must be >= 2, got {steps}")
-    lo = np.full(6, -np.inf) if lower is None else _vec6(lower, "lower")
-    hi = np.full(6, np.inf) if upper is None else _vec6(upper, "upper")
+        steps = 1 if distance == 0 else max(2, math.ceil(distance / _LIFT_STEP) + 1)
+    if steps < (1 if distance == 0 else 2):
+        raise PlanningError(f"bridge.py: lift steps must be >= 2 (1 for distance 0), got {steps}")
+    lo = np.full(6, -np.inf) if lower is None else _limits6(lower, "lower")
+    hi = np.full(6, np.inf) if upper is None else _limits6(upper, "upper")
 
     d = np.linspace(0.0, float(distance), steps)  # (S,)
     Ts_base_tcp = np.broadcast_to(T_base_tcp0, (steps, 4, 4)).copy()
@@ -510,7 +552,7 @@ def _check_lift(lift: Lift, check: BatchValidity, resolution: float, what: str) 
 _EMPTY = np.empty((0, 6))
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # eq on arrays is ambiguous; compare fields with np.array_equal
 class Bridge:
     """A reconfiguration motion: lift-off, joint-space transfer, landing. Arrays are read-only.
 
@@ -583,33 +625,36 @@ def bridge(
     time_budget: float = 5.0,
     resolution: float = DEFAULT_RESOLUTION,
     simplify: bool = True,
+    planner_range: float | None = DEFAULT_PLANNER_RANGE,
     are_valid: BatchValidity | None = None,
 ) -> Bridge:
     """Lift-off from ``q_from``, collision-free transfer, landing on ``q_to``.
 
     Lift-off and landing are computed with :func:`liftoff_path` / :func:`landing_path` and densely
-    collision-checked. If either fails (branch left, limits, no IK, collision) the failure is reported
-    in the returned :class:`Bridge` (``*_ok`` False, ``*_reason``) and the transfer is not planned —
-    the caller decides (e.g. retry with a smaller clearance, or raise with the seam position).
-    Otherwise the transfer is :func:`plan_joint_path` from the lift-off end to the landing start.
+    collision-checked (joint step <= ``resolution``). If either fails (branch left, limits, no IK,
+    collision) the failure is reported in the returned :class:`Bridge` (``*_ok`` False, ``*_reason``)
+    and the transfer is not planned — the caller decides (e.g. retry with another clearance, or raise
+    with the seam position). Otherwise the transfer is :func:`plan_joint_path` from the lift-off end to
+    the landing start.
 
     Args:
         q_from: Configuration where the previous tracking segment ends (6,) [rad].
         T_base_tcp_from: TCP pose there, IK base frame (4, 4) [m].
         q_to: Configuration where the next tracking segment starts (6,) [rad].
         T_base_tcp_to: TCP pose there (4, 4) [m].
-        T_tool0_tcp: Tool transform (4, 4) [m].
+        T_tool0_tcp: Tool transform, TCP in the flange frame (4, 4) [m].
         ik: IK callable or DH object (see :func:`liftoff_path`).
         is_valid: ``is_valid(q (6,)) -> bool``, True = collision-free.
         lower: Lower joint limits (6,) [rad].
         upper: Upper joint limits (6,) [rad].
         seed: Seed for OMPL.
         clearance: Lift-off and landing distance along -z_tcp [m].
-        steps: Lift samples (default 1 mm spacing).
+        steps: Lift samples including the seam pose (default: 1 mm spacing).
         max_step: Largest joint step between lift samples [rad].
         time_budget: OMPL time limit for the transfer [s].
         resolution: Collision-checking step along joint segments [rad] (see :func:`plan_joint_path`).
         simplify: Simplify the transfer path.
+        planner_range: RRTConnect range [rad]; None = OMPL's default.
         are_valid: Optional batched validity ``Q (M, 6) -> bool (M,)``.
 
     Returns:
@@ -619,34 +664,16 @@ def bridge(
         PlanningError: No transfer found within ``time_budget`` (or bad inputs).
     """
     t0 = time.perf_counter()
+    o = _Opts(seed, time_budget, resolution, simplify, planner_range)
     check = _batch_validity(is_valid, are_valid)
     kw = {"max_step": max_step, "lower": lower, "upper": upper}
-    up = _check_lift(
-        liftoff_path(q_from, T_base_tcp_from, T_tool0_tcp, ik, clearance, steps, **kw),
-        check,
-        resolution,
-        "lift-off",
-    )
-    down = _check_lift(
-        landing_path(q_to, T_base_tcp_to, T_tool0_tcp, ik, clearance, steps, **kw),
-        check,
-        resolution,
-        "landing",
-    )
+    up = liftoff_path(q_from, T_base_tcp_from, T_tool0_tcp, ik, clearance, steps, **kw)
+    up = _check_lift(up, check, resolution, "lift-off")
+    down = landing_path(q_to, T_base_tcp_to, T_tool0_tcp, ik, clearance, steps, **kw)
+    down = _check_lift(down, check, resolution, "landing")
     transfer, straight, reason = _EMPTY, False, ""
     if up.ok and down.ok:
-        transfer, straight = _plan(
-            up.Q[-1],
-            down.Q[0],
-            is_valid,
-            lower,
-            upper,
-            seed=seed,
-            time_budget=time_budget,
-            resolution=resolution,
-            simplify=simplify,
-            are_valid=are_valid,
-        )
+        transfer, straight = _plan(up.Q[-1], down.Q[0], is_valid, lower, upper, o, are_valid)
     else:
         reason = "not planned: " + ("lift-off" if not up.ok else "landing") + " failed"
     return Bridge(
@@ -675,12 +702,12 @@ def approach(
     Args:
         q_home: Home configuration (6,) [rad].
         q_first: First tracking configuration (6,) [rad].
-        T_base_tcp_first: TCP pose there (4, 4) [m].
-        **kwargs: As for :func:`bridge` (``T_tool0_tcp``, ``ik``, ``is_valid``, ``lower``, ``upper``,
-            ``seed``, ``clearance``, ...).
+        T_base_tcp_first: TCP pose there, IK base frame (4, 4) [m].
+        **kwargs: Keyword arguments of :func:`bridge` (``T_tool0_tcp``, ``ik``, ``is_valid``, ``lower``,
+            ``upper``, ``seed`` required; ``clearance``, ``time_budget``, ... optional).
 
     Returns:
-        A :class:`Bridge` with an empty ``liftoff``.
+        A :class:`Bridge` with an empty ``liftoff``; ``transfer[0]`` is exactly ``q_home``.
     """
     return _one_sided(q_home, q_first, T_base_tcp_first, to_seam=True, **kwargs)
 
@@ -695,12 +722,12 @@ def retreat(
 
     Args:
         q_last: Last tracking configuration (6,) [rad].
-        T_base_tcp_last: TCP pose there (4, 4) [m].
+        T_base_tcp_last: TCP pose there, IK base frame (4, 4) [m].
         q_home: Home configuration (6,) [rad].
-        **kwargs: As for :func:`bridge`.
+        **kwargs: Keyword arguments of :func:`bridge`.
 
     Returns:
-        A :class:`Bridge` with an empty ``landing``.
+        A :class:`Bridge` with an empty ``landing``; ``transfer[-1]`` is exactly ``q_home``.
     """
     return _one_sided(q_home, q_last, T_base_tcp_last, to_seam=False, **kwargs)
 
@@ -723,9 +750,11 @@ def _one_sided(
     time_budget: float = 5.0,
     resolution: float = DEFAULT_RESOLUTION,
     simplify: bool = True,
+    planner_range: float | None = DEFAULT_PLANNER_RANGE,
     are_valid: BatchValidity | None = None,
 ) -> Bridge:
     t0 = time.perf_counter()
+    o = _Opts(seed, time_budget, resolution, simplify, planner_range)
     q_home = _vec6(q_home, "q_home")
     check = _batch_validity(is_valid, are_valid)
     kw = {"max_step": max_step, "lower": lower, "upper": upper}
@@ -737,32 +766,20 @@ def _one_sided(
     transfer, straight, reason = _EMPTY, False, ""
     if lift.ok:
         a, b = (q_home, lift.Q[0]) if to_seam else (lift.Q[-1], q_home)
-        transfer, straight = _plan(
-            a,
-            b,
-            is_valid,
-            lower,
-            upper,
-            seed=seed,
-            time_budget=time_budget,
-            resolution=resolution,
-            simplify=simplify,
-            are_valid=are_valid,
-        )
+        transfer, straight = _plan(a, b, is_valid, lower, upper, o, are_valid)
     else:
         reason = f"not planned: {what} failed"
-    empty_ok = {"liftoff": _EMPTY, "liftoff_ok": True} if to_seam else {"landing": _EMPTY, "landing_ok": True}
-    lifted = (
-        {"landing": lift.Q, "landing_ok": lift.ok, "landing_reason": lift.reason}
-        if to_seam
-        else {"liftoff": lift.Q, "liftoff_ok": lift.ok, "liftoff_reason": lift.reason}
-    )
+    if to_seam:
+        parts = {"liftoff": _EMPTY, "liftoff_ok": True, "landing": lift.Q, "landing_ok": lift.ok}
+        parts["landing_reason"] = lift.reason
+    else:
+        parts = {"liftoff": lift.Q, "liftoff_ok": lift.ok, "landing": _EMPTY, "landing_ok": True}
+        parts["liftoff_reason"] = lift.reason
     return Bridge(
         transfer=transfer,
         transfer_ok=not reason,
         transfer_reason=reason,
         transfer_straight=straight,
         planning_time=time.perf_counter() - t0,
-        **empty_ok,
-        **lifted,
+        **parts,
     )

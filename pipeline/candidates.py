@@ -5,8 +5,8 @@ axis) the closed-form IK gives up to 8 *physical branches*. Each branch ends in 
 
 ``no_ik``            the pose is out of reach for that branch (no real solution),
 ``limits``           no 2π shift of the branch lies inside the joint limits,
-``singular``         manipulability |det J| < ε_sing (for a square 6×6 Jacobian √det(JJᵀ) = |det J|,
-                     independent of the reference point and frame),
+``singular``         manipulability √det(JJᵀ) < ε_sing (= |det J| for the square 6×6 Jacobian, so it
+                     does not depend on the reference point or frame),
 ``self_collision``   robot/tool links touch each other,
 ``collision:<name>`` robot or tool touches environment object ``<name>`` (first one found),
 ``valid``            kept; then expanded to every 2π shift inside the limits.
@@ -19,13 +19,16 @@ every waypoint (users see *why* a stretch cannot be welded).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from pipeline.collision import CollisionWorld
 from pipeline.ik import expand_shifts, ik_branches
-from pipeline.robot import Robot, Tool
 from pipeline.transforms import inv_T, rot_z
+
+if TYPE_CHECKING:  # only types: keeps Candidates importable without the collision stack
+    from pipeline.collision import CollisionWorld
+    from pipeline.robot import Robot, Tool
 
 REASONS_FIXED = ("no_ik", "limits", "singular", "self_collision")
 
@@ -44,7 +47,7 @@ class Candidates:
         waypoint: waypoint index of each configuration (M,), non-decreasing.
         branch: closed-form branch id 0..7 of each configuration (M,).
         spin: tool-spin index of each configuration (M,) (0 when the tool does not spin).
-        manipulability: |det J| of each configuration (M,) [m³ rad⁻⁰, dimensionally mixed].
+        manipulability: √det(JJᵀ) of each configuration (M,) (Yoshikawa; mixed units, m³).
         n_waypoints: number of waypoints N.
         spins: tool spin angles about z_tcp [rad] (S,); ``(0.0,)`` without spin.
         reasons: names of the rejection buckets (R,), ``valid`` last.
@@ -87,36 +90,6 @@ class Candidates:
     def reason_totals(self) -> dict[str, int]:
         """Total physical branches per bucket over the whole seam."""
         return {r: int(c) for r, c in zip(self.reasons, self.counts.sum(axis=0), strict=True)}
-
-
-def dh_jacobian_det(robot: Robot, Q: np.ndarray) -> np.ndarray:
-    """Det of the 6×6 geometric Jacobian of the DH chain, vectorised over Q (M, 6) [rad] -> (M,).
-
-    Columns are [z_i × (p_e − p_i); z_i] in the ``base`` frame; the determinant (hence
-    manipulability |det J|) does not depend on the reference point or frame orientation.
-    """
-    dh = robot.dh
-    d = np.array([dh.d1, 0.0, 0.0, dh.d4, dh.d5, dh.d6])
-    a = np.array([0.0, dh.a2, dh.a3, 0.0, 0.0, 0.0])
-    alpha = np.array([np.pi / 2, 0.0, 0.0, np.pi / 2, -np.pi / 2, 0.0])
-    m = Q.shape[0]
-    T = np.broadcast_to(np.eye(4), (m, 4, 4)).copy()
-    zs = np.empty((m, 6, 3))
-    ps = np.empty((m, 6, 3))
-    ca, sa = np.cos(alpha), np.sin(alpha)
-    for j in range(6):  # 6 joints, vectorised over M
-        zs[:, j] = T[:, :3, 2]
-        ps[:, j] = T[:, :3, 3]
-        ct, st = np.cos(Q[:, j]), np.sin(Q[:, j])
-        A = np.zeros((m, 4, 4))
-        A[:, 0, 0], A[:, 0, 1], A[:, 0, 2], A[:, 0, 3] = ct, -st * ca[j], st * sa[j], a[j] * ct
-        A[:, 1, 0], A[:, 1, 1], A[:, 1, 2], A[:, 1, 3] = st, ct * ca[j], -ct * sa[j], a[j] * st
-        A[:, 2, 1], A[:, 2, 2], A[:, 2, 3] = sa[j], ca[j], d[j]
-        A[:, 3, 3] = 1.0
-        T = T @ A
-    pe = T[:, None, :3, 3]
-    J = np.concatenate([np.cross(zs, pe - ps), zs], axis=2)  # (M, 6 cols, 6 rows)
-    return np.linalg.det(J)
 
 
 def tool_spins(tool_spin: tuple[float, float, float] | None) -> tuple[float, ...]:
@@ -177,7 +150,7 @@ def compute_candidates(
     alive = has_shift
     manip = np.zeros(len(qv))
     if alive.any():
-        manip[alive] = np.abs(dh_jacobian_det(robot, qv[alive]))
+        manip[alive] = robot.manipulability_batch(qv[alive])
     sing = alive & (manip < eps_sing)
     stage[sing] = 2
     alive = alive & ~sing
@@ -244,7 +217,6 @@ __all__ = [
     "REASONS_FIXED",
     "Candidates",
     "compute_candidates",
-    "dh_jacobian_det",
     "merge_candidates",
     "tool_spins",
 ]

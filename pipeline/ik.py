@@ -28,8 +28,11 @@ Branch index ``b = 4 * shoulder + 2 * wrist + elbow`` (see :data:`BRANCH_NAMES`)
 
 Singularities (never NaN/inf, always deterministic):
 
-* wrist (``|sin q5| < wrist_tol``): ``q6`` is undetermined; it is set to ``q6_ref`` (default 0) and
-  ``q2..q4`` absorb the rest. FK of such a solution matches the target to about ``wrist_tol`` [m, rad].
+* wrist (``|sin q5| < wrist_tol``): joints 2, 3, 4 and 6 are parallel and ``q6`` is undetermined (a
+  1-D family). ``q6 = q6_ref`` (default 0) when the elbow reaches the resulting wrist-1 centre,
+  otherwise the q6 nearest to ``q6_ref`` (modulo 2 pi) for which it does (closed form, see
+  ``_singular_q6``); ``q2..q4`` absorb the rest. Both wrist branches then carry the same q6 and differ
+  only in the sign of the (tiny) q5. FK of such a solution matches the target to about ``wrist_tol``.
 * shoulder (wrist centre on the cylinder ``r = |d4|`` around the base z axis) and elbow straight or
   folded (``|cos q3| = 1``): the ``asin``/``acos`` arguments are clipped to [-1, 1] when they exceed 1 by
   at most ``reach_tol``; beyond that the affected branches are unreachable (``valid`` False, q = 0).
@@ -51,9 +54,13 @@ import numpy as np
 from pipeline.errors import RobotModelError
 
 TWO_PI = 2.0 * np.pi
+_HALF_PI = 0.5 * np.pi
 
 BRANCH_NAMES: tuple[str, ...] = tuple(
-    f"shoulder-{s}/wrist-{w}/elbow-{e}" for s in ("left", "right") for w in ("up", "down") for e in ("up", "down")
+    f"shoulder-{s}/wrist-{w}/elbow-{e}"
+    for s in ("left", "right")
+    for w in ("up", "down")
+    for e in ("up", "down")
 )
 """Name of branch ``b`` (index into the tuple), ``b = 4 * shoulder + 2 * wrist + elbow``."""
 
@@ -88,7 +95,9 @@ class UrDH:
                 raise RobotModelError(f"UrDH: field '{f.name}' must be finite [m], got {v!r}")
             object.__setattr__(self, f.name, fv)
         if self.a2 == 0.0 or self.a3 == 0.0:
-            raise RobotModelError(f"UrDH: fields 'a2' and 'a3' must be non-zero [m], got {self.a2}, {self.a3}")
+            raise RobotModelError(
+                f"UrDH: fields 'a2' and 'a3' must be non-zero [m], got {self.a2}, {self.a3}"
+            )
 
     @classmethod
     def from_mapping(cls, m: Mapping, *, source: str = "robot DH") -> UrDH:
@@ -106,9 +115,13 @@ class UrDH:
         missing = [k for k in _DH_KEYS if k not in m]
         unknown = sorted(str(k) for k in m if k not in _DH_KEYS)
         if missing:
-            raise RobotModelError(f"{source}: missing DH key(s) {', '.join(missing)}; needs {', '.join(_DH_KEYS)}")
+            raise RobotModelError(
+                f"{source}: missing DH key(s) {', '.join(missing)}; needs {', '.join(_DH_KEYS)}"
+            )
         if unknown:
-            raise RobotModelError(f"{source}: unknown DH key(s) {', '.join(unknown)}; valid: {', '.join(_DH_KEYS)}")
+            raise RobotModelError(
+                f"{source}: unknown DH key(s) {', '.join(unknown)}; valid: {', '.join(_DH_KEYS)}"
+            )
         try:
             return cls(**{k: m[k] for k in _DH_KEYS})
         except RobotModelError as err:
@@ -117,8 +130,26 @@ class UrDH:
 
 def wrap_to_pi(x: np.ndarray) -> np.ndarray:
     """Wrap angles [rad] to (-pi, pi] (any shape)."""
-    w = np.pi - np.remainder(np.pi - np.asarray(x, dtype=float), TWO_PI)
+    x = np.asarray(x, dtype=float)
+    w = x - TWO_PI * np.rint(x * (1.0 / TWO_PI))
+    w = np.where(w > np.pi, w - TWO_PI, w)
     return np.where(w <= -np.pi, w + TWO_PI, w)
+
+
+def _atan2(y: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """``np.arctan2`` built on the SIMD ``np.arctan`` (about 2x faster here; within 2 ulp of pi).
+
+    Returns 0 for (0, 0), is odd in ``y`` (``-0.0`` gives the negative branch) like ``np.arctan2``.
+    """
+    ax = np.abs(x)
+    ay = np.abs(y)
+    swap = ay > ax
+    num = np.where(swap, ax, ay)
+    den = np.maximum(np.where(swap, ay, ax), 1e-300)
+    a = np.arctan(num / den)
+    a = np.where(swap, _HALF_PI - a, a)
+    a = np.where(x < 0.0, np.pi - a, a)
+    return np.copysign(a, y)
 
 
 def _check_Ts(Ts: np.ndarray, name: str) -> tuple[np.ndarray, bool]:
@@ -180,6 +211,44 @@ def fk_dh(dh: UrDH, Q: np.ndarray) -> np.ndarray:
     return T[0] if single else T
 
 
+def _singular_q6(ref: np.ndarray, u5: np.ndarray, v5: np.ndarray, a: tuple, b: tuple, dh: UrDH) -> np.ndarray:
+    """q6 [rad] (K,) at a wrist singularity: ``ref`` if the arm reaches with it, else the nearest q6 that can.
+
+    With ``z6 = +-z1`` joints 2, 3, 4 and 6 are parallel; for a chosen q6 the wrist-1 centre is
+    ``o4 = P + d5 (sin q6 a + cos q6 b)`` in the arm plane (``P = (u5, v5)``, ``a``/``b`` the in-plane
+    coordinates of ``x6``/``y6``), and the 2R elbow reaches it iff ``rmin <= |o4| <= rmax``.
+    ``|o4|^2 = |P|^2 + d5^2 + 2 d5 rho cos(q6 - t0)`` gives the admissible q6 interval in closed form.
+
+    Args:
+        ref: Preferred q6 (K,) [rad].
+        u5: Wrist centre along x1 (K,) [m].
+        v5: Wrist centre height above the shoulder (K,) [m].
+        a: In-plane coordinates (x6 . x1, x6 . y1), two (K,) arrays [-].
+        b: In-plane coordinates (y6 . x1, y6 . y1), two (K,) arrays [-].
+        dh: DH lengths [m].
+    """
+    A = a[0] * u5 + a[1] * v5
+    B = b[0] * u5 + b[1] * v5
+    rho = np.hypot(A, B)
+    d5 = dh.d5
+    rmin = abs(abs(dh.a2) - abs(dh.a3))
+    rmax = abs(dh.a2) + abs(dh.a3)
+    r2 = u5 * u5 + v5 * v5 + d5 * d5
+    den = 2.0 * d5 * rho
+    ok = den > 1e-12
+    dens = np.where(ok, den, 1.0)
+    cl = (rmin * rmin - r2) / dens  # cos(q6 - t0) >= cl
+    ch = (rmax * rmax - r2) / dens  # cos(q6 - t0) <= ch
+    feasible = ok & (cl <= 1.0) & (ch >= -1.0) & (cl <= ch)
+    t0 = _atan2(A, B)
+    dlo = np.arccos(np.clip(ch, -1.0, 1.0))  # admissible |q6 - t0| in [dlo, dhi]
+    dhi = np.arccos(np.clip(cl, -1.0, 1.0))
+    dref = wrap_to_pi(ref - t0)
+    dabs = np.clip(np.abs(dref), dlo, dhi)
+    q6 = t0 + np.where(dref < 0.0, -dabs, dabs)
+    return np.where(feasible, q6, ref)
+
+
 def ik_branches(
     dh: UrDH,
     Ts_base_tool0: np.ndarray,
@@ -197,10 +266,11 @@ def ik_branches(
     Args:
         dh: DH lengths [m].
         Ts_base_tool0: Target poses of ``tool0`` in ``base`` (N, 4, 4) or (4, 4) [m].
-        wrist_tol: Below this ``|sin q5|`` [-] the wrist is singular and ``q6 = q6_ref``.
+        wrist_tol: Below this ``|sin q5|`` [-] the wrist is singular and q6 is chosen from ``q6_ref``
+            (``q6_ref`` itself when reachable, else the nearest reachable q6).
         reach_tol: ``asin``/``acos`` arguments up to ``1 + reach_tol`` [-] are clipped to 1 (still valid);
             larger ones make the branch unreachable.
-        q6_ref: Value [rad] of ``q6`` at a wrist singularity, scalar or (N,).
+        q6_ref: Preferred ``q6`` [rad] at a wrist singularity, scalar or (N,) (e.g. the previous waypoint's).
 
     Returns:
         ``q`` (N, 8, 6) [rad], each joint wrapped to (-pi, pi], 0 where invalid; ``valid`` (N, 8) bool.
@@ -208,89 +278,163 @@ def ik_branches(
         singular poses are all reported valid.
     """
     T, single = _check_Ts(Ts_base_tool0, "Ts_base_tool0")
+    QT, validT = _ik_planes(dh, T, wrist_tol, reach_tol, q6_ref)  # (6, 8, N), (8, N)
+    Qb = np.ascontiguousarray(QT.transpose(2, 1, 0))  # (N, 8, 6)
+    valid = np.ascontiguousarray(validT.T)  # (N, 8)
+    if single:
+        return Qb[0], valid[0]
+    return Qb, valid
+
+
+def _ik_planes(
+    dh: UrDH, T: np.ndarray, wrist_tol: float, reach_tol: float, q6_ref: float | np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Core of :func:`ik_branches` with the pose axis last: q (6, 8, N) [rad] and valid (8, N).
+
+    Branch axes lead and the N poses are the contiguous last axis so every numpy operation runs
+    long inner loops (about 2x faster than pose-major (N, 2, 2) layouts).
+    """
     N = T.shape[0]
     finite = np.isfinite(T.reshape(N, 16)).all(axis=1)
     if not finite.all():
         T = np.where(finite[:, None, None], T, np.eye(4))
-    x6, y6, z6, p6 = T[:, :3, 0], T[:, :3, 1], T[:, :3, 2], T[:, :3, 3]
     d1, a2, a3, d4, d5, d6 = dh.d1, dh.a2, dh.a3, dh.d4, dh.d5, dh.d6
+    R = np.ascontiguousarray(T.reshape(N, 16)[:, :12].T)  # (12, N): row 4*i + j is T[:, i, j]
+    x6x, x6y, x6z = R[0], R[4], R[8]
+    y6x, y6y, y6z = R[1], R[5], R[9]
+    z6x, z6y, z6z = R[2], R[6], R[10]
 
-    # ---- shoulder: (N, 2), index 0 = left (p5.x1 <= 0), 1 = right
-    p5 = p6 - d6 * z6  # (N, 3)
-    phi = np.arctan2(p5[:, 1], p5[:, 0])
-    r = np.hypot(p5[:, 0], p5[:, 1])
-    s_arg = np.divide(d4, r, out=np.zeros_like(r), where=r > 0.0) if d4 != 0.0 else np.zeros_like(r)
-    if d4 != 0.0:
-        s_arg[r == 0.0] = np.inf
-    ok_sh = np.abs(s_arg) <= 1.0 + reach_tol  # (N,)
-    asn = np.arcsin(np.clip(s_arg, -1.0, 1.0))
-    q1 = np.stack([phi + np.pi - asn, phi + asn], axis=1)  # (N, 2)
-    c1, s1 = np.cos(q1), np.sin(q1)
+    # ---- shoulder (2, N): index 0 = left (p5.x1 <= 0), 1 = right (p5.x1 >= 0)
+    p5x = R[3] - d6 * z6x
+    p5y = R[7] - d6 * z6y
+    p5z = R[11] - d6 * z6z
+    r = np.hypot(p5x, p5y)
+    pos = r > 0.0
+    rs = np.where(pos, r, 1.0)
+    cphi = np.where(pos, p5x / rs, 1.0)  # phi = atan2(0, 0) = 0 on the axis
+    sphi = np.where(pos, p5y / rs, 0.0)
+    s_arg = np.where(pos, d4 / rs, np.inf) if d4 != 0.0 else np.zeros_like(r)
+    ok_sh = (np.abs(s_arg) <= 1.0 + reach_tol) & finite  # (N,)
+    sa = np.clip(s_arg, -1.0, 1.0)
+    ca = np.sqrt((1.0 - sa) * (1.0 + sa))
+    asn = np.arcsin(sa)
+    phi = _atan2(p5y, p5x)
+    # left: q1 = phi + pi - asin, right: q1 = phi + asin
+    q1 = np.stack([phi + np.pi - asn, phi + asn])  # (2, N)
+    c1 = np.stack([-(cphi * ca + sphi * sa), cphi * ca - sphi * sa])
+    s1 = np.stack([-(sphi * ca - cphi * sa), sphi * ca + cphi * sa])
 
-    # ---- wrist: (N, 2, 2)
-    # z1 = (s1, -c1, 0); dot products with tool axes, (N, 2)
-    zx = s1 * x6[:, 0, None] - c1 * x6[:, 1, None]
-    zy = s1 * y6[:, 0, None] - c1 * y6[:, 1, None]
-    zz = s1 * z6[:, 0, None] - c1 * z6[:, 1, None]
-    s5abs = np.hypot(zx, zy)
-    sgn = np.array([1.0, -1.0])  # wrist up, down
-    s5 = s5abs[:, :, None] * sgn  # (N, 2, 2)
-    c5 = np.broadcast_to(zz[:, :, None], s5.shape)
-    q5 = np.arctan2(s5, c5)
-    sing = s5abs < wrist_tol  # (N, 2)
-    q6 = np.arctan2(-zy[:, :, None] * sgn, zx[:, :, None] * sgn)
+    # ---- wrist (2, 2, N): [shoulder, wrist], wrist 0 = up (sin q5 >= 0), 1 = down; z1 = (s1, -c1, 0)
+    zx = s1 * x6x - c1 * x6y  # z1 . x6
+    zy = s1 * y6x - c1 * y6y  # z1 . y6
+    zz = s1 * z6x - c1 * z6y  # z1 . z6 = cos q5
+    s5a = np.hypot(zx, zy)
+    q5u = _atan2(s5a, zz)
+    q5 = np.stack([q5u, -q5u], axis=1)  # atan2 is odd in its first argument
+    s5 = np.stack([s5a, -s5a], axis=1)
+    c5 = zz[:, None, :]
+    sing = s5a < wrist_tol  # (2, N)
+    s5s = np.where(sing, 1.0, s5a)
+    c6u = zx / s5s
+    s6u = -zy / s5s
+    c6 = np.stack([c6u, -c6u], axis=1)
+    s6 = np.stack([s6u, -s6u], axis=1)
+    q6u = _atan2(-zy, zx)
+    q6 = np.stack([q6u, q6u + np.pi], axis=1)
     if sing.any():
-        ref = np.broadcast_to(np.asarray(q6_ref, dtype=float), (N,))
-        q6 = np.where(sing[:, :, None], ref[:, None, None], q6)
-    c6, s6 = np.cos(q6), np.sin(q6)
+        ref = np.asarray(q6_ref, dtype=float)
+        if ref.ndim > 1 or ref.size not in (1, N):
+            raise ValueError(f"pipeline.ik: 'q6_ref' must be a scalar or shape ({N},), got {ref.shape}")
+        ref = np.broadcast_to(ref.reshape(-1), (N,))
+        s_i, r_i = np.nonzero(sing)
+        c1s, s1s = c1[s_i, r_i], s1[s_i, r_i]
+        q6s = _singular_q6(
+            ref[r_i],
+            c1s * p5x[r_i] + s1s * p5y[r_i],
+            p5z[r_i] - d1,
+            (c1s * x6x[r_i] + s1s * x6y[r_i], x6z[r_i]),
+            (c1s * y6x[r_i] + s1s * y6y[r_i], y6z[r_i]),
+            dh,
+        )
+        q6[s_i, :, r_i] = q6s[:, None]
+        c6[s_i, :, r_i] = np.cos(q6s)[:, None]
+        s6[s_i, :, r_i] = np.sin(q6s)[:, None]
+    # x5 = c6 x6 - s6 y6, y5 = s6 x6 + c6 y6, x4 = c5 x5 - s5 z6, o4 = p5 + d5 y5
+    x4x = c5 * (c6 * x6x - s6 * y6x) - s5 * z6x
+    x4y = c5 * (c6 * x6y - s6 * y6y) - s5 * z6y
+    x4z = c5 * (c6 * x6z - s6 * y6z) - s5 * z6z
+    o4x = p5x + d5 * (s6 * x6x + c6 * y6x)
+    o4y = p5y + d5 * (s6 * x6y + c6 * y6y)
+    o4z = p5z + d5 * (s6 * x6z + c6 * y6z)
+    c1w, s1w = c1[:, None, :], s1[:, None, :]
+    q234 = _atan2(x4z, c1w * x4x + s1w * x4y)
+    u = c1w * o4x + s1w * o4y  # o4 . x1 (o1 = (0, 0, d1) has no x1 part)
+    v = o4z - d1  # o4 . y1 - d1
 
-    # x5 = c6 x6 - s6 y6, y5 = s6 x6 + c6 y6 (N, 2, 2, 3)
-    x6b, y6b, z6b = x6[:, None, None, :], y6[:, None, None, :], z6[:, None, None, :]
-    c6e, s6e = c6[..., None], s6[..., None]
-    x5 = c6e * x6b - s6e * y6b
-    y5 = s6e * x6b + c6e * y6b
-    x4 = c5[..., None] * x5 - s5[..., None] * z6b
-    o4 = p5[:, None, None, :] + d5 * y5
-    c1e, s1e = c1[:, :, None], s1[:, :, None]
-    q234 = np.arctan2(x4[..., 2], c1e * x4[..., 0] + s1e * x4[..., 1])  # (N, 2, 2)
-    u = c1e * o4[..., 0] + s1e * o4[..., 1]
-    v = o4[..., 2] - d1
+    # ---- elbow (2, 2, 2, N): [shoulder, wrist, elbow], elbow 0 = up (q3 in [0, pi]), 1 = down
+    c3 = (u * u + v * v - (a2 * a2 + a3 * a3)) / (2.0 * a2 * a3)
+    ok_el = np.abs(c3) <= 1.0 + reach_tol  # (2, 2, N)
+    cc = np.clip(c3, -1.0, 1.0)
+    q3u = np.arccos(cc)
+    s3u = np.sqrt((1.0 - cc) * (1.0 + cc))
+    beta = _atan2(a3 * s3u, a2 + a3 * cc)
+    gam = _atan2(v, u)
 
-    # ---- elbow: (N, 2, 2, 2), index 0 = up (q3 >= 0)
-    c3 = (u * u + v * v - a2 * a2 - a3 * a3) / (2.0 * a2 * a3)
-    ok_el = np.abs(c3) <= 1.0 + reach_tol  # (N, 2, 2)
-    q3p = np.arccos(np.clip(c3, -1.0, 1.0))
-    q3 = np.stack([q3p, -q3p], axis=-1)
-    s3, c3c = np.sin(q3), np.cos(q3)
-    q2 = np.arctan2(v, u)[..., None] - np.arctan2(a3 * s3, a2 + a3 * c3c)
-    q4 = q234[..., None] - q2 - q3
-
-    Qb = np.empty((N, 2, 2, 2, 6))
-    Qb[..., 0] = q1[:, :, None, None]
-    Qb[..., 1] = q2
-    Qb[..., 2] = q3
-    Qb[..., 3] = q4
-    Qb[..., 4] = q5[..., None]
-    Qb[..., 5] = q6[..., None]
-    Qb = wrap_to_pi(Qb).reshape(N, 8, 6)
-    valid = np.broadcast_to((ok_sh & finite)[:, None, None, None], (N, 2, 2, 2)) & ok_el[..., None]
-    valid = valid.reshape(N, 8)
-    Qb[~valid] = 0.0
-    if single:
-        return Qb[0], valid[0]
-    return Qb, valid
+    QT = np.empty((6, 2, 2, 2, N))
+    QT[0] = wrap_to_pi(q1)[:, None, None, :]
+    QT[1, :, :, 0] = wrap_to_pi(gam - beta)
+    QT[1, :, :, 1] = wrap_to_pi(gam + beta)
+    QT[2, :, :, 0] = q3u
+    QT[2, :, :, 1] = np.where(q3u >= np.pi, np.pi, -q3u)
+    QT[3, :, :, 0] = wrap_to_pi(q234 - QT[1, :, :, 0] - q3u)
+    QT[3, :, :, 1] = wrap_to_pi(q234 - QT[1, :, :, 1] + q3u)
+    QT[4] = np.where(q5 <= -np.pi, np.pi, q5)[:, :, None, :]
+    QT[5] = wrap_to_pi(q6)[:, :, None, :]
+    valid = np.empty((2, 2, 2, N), dtype=bool)
+    valid[:] = (ok_sh & ok_el)[:, :, None, :]
+    QT = QT.reshape(6, 8, N)
+    valid = valid.reshape(8, N)
+    QT *= valid
+    return QT, valid
 
 
 def _check_limits(lower: np.ndarray, upper: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     lo = np.asarray(lower, dtype=float)
     hi = np.asarray(upper, dtype=float)
     if lo.shape != (6,) or hi.shape != (6,):
-        raise RobotModelError(f"pipeline.ik: joint limits 'lower'/'upper' must have shape (6,), got {lo.shape}/{hi.shape}")
+        raise RobotModelError(
+            f"pipeline.ik: joint limits 'lower'/'upper' must have shape (6,), got {lo.shape}/{hi.shape}"
+        )
     if not (np.isfinite(lo).all() and np.isfinite(hi).all()):
         raise RobotModelError("pipeline.ik: joint limits 'lower'/'upper' must be finite [rad]")
     if (lo > hi).any():
         raise RobotModelError(f"pipeline.ik: joint limits need lower <= upper, got lower {lo} upper {hi}")
     return lo, hi
+
+
+def _first_k(Q: np.ndarray, bound: np.ndarray, side: int) -> np.ndarray:
+    """Smallest (side=+1) or largest (side=-1) integer k [-] with Q + k*2pi >= / <= bound, exactly.
+
+    Args:
+        Q: Angles (P, 6) [rad].
+        bound: Lower (side=+1) or upper (side=-1) limits (6,) [rad].
+        side: +1 for the lower limit, -1 for the upper limit.
+    """
+    t = (bound - Q) * (1.0 / TWO_PI)
+    k = np.ceil(t) if side > 0 else np.floor(t)
+    near = np.abs(t - np.rint(t)) < 1e-9
+    if near.any():
+        r, c = np.nonzero(near)
+        q, b, kk = Q[r, c], bound[c], k[r, c]
+        for _ in range(2):  # the estimate is off by at most one near an integer
+            if side > 0:
+                kk = np.where(q + kk * TWO_PI < b, kk + 1.0, kk)
+                kk = np.where(q + (kk - 1.0) * TWO_PI >= b, kk - 1.0, kk)
+            else:
+                kk = np.where(q + kk * TWO_PI > b, kk - 1.0, kk)
+                kk = np.where(q + (kk + 1.0) * TWO_PI <= b, kk + 1.0, kk)
+        k[r, c] = kk
+    return k
 
 
 def expand_shifts(Q: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -311,59 +455,65 @@ def expand_shifts(Q: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> tuple[
         inside the limits contributes no row.
     """
     lo, hi = _check_limits(lower, upper)
+    Qx, parent, _ = _expand(Q, lo, hi)
+    return Qx, parent
+
+
+def _expand(Q: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`expand_shifts` that also returns the number of rows per solution (P,)."""
     Qa = np.asarray(Q, dtype=float)
     if Qa.ndim != 2 or Qa.shape[1] != 6:
         raise ValueError(f"pipeline.ik: 'Q' must have shape (P, 6), got {Qa.shape}")
+    if not np.isfinite(Qa).all():
+        raise ValueError("pipeline.ik: 'Q' must be finite [rad]")
     P = Qa.shape[0]
-    if P == 0 or not np.isfinite(Qa).all():
-        if P and not np.isfinite(Qa).all():
-            raise ValueError("pipeline.ik: 'Q' must be finite [rad]")
-        return np.zeros((0, 6)), np.zeros(0, dtype=np.int64)
-    kmin = int(np.floor(((lo - Qa.max(axis=0)) / TWO_PI).min()))
-    kmax = int(np.ceil(((hi - Qa.min(axis=0)) / TWO_PI).max()))
-    ks = np.arange(kmin, kmax + 1, dtype=float) * TWO_PI  # (K,)
-    V = Qa[:, :, None] + ks  # (P, 6, K)
-    ok = (V >= lo[:, None]) & (V <= hi[:, None])
-    n = ok.sum(axis=2)  # (P, 6), valid shifts form a contiguous run of k
-    first = np.argmax(ok, axis=2)  # (P, 6)
-    count = np.prod(n, axis=1)  # (P,)
-    parent = np.repeat(np.arange(P, dtype=np.int64), count)
+    if P == 0:
+        return np.zeros((0, 6)), np.zeros(0, dtype=np.intp), np.zeros(0, dtype=np.intp)
+    # first / last admissible k per (solution, joint); the exact test lo <= Q + k*2pi <= hi defines them,
+    # the float estimate is corrected where it lies within 1e-9 of an integer (boundary cases)
+    k_lo = _first_k(Qa, lo, +1)  # (P, 6) float, integral values
+    k_hi = _first_k(Qa, hi, -1)
+    n = np.maximum(k_hi - k_lo + 1.0, 0.0).astype(np.intp)  # (P, 6) options per joint
+    count = n[:, 0] * n[:, 1] * n[:, 2] * n[:, 3] * n[:, 4] * n[:, 5]  # (P,)
+    parent = np.repeat(np.arange(P, dtype=np.intp), count)
     M = parent.shape[0]
-    Qx = np.empty((M, 6))
     if M == 0:
-        return Qx, parent
+        return np.zeros((0, 6)), parent, count
+    nmax = int(n.max())
+    opts = np.empty((P, 6, nmax))  # valid values per joint, ascending in k
+    for i in range(nmax):
+        opts[:, :, i] = Qa + (k_lo + i) * TWO_PI
+    opts = opts.reshape(P, 6 * nmax)
 
-    # group solutions by their per-joint option counts (few distinct patterns), then broadcast
-    base = int(n.max()) + 1
-    code = n @ (base ** np.arange(6, dtype=np.int64))
     has = count > 0
-    if (code[has] == code[has][0]).all():
-        groups = [(n[has][0], np.nonzero(has)[0])]
+    base = nmax + 1
+    code = n[:, 0] + base * (
+        n[:, 1] + base * (n[:, 2] + base * (n[:, 3] + base * (n[:, 4] + base * n[:, 5])))
+    )
+    all_has = bool(has.all())
+    code_h = code if all_has else code[has]
+    if (code_h == code_h[0]).all():
+        groups = [None] if all_has else [np.flatnonzero(has)]
     else:
-        uniq, inv = np.unique(code[has], return_inverse=True)
-        hidx = np.nonzero(has)[0]
-        order = np.argsort(inv, kind="stable")
-        splits = np.cumsum(np.bincount(inv, minlength=uniq.size))[:-1]
-        groups = [(n[g[0]], g) for g in np.split(hidx[order], splits)]
-    single_group = len(groups) == 1
+        groups = [np.flatnonzero(code == u) for u in np.unique(code_h)]
+
+    Qx = None
     offsets = np.cumsum(count) - count
-    for nj, idx in groups:
-        nj = tuple(int(x) for x in nj)
-        G = idx.shape[0]
-        c = int(np.prod(nj))
-        block = np.empty((G, *nj, 6))
-        for j in range(6):
-            cols = first[idx, j][:, None] + np.arange(nj[j])  # (G, n_j)
-            vals = np.take_along_axis(V[idx, j, :], cols, axis=1)
-            shape = [G] + [1] * 6
-            shape[1 + j] = nj[j]
-            block[..., j] = vals.reshape(shape)
-        if single_group:
-            Qx[:] = block.reshape(G * c, 6)
+    for idx in groups:
+        nj = n[int(np.argmax(has))] if idx is None else n[idx[0]]
+        # lexicographic digits (joint 6 fastest) -> column index into the rows of opts
+        digits = np.indices(tuple(int(x) for x in nj)).reshape(6, -1).T  # (c, 6)
+        take_cols = (np.arange(6) * nmax + digits).ravel()
+        src = opts if idx is None else opts[idx]
+        block = np.take(src, take_cols, axis=1).reshape(-1, 6)  # (G * c, 6)
+        if len(groups) == 1:
+            Qx = block
         else:
-            dest = (offsets[idx][:, None] + np.arange(c)).ravel()
-            Qx[dest] = block.reshape(G * c, 6)
-    return Qx, parent
+            if Qx is None:
+                Qx = np.empty((M, 6))
+            dest = (offsets[idx][:, None] + np.arange(digits.shape[0])).ravel()
+            Qx[dest] = block
+    return Qx, parent, count
 
 
 @dataclass(frozen=True)
@@ -444,11 +594,11 @@ def solve_ik(
     q_phys = Qb.reshape(-1, 6)[flat]
     pose_phys = flat // 8
     branch_phys = flat % 8
-    Qx, parent = expand_shifts(q_phys, lo, hi)
+    Qx, parent, count = _expand(q_phys, lo, hi)
     return IkSolutions(
         q=Qx,
-        pose=pose_phys[parent],
-        branch=branch_phys[parent],
+        pose=np.repeat(pose_phys, count),
+        branch=np.repeat(branch_phys, count),
         parent=parent,
         q_phys=q_phys,
         pose_phys=pose_phys,

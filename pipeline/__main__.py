@@ -1,0 +1,5 @@
+"""``python -m pipeline`` = the ``seamplan`` command."""
+
+from pipeline.cli import main
+
+main()

@@ -1,0 +1,401 @@
+"""Collision world: robot links + tool + environment as ONE pinocchio ``GeometryModel`` (coal shapes).
+
+What counts as a collision
+--------------------------
+A configuration q (6,) [rad] *collides* when, after forward kinematics, any checked pair of
+primitives is closer than its clearance (coal ``security_margin``; touching counts):
+
+* **self pairs** (robot link vs robot link, tool vs robot link): every pair of links of
+  ``robot.yaml`` minus its ``disabled_collision_pairs`` (adjacent links and pairs that provably never
+  meet), plus every tool primitive vs every link except ``wrist_3_link`` (the tool is bolted to it).
+  Clearance ``self_margin`` [m] (default 0: the primitives are already a few mm generous).
+* **environment pairs** (robot or tool vs environment shape ``k``): every moving robot primitive and
+  every tool primitive against every :class:`~pipeline.shapes.Shape`. Clearance ``margin`` [m]:
+  closer than ``margin`` counts as a collision (a larger margin never frees a configuration).
+  Environment shapes are never checked against each other.
+* the fixed ``base_link`` is not part of the per-configuration check: its contacts with the
+  environment (normally the floor it stands on) do not depend on q and are listed once in
+  :attr:`CollisionWorld.static_contacts`.
+* the tool model ends short of the TCP on purpose (see ``robots/tools/torch22.yaml``): a torch
+  at stand-off over the weld pool is not in collision with the part it welds.
+
+Environment shapes: ``halfspace`` -> ``coal.Halfspace`` (solid below the local xy plane), ``box``,
+``sphere``, ``cylinder``, ``capsule`` -> coal primitives, ``mesh`` -> ``coal.BVHModelOBBRSS`` (the
+triangle *surface*: a robot primitive entirely inside a closed mesh without touching a triangle is not
+detected; the planner never starts inside the part).
+
+Speed: pairs are evaluated cheap-first (halfspaces, self pairs, environment primitives, meshes; tool
+and wrist first inside each group) and :meth:`CollisionWorld.check` stops at the first collision.
+Pairs that cannot collide for any q are dropped at construction by a conservative reach bound
+(every moving primitive stays inside a ball around the shoulder whose radius follows from the
+link lengths). Measured numbers: ``benchmarks/bench_collision.py``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import coal
+import numpy as np
+import pinocchio as pin
+
+from pipeline.errors import SpecError
+from pipeline.robot import LinkShape, Robot, Tool, robot_pairs
+from pipeline.shapes import Shape
+
+FREE = 0
+"""``classify`` code of a collision-free configuration."""
+SELF = 1
+"""``classify`` code of a self-collision (robot-robot or tool-robot)."""
+ENV0 = 2
+"""``classify`` code ``ENV0 + k``: collides with environment shape ``k`` (``world.env_names[k]``)."""
+
+_LINK_ORDER = (
+    "tool0",
+    "wrist_3_link",
+    "wrist_2_link",
+    "wrist_1_link",
+    "forearm_link",
+    "upper_arm_link",
+    "shoulder_link",
+    "base_link",
+)
+
+
+def _link_geometry(s: LinkShape) -> tuple[Any, float]:
+    """Coal geometry of a link primitive and its bounding radius about its own frame origin [m]."""
+    if s.kind == "capsule":
+        return coal.Capsule(s.radius, s.length), 0.5 * s.length + s.radius
+    if s.kind == "cylinder":
+        return coal.Cylinder(s.radius, s.length), float(np.hypot(0.5 * s.length, s.radius))
+    return coal.Sphere(s.radius), s.radius
+
+
+def _env_geometry(sh: Shape) -> tuple[Any, np.ndarray, float]:
+    """Coal geometry, bounding-sphere centre in the shape frame (3,) and radius [m] (inf: halfspace)."""
+    if sh.kind == "halfspace":
+        return coal.Halfspace(np.array([0.0, 0.0, 1.0]), 0.0), np.zeros(3), np.inf
+    if sh.kind == "box":
+        size = np.asarray(sh.size, dtype=float)
+        if size.shape != (3,) or (size <= 0).any():
+            raise SpecError(
+                f"environment shape '{sh.name}': box size must be 3 positive extents [m], got {sh.size}"
+            )
+        return coal.Box(*size), np.zeros(3), float(np.linalg.norm(size) / 2)
+    if sh.radius <= 0 and sh.kind in ("sphere", "cylinder", "capsule"):
+        raise SpecError(f"environment shape '{sh.name}': {sh.kind} radius must be > 0 [m], got {sh.radius}")
+    if sh.kind == "sphere":
+        return coal.Sphere(sh.radius), np.zeros(3), sh.radius
+    if sh.kind in ("cylinder", "capsule"):
+        if sh.length <= 0:
+            raise SpecError(
+                f"environment shape '{sh.name}': {sh.kind} length must be > 0 [m], got {sh.length}"
+            )
+        if sh.kind == "cylinder":
+            return coal.Cylinder(sh.radius, sh.length), np.zeros(3), float(np.hypot(sh.length / 2, sh.radius))
+        return coal.Capsule(sh.radius, sh.length), np.zeros(3), sh.length / 2 + sh.radius
+    if sh.kind == "mesh":
+        v = np.ascontiguousarray(sh.vertices, dtype=float)
+        f = np.ascontiguousarray(sh.faces, dtype=np.int64)
+        if len(f) == 0 or len(v) == 0:
+            raise SpecError(f"environment shape '{sh.name}': mesh has no triangles")
+        if f.min() < 0 or f.max() >= len(v):
+            raise SpecError(f"environment shape '{sh.name}': mesh face index out of range 0..{len(v) - 1}")
+        m = coal.BVHModelOBBRSS()
+        m.beginModel(len(f), len(v))
+        m.addVertices(v)
+        m.addTriangles(f)
+        m.endModel()
+        c = 0.5 * (v.min(axis=0) + v.max(axis=0))
+        return m, c, float(np.linalg.norm(v - c, axis=1).max())
+    raise SpecError(
+        f"environment shape '{sh.name}': unknown kind {sh.kind!r}; valid: halfspace, box, sphere, "
+        "cylinder, capsule, mesh"
+    )
+
+
+class CollisionWorld:
+    """Robot + tool + environment collision checker (see the module docstring for the rules).
+
+    Not thread-safe (one pinocchio ``Data``/``GeometryData`` scratch per world); pickles by
+    rebuilding from its constructor arguments (use one world per process).
+
+    Attributes:
+        robot: the robot.
+        tool: the tool.
+        margin: clearance to environment shapes [m].
+        self_margin: clearance between robot/tool primitives of checked self pairs [m].
+        env_names: names of the environment shapes, index ``k`` as in ``classify`` code ``2 + k``.
+        geometry_names: names of all geometry objects (``<link>/<shape>``, ``tool/<shape>``, env names).
+        static_contacts: environment shapes touching the fixed base (within ``margin``), not part of
+            the per-configuration check.
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        tool: Tool,
+        shapes: Sequence[Shape],
+        margin: float = 0.0,
+        *,
+        self_margin: float = 0.0,
+    ) -> None:
+        """Build the geometry model and the ordered pair list.
+
+        Args:
+            robot: loaded robot (its link primitives come from ``robot.yaml``).
+            tool: loaded tool (primitives in ``tool0``).
+            shapes: environment shapes in the world (= ``base_link``) frame.
+            margin: clearance to the environment [m], >= 0.
+            self_margin: clearance for self pairs [m], >= 0.
+
+        Raises:
+            SpecError: negative margins, duplicate or malformed environment shapes.
+        """
+        for nm, v in (("margin", margin), ("self_margin", self_margin)):
+            if not np.isfinite(v) or v < 0:
+                raise SpecError(f"CollisionWorld: '{nm}' must be a finite clearance >= 0 [m], got {v}")
+        shapes = tuple(shapes)
+        names = [s.name for s in shapes]
+        dup = sorted({n for n in names if names.count(n) > 1})
+        if dup:
+            raise SpecError(
+                f"CollisionWorld: duplicate environment shape name(s) {dup}; names must be unique"
+            )
+        self.robot = robot
+        self.tool = tool
+        self.shapes = shapes
+        self.margin = float(margin)
+        self.self_margin = float(self_margin)
+        self.env_names: tuple[str, ...] = tuple(names)
+
+        model = robot.model
+        self._model = model
+        self._data = model.createData()
+        gm = pin.GeometryModel()
+        self._gm = gm
+
+        # ---- robot + tool primitives --------------------------------------------------------
+        # reach bound: every point of a primitive on joint j stays within R of the shoulder point S
+        jp = model.jointPlacements
+        S = np.array([0.0, 0.0, robot.dh.d1])
+        chain = np.zeros(model.njoints)  # bound on |origin(joint j) - S|
+        for j in range(3, model.njoints):
+            chain[j] = chain[j - 1] + np.linalg.norm(jp[j].translation)
+        moving: list[tuple[int, str, float]] = []  # (geom id, link, reach radius)
+        base_ids: list[int] = []
+        prims = [*robot.shapes, *tool.shapes]
+        for s in prims:
+            fid = robot.frame_id(s.link)
+            fr = model.frames[fid]
+            placement = fr.placement * pin.SE3(s.T_link_shape)
+            geom, rad = _link_geometry(s)
+            gname = f"tool/{s.name}" if s in tool.shapes else s.full_name
+            gid = gm.addGeometryObject(pin.GeometryObject(gname, fr.parentJoint, fid, placement, geom))
+            if fr.parentJoint == 0:
+                base_ids.append(gid)
+            else:
+                link = "tool0" if s in tool.shapes else s.link
+                moving.append(
+                    (gid, link, chain[fr.parentJoint] + np.linalg.norm(placement.translation) + rad)
+                )
+        link_of = {gid: link for gid, link, _ in moving}
+        shapes_of_link: dict[str, list[int]] = {}
+        for gid, link, _ in moving:
+            shapes_of_link.setdefault(link, []).append(gid)
+        shapes_of_link.setdefault("base_link", []).extend(base_ids)
+
+        # ---- environment ------------------------------------------------------------------------
+        env_ids: list[int] = []
+        env_bound: list[tuple[np.ndarray, float, str]] = []
+        for sh in shapes:
+            geom, c_loc, rad = _env_geometry(sh)
+            T = np.asarray(sh.T_world_shape, dtype=float)
+            gid = gm.addGeometryObject(pin.GeometryObject(sh.name, 0, 0, pin.SE3(T), geom))
+            env_ids.append(gid)
+            env_bound.append((T[:3, :3] @ c_loc + T[:3, 3], rad, sh.kind))
+            if sh.kind == "halfspace":
+                env_bound[-1] = (T[:3, 2], float(T[:3, 2] @ T[:3, 3]), "halfspace")  # normal n, n.x0
+
+        def lower_bound_dist(k: int) -> float:
+            c, r, kind = env_bound[k]
+            if kind == "halfspace":
+                return max(0.0, float(c @ S) - r)  # height of S above the plane
+            return max(0.0, float(np.linalg.norm(S - c)) - r)
+
+        # ---- pairs, cheap first -------------------------------------------------------------------
+        rank = {ln: i for i, ln in enumerate(_LINK_ORDER)}
+        self_pairs: list[tuple[int, int]] = []
+        link_pairs = robot_pairs(robot)
+        link_pairs += [
+            ("tool0", ln) for ln in _LINK_ORDER[2:] if ln in shapes_of_link and ln != "wrist_3_link"
+        ]
+        for a, b in sorted(link_pairs, key=lambda p: min(rank[p[0]], rank[p[1]])):
+            for ga in shapes_of_link.get(a, []):
+                for gb in shapes_of_link.get(b, []):
+                    self_pairs.append((ga, gb))
+        # the fixed base and, against horizontal planes, the shoulder (it only spins about base z) are
+        # q-independent: checked once here, at q = 0, and reported as static contacts
+        gd0 = pin.GeometryData(gm)
+        pin.updateGeometryPlacements(model, self._data, gm, gd0, np.zeros(model.nq))
+        req = coal.CollisionRequest()
+        req.security_margin = self.margin
+
+        def touches(ga: int, gb: int) -> bool:
+            oa, ob = gm.geometryObjects[ga], gm.geometryObjects[gb]
+            Ta, Tb = gd0.oMg[ga], gd0.oMg[gb]
+            return bool(
+                coal.collide(
+                    oa.geometry,
+                    coal.Transform3s(Ta.rotation, Ta.translation),
+                    ob.geometry,
+                    coal.Transform3s(Tb.rotation, Tb.translation),
+                    req,
+                    coal.CollisionResult(),
+                )
+            )
+
+        static: list[str] = []
+        env_groups: dict[str, list[tuple[int, int, int]]] = {"halfspace": [], "prim": [], "mesh": []}
+        n_culled = 0
+        for k, ge in enumerate(env_ids):
+            sh = shapes[k]
+            kind = sh.kind
+            grp = "halfspace" if kind == "halfspace" else "mesh" if kind == "mesh" else "prim"
+            lb = lower_bound_dist(k)
+            hits = [gb for gb in base_ids if touches(gb, ge)]
+            for gid, _link, reach in moving:
+                if lb > reach + self.margin + 1e-9:
+                    n_culled += 1
+                    continue
+                spin_only = gm.geometryObjects[gid].parentJoint == 1
+                if kind == "halfspace" and spin_only and abs(sh.T_world_shape[2, 2]) > 1.0 - 1e-12:
+                    n_culled += 1
+                    if touches(gid, ge):
+                        hits.append(gid)
+                    continue
+                env_groups[grp].append((gid, ge, k))
+            if hits:
+                static.append(sh.name)
+        for grp in env_groups.values():
+            grp.sort(key=lambda t: (rank[link_of[t[0]]], t[2]))
+        ordered = (
+            [(a, b, ENV0 + k) for a, b, k in env_groups["halfspace"]]
+            + [(a, b, SELF) for a, b in self_pairs]
+            + [(a, b, ENV0 + k) for a, b, k in env_groups["prim"]]
+            + [(a, b, ENV0 + k) for a, b, k in env_groups["mesh"]]
+        )
+        for a, b, _ in ordered:
+            gm.addCollisionPair(pin.CollisionPair(a, b))
+        self._pair_code = np.array([c for _, _, c in ordered], dtype=np.int64)
+        self.n_culled_pairs = n_culled
+        self._gd = pin.GeometryData(gm)
+        for i, code in enumerate(self._pair_code):
+            self._gd.collisionRequests[i].security_margin = self.self_margin if code == SELF else self.margin
+        self.geometry_names: tuple[str, ...] = tuple(g.name for g in gm.geometryObjects)
+        # broadphase (AABB pre-check of all objects, inflated by the margins) for check()/is_free();
+        # the naive O(n^2) manager beats the tree managers at ~15 objects (measured)
+        self._bp = pin.BroadPhaseManager_NaiveCollisionManager(model, gm, self._gd)
+        self.static_contacts: tuple[str, ...] = tuple(static)
+
+    def __reduce__(self):
+        return (_rebuild, (self.robot, self.tool, self.shapes, self.margin, self.self_margin))
+
+    @property
+    def n_pairs(self) -> int:
+        """Number of checked geometry pairs."""
+        return len(self._pair_code)
+
+    @property
+    def pair_names(self) -> list[tuple[str, str]]:
+        """Names of the checked pairs, in evaluation order."""
+        go = self._gm.geometryObjects
+        return [(go[p.first].name, go[p.second].name) for p in self._gm.collisionPairs]
+
+    def _Q(self, Q: Any) -> np.ndarray:
+        Qa = np.ascontiguousarray(Q, dtype=float)
+        if Qa.ndim == 1:
+            Qa = Qa[None]
+        if Qa.ndim != 2 or Qa.shape[1] != 6:
+            raise ValueError(f"CollisionWorld: configurations must have shape (M, 6), got {np.shape(Q)}")
+        return Qa
+
+    def check(self, Q: Any) -> np.ndarray:
+        """True where a configuration COLLIDES.
+
+        Args:
+            Q: joint configurations (M, 6) [rad].
+
+        Returns:
+            bool (M,).
+        """
+        Qa = self._Q(Q)
+        m, d, bp = self._model, self._data, self._bp
+        out = np.empty(Qa.shape[0], dtype=bool)
+        cc = pin.computeCollisions
+        for i in range(Qa.shape[0]):  # pinocchio has no batch API; one C++ call per configuration
+            out[i] = cc(m, d, bp, Qa[i], True)
+        return out
+
+    def is_free(self, q: Any) -> bool:
+        """True (a Python ``bool``) if configuration q (6,) [rad] is collision-free."""
+        qa = np.ascontiguousarray(q, dtype=float)
+        if qa.shape != (6,):
+            raise ValueError(f"CollisionWorld.is_free: q must have shape (6,), got {qa.shape}")
+        return not bool(pin.computeCollisions(self._model, self._data, self._bp, qa, True))
+
+    def classify(self, Q: Any) -> np.ndarray:
+        """Why each configuration is rejected: 0 free, 1 self-collision, ``2 + k`` environment shape k.
+
+        The code is that of the first colliding pair in evaluation order (halfspaces, self pairs,
+        primitives, meshes), so a configuration that both self-collides and hits a mesh reports 1.
+
+        Args:
+            Q: joint configurations (M, 6) [rad].
+
+        Returns:
+            int64 (M,) codes; environment names in :attr:`env_names`.
+        """
+        Qa = self._Q(Q)
+        m, d, gm, gd = self._model, self._data, self._gm, self._gd
+        res = gd.collisionResults
+        codes = self._pair_code
+        out = np.zeros(Qa.shape[0], dtype=np.int64)
+        cc = pin.computeCollisions
+        bp = self._bp
+        for i in range(Qa.shape[0]):
+            # broadphase first (fast for free configurations), then the ordered pair list
+            if cc(m, d, bp, Qa[i], True) and cc(m, d, gm, gd, Qa[i], True):
+                # pairs before the stopping one were evaluated (and are free) in this call
+                for p in range(len(codes)):
+                    if res[p].isCollision():
+                        out[i] = codes[p]
+                        break
+        return out
+
+    def colliding_pairs(self, q: Any) -> list[tuple[str, str]]:
+        """Names of ALL colliding geometry pairs at q (6,) [rad] (diagnostics; no early exit)."""
+        qa = np.ascontiguousarray(q, dtype=float)
+        if qa.shape != (6,):
+            raise ValueError(f"CollisionWorld.colliding_pairs: q must have shape (6,), got {qa.shape}")
+        pin.computeCollisions(self._model, self._data, self._gm, self._gd, qa, False)
+        go = self._gm.geometryObjects
+        out = []
+        for p, cp in enumerate(self._gm.collisionPairs):
+            if self._gd.collisionResults[p].isCollision():
+                out.append((go[cp.first].name, go[cp.second].name))
+        return out
+
+    def geometry_poses(self, q: Any) -> dict[str, np.ndarray]:
+        """World poses (4, 4) of every geometry object at q (6,) [rad] (for visualisation and tests)."""
+        qa = np.ascontiguousarray(q, dtype=float)
+        pin.updateGeometryPlacements(self._model, self._data, self._gm, self._gd, qa)
+        return {g.name: self._gd.oMg[i].homogeneous.copy() for i, g in enumerate(self._gm.geometryObjects)}
+
+
+def _rebuild(robot: Robot, tool: Tool, shapes: tuple[Shape, ...], margin: float, self_margin: float):
+    return CollisionWorld(robot, tool, shapes, margin, self_margin=self_margin)
+
+
+__all__ = ["CollisionWorld", "FREE", "SELF", "ENV0"]

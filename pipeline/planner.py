@@ -1,0 +1,300 @@
+"""The whole pipeline for one cell: seams → candidates → states → optimal branch sequence → plan.
+
+``load_context(cell)`` builds what every stage needs once (robot, tool, workpiece, collision world,
+seams). ``plan_seam`` runs candidates → states → ``solve_tntp`` → second cost → baselines for one
+seam; ``build_plan`` turns the chosen candidates of all seams into track and bridge segments
+(approach from home, lift-off / OMPL transfer / landing at every reconfiguration and between seams,
+return to home). ``plan_cell`` does everything and records per-stage wall times.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from pipeline import tntp
+from pipeline.bridge import Bridge, approach, bridge, retreat
+from pipeline.candidates import Candidates, compute_candidates, tool_spins
+from pipeline.collision import CollisionWorld
+from pipeline.errors import PlanningError
+from pipeline.plan import BridgeSegment, Plan, TrackSegment
+from pipeline.robot import Robot, Tool, load_robot, load_tool
+from pipeline.seams import Seam, extract_seams
+from pipeline.spec import Cell
+from pipeline.states import States, assign_states
+from pipeline.transforms import inv_T
+from pipeline.workpiece import Workpiece, build_workpiece
+
+LIFT_TIME = 1.0
+"""Estimated time of one lift-off plus one landing [s], used by the cycle-time estimate."""
+
+Progress = Callable[[str], None]
+
+
+@dataclass(frozen=True)
+class Context:
+    """Everything loaded once per cell."""
+
+    cell: Cell
+    robot: Robot
+    tool: Tool
+    workpiece: Workpiece
+    world: CollisionWorld
+    seams: tuple[Seam, ...]
+    timings: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def home(self) -> np.ndarray:
+        """Home configuration (6,) [rad]: the spec's ``planner.home`` or the robot file's."""
+        h = self.cell.planner.home
+        return np.asarray(self.robot.home if h is None else h, dtype=float)
+
+    @property
+    def T_base_world(self) -> np.ndarray:
+        """Pose of the world (= ``base_link``) in the IK ``base`` frame (4, 4)."""
+        return inv_T(self.robot.T_world_base)
+
+
+def load_context(cell: Cell, progress: Progress | None = None) -> Context:
+    """Load robot and tool, unite the workpiece, build the collision world and extract seams."""
+    say = progress or (lambda _m: None)
+    timings: dict[str, float] = {}
+    t0 = time.perf_counter()
+    robot = load_robot(cell.robot)
+    tool = load_tool(cell.tool)
+    timings["robot"] = time.perf_counter() - t0
+    say("workpiece")
+    t0 = time.perf_counter()
+    wp = build_workpiece(cell)
+    seams = tuple(extract_seams(cell, wp))
+    timings["seams"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    world = CollisionWorld(robot, tool, (*wp.shapes, *cell.obstacles), margin=cell.planner.margin)
+    timings["collision_world"] = time.perf_counter() - t0
+    return Context(cell, robot, tool, wp, world, seams, timings)
+
+
+@dataclass(frozen=True)
+class SeamPlan:
+    """Planner result for one seam.
+
+    Attributes:
+        seam: the seam (its own sampling; ``states.s`` may hold inserted points too).
+        states: waypoints, candidates and continuity states.
+        solution: ``solve_tntp`` on the state sets (min reconfigurations, exact count, greedy sequence).
+        chosen: chosen candidate per waypoint (N,), -1 where unreachable (second cost: min time).
+        reconfigurations: reconfigurations of ``chosen`` (== solution.reconfigurations).
+        est_time: estimated cycle time of ``chosen`` [s] (tracking + bridge estimates).
+        baselines: baseline results for the comparison table (plain dicts).
+        timings: wall time per stage [s].
+    """
+
+    seam: Seam
+    states: States
+    solution: tntp.Solution
+    chosen: np.ndarray
+    reconfigurations: int
+    est_time: float
+    baselines: dict
+    timings: dict[str, float]
+
+    def runs(self) -> list[tuple[int, int]]:
+        """Tracking runs (i0, i1) inclusive: consecutive waypoints on the same chosen state."""
+        st = self.states.state
+        out: list[tuple[int, int]] = []
+        start = None
+        for i, c in enumerate(self.chosen):
+            if c < 0:
+                if start is not None:
+                    out.append((start, i - 1))
+                start = None
+                continue
+            if start is None:
+                start = i
+            elif st[self.chosen[i - 1]] != st[c]:
+                out.append((start, i - 1))
+                start = i
+        if start is not None:
+            out.append((start, len(self.chosen) - 1))
+        return out
+
+
+def _candidates_fn(ctx: Context) -> Callable[[np.ndarray], Candidates]:
+    spins = tool_spins(ctx.cell.planner.tool_spin)
+
+    def compute(Ts: np.ndarray) -> Candidates:
+        return compute_candidates(ctx.robot, ctx.tool, ctx.world, Ts, eps_sing=ctx.cell.planner.eps_sing, spins=spins)
+
+    return compute
+
+
+def plan_seam(ctx: Context, seam: Seam) -> SeamPlan:
+    """Candidates → states (with resampling) → min reconfigurations → min estimated time → baselines."""
+    timings: dict[str, float] = {}
+    t0 = time.perf_counter()
+    states = assign_states(
+        seam.s,
+        seam.T_world_tcp,
+        _candidates_fn(ctx),
+        seam.poses_at,
+        eps_cont=ctx.cell.planner.eps_cont,
+        seam_name=seam.name,
+    )
+    timings["candidates+states"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    solution = tntp.solve_tntp(states.state_sets())
+    timings["tntp"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    c = states.candidates
+    ds = np.diff(states.s)
+    best = tntp.best_by_cost(
+        c.waypoint,
+        states.state,
+        c.q,
+        n_waypoints=c.n_waypoints,
+        vmax=ctx.robot.vel,
+        track_dt=ds / ctx.cell.process.travel_speed,
+        bridge_overhead=LIFT_TIME,
+    )
+    timings["second_cost"] = time.perf_counter() - t0
+    if best.reconfigurations != solution.reconfigurations:
+        raise PlanningError(
+            f"{seam.name}: internal inconsistency: second cost gives {best.reconfigurations} "
+            f"reconfigurations, DP gives {solution.reconfigurations}"
+        )
+    t0 = time.perf_counter()
+    baselines = compute_baselines(ctx, states, solution)
+    timings["baselines"] = time.perf_counter() - t0
+    return SeamPlan(
+        seam, states, solution, np.asarray(best.chosen), int(best.reconfigurations), float(best.cost), baselines,
+        timings,
+    )
+
+
+def compute_baselines(ctx: Context, states: States, solution: tntp.Solution) -> dict:
+    """Random-greedy (exact distribution), nearest-IK greedy and min-joint-distance ladder."""
+    c = states.candidates
+    rg = tntp.random_greedy_distribution(states.state_sets())
+    near = tntp.nearest_ik_greedy(c.waypoint, states.state, c.q, n_waypoints=c.n_waypoints, home=ctx.home)
+    lad = tntp.ladder(c.waypoint, states.state, c.q, n_waypoints=c.n_waypoints)
+    return {
+        "random_greedy": {
+            "distribution": {str(k): float(v) for k, v in sorted(rg.distribution.items())},
+            "mean": float(rg.mean),
+            "p_optimal": float(rg.p_optimal),
+            "greedy_leaves": str(rg.leaves),
+            "unweighted_mean": float(rg.unweighted_mean),
+            "unweighted_p_optimal": float(rg.unweighted_p_optimal),
+        },
+        "nearest_ik": {"reconfigurations": int(near.reconfigurations), "chosen": near.chosen},
+        "ladder": {
+            "reconfigurations": int(lad.reconfigurations),
+            "joint_distance": float(lad.distance),
+            "chosen": lad.chosen,
+        },
+        "optimum": int(solution.reconfigurations),
+    }
+
+
+# ----------------------------------------------------------------------------------------------
+# plan: tracks and bridges
+
+
+def _bridge_kwargs(ctx: Context, k: int) -> dict:
+    p = ctx.cell.planner
+    return {
+        "T_tool0_tcp": ctx.tool.T_tool0_tcp,
+        "ik": ctx.robot.dh,
+        "is_valid": ctx.world.is_free,
+        "are_valid": lambda Q: ~ctx.world.check(Q),
+        "lower": ctx.robot.lower,
+        "upper": ctx.robot.upper,
+        "seed": p.seed + k,
+        "clearance": p.clearance,
+        "time_budget": p.bridge_time,
+    }
+
+
+def _bridge_segments(b: Bridge, reason: str, frm: tuple[str | None, float], to: tuple[str | None, float]):
+    """BridgeSegments of a Bridge: lift-off and landing as straight joint moves, transfer via points."""
+    out = []
+    common = {"reason": reason, "seam_from": frm[0], "s_from": frm[1], "seam_to": to[0], "s_to": to[1]}
+    if len(b.liftoff) >= 2:
+        out.append(BridgeSegment("liftoff", b.liftoff[[0, -1]], **common))
+    kind = "approach" if not len(b.liftoff) else "return" if not len(b.landing) else "transfer"
+    if len(b.transfer) >= 2:
+        out.append(BridgeSegment(kind, b.transfer, **common))
+    if len(b.landing) >= 2:
+        out.append(BridgeSegment("landing", b.landing[[0, -1]], **common))
+    return out
+
+
+def _require(b: Bridge, where: str) -> None:
+    if not b.ok:
+        why = b.liftoff_reason or b.landing_reason or b.transfer_reason
+        raise PlanningError(f"{where}: {why}")
+
+
+def build_plan(ctx: Context, seam_plans: list[SeamPlan], progress: Progress | None = None) -> tuple[Plan, list]:
+    """Tracks of every seam in order, with bridges between them and to/from home.
+
+    Returns:
+        The plan and the list of Bridge objects (for statistics).
+    """
+    say = progress or (lambda _m: None)
+    T_bw = ctx.T_base_world
+    tracks: list[tuple[SeamPlan, int, int]] = [(sp, i0, i1) for sp in seam_plans for i0, i1 in sp.runs()]
+    if not tracks:
+        raise PlanningError(f"{ctx.cell.source}: no seam waypoint is reachable; nothing to plan")
+
+    def end(sp: SeamPlan, i: int):
+        return sp.states.candidates.q[sp.chosen[i]], T_bw @ sp.states.Ts_world_tcp[i], (sp.seam.name, sp.states.s[i])
+
+    segments: list = []
+    bridges: list[Bridge] = []
+    q0, T0, at0 = end(tracks[0][0], tracks[0][1])
+    say("bridges: approach")
+    b = approach(ctx.home, q0, T0, **_bridge_kwargs(ctx, 0))
+    _require(b, f"approach to {at0[0]} s={at0[1]:.4f} m")
+    bridges.append(b)
+    segments += _bridge_segments(b, f"approach from home to {at0[0]} s={at0[1]:.4f} m", (None, math.nan), at0)
+    for k, (sp, i0, i1) in enumerate(tracks):
+        st = sp.states
+        segments.append(
+            TrackSegment(
+                seam=sp.seam.name,
+                i0=i0,
+                i1=i1,
+                s=st.s[i0 : i1 + 1],
+                q=st.candidates.q[sp.chosen[i0 : i1 + 1]],
+                T_world_tcp=st.Ts_world_tcp[i0 : i1 + 1],
+                state=int(st.state[sp.chosen[i0]]),
+            )
+        )
+        q_a, T_a, at_a = end(sp, i1)
+        if k + 1 < len(tracks):
+            nsp, n0, _ = tracks[k + 1]
+            q_b, T_b, at_b = end(nsp, n0)
+            if nsp is sp:
+                reason = f"reconfiguration at s={at_a[1]:.4f} m on {at_a[0]}"
+                if i1 + 1 < n0:
+                    reason = f"unreachable gap s={at_a[1]:.4f}..{at_b[1]:.4f} m on {at_a[0]}"
+            else:
+                reason = f"transfer from {at_a[0]} to {at_b[0]}"
+            say(f"bridges: {k + 1}/{len(tracks) - 1}")
+            b = bridge(q_a, T_a, q_b, T_b, **_bridge_kwargs(ctx, k + 1))
+            _require(b, reason)
+            bridges.append(b)
+            segments += _bridge_segments(b, reason, at_a, at_b)
+    b = retreat(q_a, T_a, ctx.home, **_bridge_kwargs(ctx, len(tracks)))
+    _require(b, f"return to home from {at_a[0]} s={at_a[1]:.4f} m")
+    bridges.append(b)
+    segments += _bridge_segments(b, "return to home", at_a, (None, math.nan))
+    return Plan(tuple(segments), ctx.robot.joint_names, robot=ctx.robot.name), bridges
+
+
+__all__ = ["Context", "SeamPlan", "build_plan", "compute_baselines", "load_context", "plan_seam"]

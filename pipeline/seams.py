@@ -1,0 +1,689 @@
+"""Seam curves and torch frames: boolean-intersection seams, plane sections of surfaces, waypoint paths.
+
+Pipeline for intersection and surface seams:
+
+1. **Polyline from provenance.** Intersection: the edges of the united mesh whose two triangles come
+   from the two named solids. Surface: the plane section of the triangles that come from the named
+   solid (so the parts of a section hidden inside another solid are not seams).
+2. **Chain** the edges into ordered polylines (closed loops or open curves; one seam per piece,
+   ``name#1``, ``name#2``, ... when there are several).
+3. **Snap** each vertex onto the ANALYTIC surfaces (cylinder, sphere, box signed-distance functions;
+   Gauss-Newton on 1-3 constraints), so the faceting of the mesh does not reach the curve. Mesh solids
+   have no analytic surface: their points stay on the mesh and their normals are mesh face normals,
+   smoothed along the curve (Gaussian-weighted local linear fit, sigma = 2 x median edge).
+4. **Clip** by the optional half-spaces (``clip``), crossing points snapped onto curve and plane.
+5. **Fit** an interpolating cubic spline (periodic for loops, chord-length parameter), build an arc
+   length table (Gauss-Legendre), choose start and direction (rules below), **resample** uniformly in
+   arc length with spacing <= ``process.spacing``. Loops repeat their first sample at ``s = length``.
+6. **Torch frames** (DESIGN §3): z_tcp = -(n_a + n_b)/|n_a + n_b| (single surface: -n), x_tcp = the
+   travel tangent projected perpendicular to z, y = z x x; then ``R = R0 @ Rx(work) @ Ry(travel)``
+   (work angle about x_tcp, then travel angle about the new y_tcp: positive tilts z_tcp forward, i.e.
+   push), and the TCP is moved back by the stand-off along the final -z_tcp.
+
+Start/direction rules (documented in docs/spec.md): a loop runs counter-clockwise about the first world
+axis among +z, +x, +y on which its area vector has at least 10 % of its length, and starts at its point
+of largest x (ties: y, then z). An open curve starts at its end with the largest x (ties: y, z). A user
+``start`` picks the nearest curve point (open curves: the nearest end); a user ``direction`` makes the
+tangent at the start point along it (open curves without ``start``: the end-to-end chord). Several
+pieces are ordered by their start points (descending x, then y, then z).
+
+Waypoint seams (paper style): cubic (not-a-knot) position spline through the waypoints over a
+chord-length parameter t in [0, 1], slerp orientation; ``samples`` uniform in t (as in the paper), or
+uniform in arc length at ``process.spacing``. The poses are the TCP poses as given: no work/travel
+angle, no stand-off.
+
+Every :class:`Seam` keeps its curve, so :meth:`Seam.poses_at` evaluates the same spline and frames at
+any arc length (the planner's local resampling).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import defaultdict
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+from scipy.interpolate import CubicSpline, PchipInterpolator, make_interp_spline
+from scipy.spatial.transform import Rotation, Slerp
+
+from .errors import SpecError
+from .spec import Cell, SeamSpec, Solid
+from .transforms import rot_x, rot_y
+from .workpiece import Workpiece
+
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(3)
+_SUB = 8  # arc-length table: sub-intervals per polyline interval
+
+
+# ----------------------------------------------------------------------------------------------
+# the Seam
+# ----------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Seam:
+    """A seam ready for the planner: ordered torch (TCP) poses with their arc length.
+
+    Attributes:
+        name: seam name (``saddle``, or ``saddle#1``, ``saddle#2`` for several pieces).
+        s: arc length of each waypoint along the seam curve (N,) [m], from 0, increasing.
+        T_world_tcp: torch TCP frames (N, 4, 4) [m], with work/travel angle and stand-off applied
+            (waypoint seams: the poses as given).
+        points: points on the seam curve (N, 3) [m] (before stand-off).
+        normals: outward surface normals at the points: (N, 2, 3) for an intersection (one per solid,
+            in spec order), (N, 3) for a surface seam; for a waypoint seam -z_tcp (N, 3).
+        closed: True for a loop (the last sample repeats the first, at s = length).
+        kind: ``intersection``, ``surface`` or ``waypoints``.
+        spec_name: the name of the seam in the spec (without ``#k``).
+    """
+
+    name: str
+    s: np.ndarray
+    T_world_tcp: np.ndarray
+    points: np.ndarray
+    normals: np.ndarray
+    closed: bool
+    kind: Literal["intersection", "surface", "waypoints"] = "intersection"
+    spec_name: str = ""
+    _curve: _Curve | _PathCurve | None = field(default=None, compare=False, repr=False)
+
+    def __post_init__(self) -> None:
+        n = len(self.s)
+        for k, shape in (("s", (n,)), ("T_world_tcp", (n, 4, 4)), ("points", (n, 3))):
+            a = np.array(getattr(self, k), dtype=float)
+            if a.shape != shape:
+                raise ValueError(f"Seam {self.name}: {k} must be {shape}, got {a.shape}")
+            a.setflags(write=False)
+            object.__setattr__(self, k, a)
+        nr = np.array(self.normals, dtype=float)
+        if nr.shape not in ((n, 3), (n, 2, 3)):
+            raise ValueError(f"Seam {self.name}: normals must be (N, 3) or (N, 2, 3), got {nr.shape}")
+        nr.setflags(write=False)
+        object.__setattr__(self, "normals", nr)
+
+    @property
+    def length(self) -> float:
+        """Arc length of the seam [m]."""
+        return float(self.s[-1]) if len(self.s) else 0.0
+
+    def __len__(self) -> int:
+        return len(self.s)
+
+    def poses_at(self, s_query) -> np.ndarray:
+        """TCP frames (K, 4, 4) at arc lengths ``s_query`` (K,) [m] from the same curve and frame rule.
+
+        Loops wrap ``s`` modulo the length; open seams accept [0, length] (clipped within 1e-9 m).
+        """
+        return self.sample(s_query)[0]
+
+    def sample(self, s_query) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """TCP frames (K, 4, 4), curve points (K, 3) [m] and normals at arc lengths (K,) [m]."""
+        if self._curve is None:
+            raise ValueError(f"Seam {self.name}: no curve attached")
+        s = np.atleast_1d(np.asarray(s_query, dtype=float))
+        return self._curve.evaluate(s)
+
+
+# ----------------------------------------------------------------------------------------------
+# analytic surfaces (signed distance + gradient), world frame
+# ----------------------------------------------------------------------------------------------
+
+
+class _Implicit:
+    """Signed distance f(p) [m] and its gradient (unit outward normal) of a primitive or plane."""
+
+    def __init__(self, kind: str, T: np.ndarray | None = None, **kw) -> None:
+        self.kind = kind
+        self.R = None if T is None else T[:3, :3]
+        self.c = None if T is None else T[:3, 3]
+        self.kw = kw
+
+    @classmethod
+    def plane(cls, point: np.ndarray, normal: np.ndarray) -> _Implicit:
+        return cls("plane", None, point=np.asarray(point, float), normal=np.asarray(normal, float))
+
+    @classmethod
+    def of_solid(cls, solid: Solid) -> _Implicit | None:
+        if solid.kind == "mesh":
+            return None
+        return cls(
+            solid.kind,
+            solid.T_world_solid,
+            radius=solid.radius,
+            length=solid.length,
+            size=np.asarray(solid.size),
+        )
+
+    def __call__(self, P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        if self.kind == "plane":
+            n = self.kw["normal"]
+            return (P - self.kw["point"]) @ n, np.broadcast_to(n, P.shape).copy()
+        q = (P - self.c) @ self.R  # local coordinates (K, 3)
+        if self.kind == "sphere":
+            rho = np.linalg.norm(q, axis=1)
+            g = q / np.maximum(rho, 1e-300)[:, None]
+            return rho - self.kw["radius"], g @ self.R.T
+        sq = np.where(q >= 0, 1.0, -1.0)
+        if self.kind == "box":
+            d = np.abs(q) - self.kw["size"] / 2
+            basis = np.eye(3)[None] * sq[:, None, :]  # (K, 3 comps, 3 dirs): direction of each d
+            basis = np.transpose(basis, (0, 2, 1))
+        else:  # cylinder: (radial, axial)
+            rho = np.hypot(q[:, 0], q[:, 1])
+            er = np.zeros_like(q)
+            safe = rho > 1e-300
+            er[safe, 0] = q[safe, 0] / rho[safe]
+            er[safe, 1] = q[safe, 1] / rho[safe]
+            er[~safe, 0] = 1.0
+            ez = np.zeros_like(q)
+            ez[:, 2] = sq[:, 2]
+            d = np.stack([rho - self.kw["radius"], np.abs(q[:, 2]) - self.kw["length"] / 2], 1)
+            basis = np.stack([er, ez], 1)  # (K, 2, 3)
+        out = np.maximum(d, 0.0)
+        out_len = np.linalg.norm(out, axis=1)
+        inside = np.max(d, axis=1)
+        f = out_len + np.minimum(inside, 0.0)
+        w = np.where((out_len > 0)[:, None], out / np.maximum(out_len, 1e-300)[:, None], 0.0)
+        k = np.argmax(d, axis=1)
+        w_in = np.zeros_like(d)
+        w_in[np.arange(len(d)), k] = 1.0
+        w = np.where((out_len > 0)[:, None], w, w_in)
+        g = np.einsum("kc,kcj->kj", w, basis)
+        return f, g @ self.R.T
+
+
+def _snap(P: np.ndarray, cons: list[_Implicit], iters: int = 6) -> np.ndarray:
+    """Gauss-Newton projection of points (K, 3) onto the intersection of implicit surfaces."""
+    if not cons or len(P) == 0:
+        return P
+    X = np.array(P, dtype=float)
+    for _ in range(iters):
+        fs, gs = zip(*(c(X) for c in cons), strict=True)
+        f = np.stack(fs, 1)  # (K, m)
+        J = np.stack(gs, 1)  # (K, m, 3)
+        JJt = J @ np.transpose(J, (0, 2, 1)) + 1e-15 * np.eye(len(cons))
+        lam = np.linalg.solve(JJt, f[..., None])[..., 0]
+        X -= np.einsum("kmj,km->kj", J, lam)
+        if np.max(np.abs(f)) < 1e-12:
+            break
+    return X
+
+
+# ----------------------------------------------------------------------------------------------
+# polylines
+# ----------------------------------------------------------------------------------------------
+
+
+def _chain(seg: np.ndarray) -> list[tuple[list[int], list[int], bool]]:
+    """Order segments (M, 2) of node ids into paths: (nodes, segment indices, closed)."""
+    adj: dict[int, list[int]] = defaultdict(list)
+    for i, (a, b) in enumerate(seg.tolist()):
+        adj[a].append(i)
+        adj[b].append(i)
+    used = np.zeros(len(seg), dtype=bool)
+    out = []
+
+    def walk(n0: int, i0: int) -> tuple[list[int], list[int]]:
+        nodes, segs, n, i = [n0], [], n0, i0
+        while True:
+            used[i] = True
+            segs.append(i)
+            a, b = int(seg[i, 0]), int(seg[i, 1])
+            n = b if a == n else a
+            nodes.append(n)
+            if len(adj[n]) != 2:
+                break
+            nxt = [j for j in adj[n] if not used[j]]
+            if not nxt:
+                break
+            i = nxt[0]
+        return nodes, segs
+
+    for n in sorted(adj):
+        if len(adj[n]) != 2:
+            for i in adj[n]:
+                if not used[i]:
+                    nodes, segs = walk(n, i)
+                    out.append((nodes, segs, False))
+    for i in range(len(seg)):
+        if not used[i]:
+            nodes, segs = walk(int(seg[i, 0]), i)
+            closed = nodes[0] == nodes[-1]
+            out.append((nodes[:-1] if closed else nodes, segs, closed))
+    return out
+
+
+@dataclass
+class _Piece:
+    """A polyline under construction: points (m, 3), per-surface mesh normals (m, k, 3) (NaN = analytic)."""
+
+    P: np.ndarray
+    N: np.ndarray
+    closed: bool
+    end_planes: tuple = (None, None)
+    end_solids: tuple = (None, None)  # surface seams: the solid met at each open end (index) or None
+
+
+def _node_normals(seg_normals: np.ndarray, closed: bool) -> np.ndarray:
+    """Per-node normals (m, k, 3) from per-segment ones (m or m-1, k, 3): mean of adjacent segments."""
+    if closed:
+        n = seg_normals + np.roll(seg_normals, 1, axis=0)
+    else:
+        n = np.concatenate([seg_normals[:1], seg_normals[:-1] + seg_normals[1:], seg_normals[-1:]])
+    return n / np.linalg.norm(n, axis=-1, keepdims=True)
+
+
+def _clip(pieces: list[_Piece], planes, base: list[_Implicit]) -> list[_Piece]:
+    for p0, nrm in planes:
+        out: list[_Piece] = []
+        for pc in pieces:
+            d = (pc.P - p0) @ nrm
+            keep = d >= 0
+            if keep.all():
+                out.append(pc)
+                continue
+            if not keep.any():
+                continue
+            P, N, ends = pc.P, pc.N, pc.end_planes
+            if pc.closed:
+                r = int(np.argmin(keep))  # a dropped node first
+                P, N, d = (np.roll(a, -r, axis=0) for a in (P, N, d))
+                P, N, d = np.vstack([P, P[:1]]), np.concatenate([N, N[:1]]), np.append(d, d[0])
+                ends = (None, None)
+            keep = d >= 0
+            idx = np.flatnonzero(keep)
+            runs = np.split(idx, np.flatnonzero(np.diff(idx) > 1) + 1)
+            for run in runs:
+                i, j = run[0], run[-1]
+                Ps, Ns = [P[i : j + 1]], [N[i : j + 1]]
+                e0, e1 = (ends[0] if i == 0 else None), (ends[1] if j == len(P) - 1 else None)
+                if i > 0:
+                    t = d[i - 1] / (d[i - 1] - d[i])
+                    x = _snap((P[i - 1] + t * (P[i] - P[i - 1]))[None], [*base, _Implicit.plane(p0, nrm)])
+                    Ps.insert(0, x)
+                    Ns.insert(0, (N[i - 1] + t * (N[i] - N[i - 1]))[None])
+                    e0 = (p0, nrm)
+                if j < len(P) - 1:
+                    t = d[j] / (d[j] - d[j + 1])
+                    x = _snap((P[j] + t * (P[j + 1] - P[j]))[None], [*base, _Implicit.plane(p0, nrm)])
+                    Ps.append(x)
+                    Ns.append((N[j] + t * (N[j + 1] - N[j]))[None])
+                    e1 = (p0, nrm)
+                out.append(_Piece(np.vstack(Ps), np.concatenate(Ns), False, (e0, e1)))
+        pieces = out
+    return pieces
+
+
+def _dedupe(pc: _Piece, tol: float = 1e-7) -> _Piece:
+    """Drop nodes closer than ``tol`` [m] to their predecessor (keeps the ends of open curves)."""
+    P = pc.P
+    step = np.linalg.norm(np.diff(P, axis=0), axis=1)
+    keep = np.concatenate([[True], step > tol])
+    if not pc.closed and not keep[-1]:
+        keep[-1] = True
+        prev = np.flatnonzero(keep[:-1])[-1]
+        if prev > 0 and np.linalg.norm(P[-1] - P[prev]) <= tol:
+            keep[prev] = False
+    if pc.closed and np.linalg.norm(P[-1] - P[0]) <= tol and keep.sum() > 1:
+        keep[np.flatnonzero(keep)[-1]] = False
+    return _Piece(P[keep], pc.N[keep], pc.closed, pc.end_planes)
+
+
+def _smooth_normals(P: np.ndarray, N: np.ndarray, closed: bool) -> np.ndarray:
+    """Smooth unit vectors (m, 3) along the polyline: Gaussian-weighted local linear fit in arc length.
+
+    sigma = 2 x median edge length. The local linear fit (rather than a plain average) has no bias at
+    the ends of open curves or where the normal turns steadily.
+    """
+    step = np.linalg.norm(np.diff(np.vstack([P, P[:1]]) if closed else P, axis=0), axis=1)
+    u = np.concatenate([[0.0], np.cumsum(step)])[: len(P)]
+    sigma = 2.0 * float(np.median(step))
+    D = u[None, :] - u[:, None]  # (i, j): u_j - u_i
+    if closed:
+        total = float(step.sum())
+        D = (D + total / 2) % total - total / 2
+    W = np.exp(-0.5 * (D / sigma) ** 2)
+    S0, S1, S2 = W.sum(1), (W * D).sum(1), (W * D * D).sum(1)
+    M0, M1 = W @ N, (W * D) @ N
+    det = S0 * S2 - S1 * S1
+    out = (S2[:, None] * M0 - S1[:, None] * M1) / np.where(det > 1e-300, det, np.inf)[:, None]
+    out = np.where((det > 1e-300)[:, None], out, M0)
+    return out / np.linalg.norm(out, axis=1, keepdims=True)
+
+
+# ----------------------------------------------------------------------------------------------
+# curves: spline + arc length + frames
+# ----------------------------------------------------------------------------------------------
+
+
+def _frames(P, dP, nsum, work: float, travel: float, standoff: float) -> np.ndarray:
+    """TCP frames (K, 4, 4) from curve points (K, 3), travel tangents (K, 3) and normal sums (K, 3)."""
+    z = -nsum / np.linalg.norm(nsum, axis=1, keepdims=True)
+    x = dP - np.sum(dP * z, axis=1, keepdims=True) * z
+    x /= np.linalg.norm(x, axis=1, keepdims=True)
+    y = np.cross(z, x)
+    R = np.stack([x, y, z], axis=-1) @ (rot_x(work) @ rot_y(travel))
+    T = np.zeros((len(P), 4, 4))
+    T[:, :3, :3] = R
+    T[:, :3, 3] = P - standoff * R[:, :, 2]
+    T[:, 3, 3] = 1.0
+    return T
+
+
+def _spline(u: np.ndarray, Y: np.ndarray, closed: bool):
+    """Interpolating cubic spline Y(u) (periodic for loops, not-a-knot otherwise; linear if < 4 points)."""
+    if len(u) < 4:
+        return make_interp_spline(u, Y, k=1)
+    return CubicSpline(u, Y, bc_type="periodic" if closed else "not-a-knot")
+
+
+class _Curve:
+    """Spline through snapped seam points with analytic or smoothed mesh normals, oriented."""
+
+    def __init__(self, pc: _Piece, surfaces: list[_Implicit | None], process, spec: SeamSpec) -> None:
+        P, closed = pc.P, pc.closed
+        self.closed = closed
+        self.surfaces = surfaces
+        self.process = process
+        Pc = np.vstack([P, P[:1]]) if closed else P
+        u = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(Pc, axis=0), axis=1))])
+        self.spl = _spline(u, Pc, closed)
+        self.nspl = []
+        for j, surf in enumerate(surfaces):
+            if surf is None:
+                Nj = _smooth_normals(P, pc.N[:, j], closed)
+                Nj = np.vstack([Nj, Nj[:1]]) if closed else Nj
+                self.nspl.append(_spline(u, Nj, closed))
+            else:
+                self.nspl.append(None)
+        # arc-length table
+        ud = np.linspace(u[:-1], u[1:], _SUB + 1, axis=1)[:, :-1].ravel()
+        ud = np.append(ud, u[-1])
+        h = np.diff(ud)
+        mid = (ud[:-1] + ud[1:]) / 2
+        qp = mid[:, None] + 0.5 * h[:, None] * _GL_X[None]
+        speed = np.linalg.norm(self.spl(qp.ravel(), 1), axis=1).reshape(qp.shape)
+        sd = np.concatenate([[0.0], np.cumsum(0.5 * h * (speed @ _GL_W))])
+        self.L = float(sd[-1])
+        self.U = PchipInterpolator(sd, ud)
+        self.s_dense = sd
+        self.P_dense = self.spl(ud)
+        self._orient(spec)
+
+    def _orient(self, spec: SeamSpec) -> None:
+        Pd, L = self.P_dense, self.L
+        self.sign, self.s0 = 1.0, 0.0
+        if self.closed:
+            c = Pd.mean(0)
+            A = 0.5 * np.sum(np.cross(Pd[:-1] - c, Pd[1:] - c), axis=0)
+            for e in (2, 0, 1):
+                if abs(A[e]) >= 0.1 * np.linalg.norm(A):
+                    self.sign = 1.0 if A[e] > 0 else -1.0
+                    break
+            if spec.start is not None:
+                i = int(np.argmin(np.linalg.norm(Pd - spec.start, axis=1)))
+            else:
+                r = np.round(Pd[:-1], 7)
+                i = int(np.lexsort((r[:, 2], r[:, 1], r[:, 0]))[-1])
+            self.s0 = float(self.s_dense[i])
+            if spec.direction is not None:
+                t = self.spl(float(self.U(self.s0)), 1) * self.sign
+                dot = float(t @ spec.direction)
+                if abs(dot) > 1e-9 * np.linalg.norm(t):
+                    self.sign *= 1.0 if dot > 0 else -1.0
+        else:
+            a, b = Pd[0], Pd[-1]
+            if spec.start is not None:
+                forward = np.linalg.norm(a - spec.start) <= np.linalg.norm(b - spec.start)
+            elif spec.direction is not None:
+                forward = float((b - a) @ spec.direction) >= 0
+            else:
+                ra, rb = tuple(np.round(a, 7)), tuple(np.round(b, 7))
+                forward = ra >= rb
+            if not forward:
+                self.sign, self.s0 = -1.0, L
+
+    def raw(self, s: np.ndarray) -> np.ndarray:
+        """Arc length in the spline's own parametrisation for seam arc lengths ``s`` (K,) [m]."""
+        if self.closed:
+            return np.mod(self.s0 + self.sign * s, self.L)
+        if np.any(s < -1e-9) or np.any(s > self.L + 1e-9):
+            raise ValueError(f"arc length outside [0, {self.L}] on an open seam")
+        return np.clip(self.s0 + self.sign * s, 0.0, self.L)
+
+    def evaluate(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        u = self.U(self.raw(s))
+        P = self.spl(u)
+        dP = self.spl(u, 1) * self.sign
+        normals = []
+        for surf, nspl in zip(self.surfaces, self.nspl, strict=True):
+            if surf is None:
+                n = nspl(u)
+                normals.append(n / np.linalg.norm(n, axis=1, keepdims=True))
+            else:
+                normals.append(surf(P)[1])
+        Nst = np.stack(normals, 1)  # (K, k, 3)
+        pr = self.process
+        T = _frames(P, dP, Nst.sum(1), pr.work_angle, pr.travel_angle, pr.standoff)
+        return T, P, (Nst[:, 0] if Nst.shape[1] == 1 else Nst)
+
+    def start_point(self) -> np.ndarray:
+        return self.spl(float(self.U(self.raw(np.zeros(1))[0])))
+
+
+class _PathCurve:
+    """Paper-style path: cubic position spline + slerp orientation over a chord-length parameter."""
+
+    def __init__(self, spec: SeamSpec) -> None:
+        Ts = spec.Ts_world_waypoint
+        P = Ts[:, :3, 3]
+        t = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(P, axis=0), axis=1))])
+        t /= t[-1]
+        self.t_knots = t
+        if spec.interpolate == "linear" or len(P) == 2:
+            self.pos = make_interp_spline(t, P, k=1)
+        else:
+            self.pos = CubicSpline(t, P, bc_type="not-a-knot")
+        self.rot = Slerp(t, Rotation.from_matrix(Ts[:, :3, :3]))
+        self.samples = spec.samples
+        n_dense = 64 * (len(P) - 1)
+        td = np.linspace(0.0, 1.0, n_dense + 1)
+        if spec.samples:
+            td = np.union1d(td, np.linspace(0.0, 1.0, spec.samples))
+        h = np.diff(td)
+        qp = (td[:-1] + td[1:])[:, None] / 2 + 0.5 * h[:, None] * _GL_X[None]
+        speed = np.linalg.norm(self.pos(qp.ravel(), 1), axis=1).reshape(qp.shape)
+        sd = np.concatenate([[0.0], np.cumsum(0.5 * h * (speed @ _GL_W))])
+        self.t_dense, self.s_dense, self.L = td, sd, float(sd[-1])
+        self.T_of_s = PchipInterpolator(sd, td)
+
+    def sample_s(self, spacing: float) -> np.ndarray:
+        if self.samples:
+            idx = np.searchsorted(self.t_dense, np.linspace(0.0, 1.0, self.samples))
+            return self.s_dense[idx]
+        n = max(1, math.ceil(self.L / spacing - 1e-9))
+        return np.linspace(0.0, self.L, n + 1)
+
+    def evaluate(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        if np.any(s < -1e-9) or np.any(s > self.L + 1e-9):
+            raise ValueError(f"arc length outside [0, {self.L}] on a waypoint path")
+        t = np.clip(self.T_of_s(np.clip(s, 0.0, self.L)), 0.0, 1.0)
+        P = self.pos(t)
+        T = np.zeros((len(s), 4, 4))
+        T[:, :3, :3] = self.rot(t).as_matrix()
+        T[:, :3, 3] = P
+        T[:, 3, 3] = 1.0
+        return T, P, -T[:, :3, 2]
+
+
+# ----------------------------------------------------------------------------------------------
+# extraction
+# ----------------------------------------------------------------------------------------------
+
+
+def _edge_pairs(wp: Workpiece) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Undirected edges (E, 2) of the mesh and their two triangles (E,), (E,)."""
+    F = wp.faces
+    he = np.stack([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]], 1).reshape(-1, 2)
+    tri = np.repeat(np.arange(len(F)), 3)
+    lo, hi = he.min(1), he.max(1)
+    key = lo * (len(wp.vertices) + 1) + hi
+    order = np.argsort(key, kind="stable")
+    ks = key[order]
+    if len(ks) % 2 or np.any(ks[0::2] != ks[1::2]):
+        raise SpecError("workpiece mesh is not a closed 2-manifold (edges not paired)")
+    first, second = order[0::2], order[1::2]
+    return np.stack([lo[first], hi[first]], 1), tri[first], tri[second]
+
+
+def _face_normals(wp: Workpiece, tris: np.ndarray) -> np.ndarray:
+    v = wp.vertices[wp.faces[tris]]
+    n = np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0])
+    return n / np.linalg.norm(n, axis=1, keepdims=True)
+
+
+def _intersection_pieces(cell: Cell, wp: Workpiece, spec: SeamSpec) -> list[_Piece]:
+    ia, ib = (wp.solid_index(n) for n in spec.solids)
+    edges, t1, t2 = _edge_pairs(wp)
+    s1, s2 = wp.tri_solid[t1], wp.tri_solid[t2]
+    mask = ((s1 == ia) & (s2 == ib)) | ((s1 == ib) & (s2 == ia))
+    if not mask.any():
+        a, b = spec.solids
+        raise SpecError(
+            f"{cell.source}: {spec.key}.intersection: solids '{a}' and '{b}' do not intersect "
+            f"(their surfaces never meet in the united workpiece) (valid: two solids that overlap)"
+        )
+    edges = edges[mask]
+    ta = np.where(s1[mask] == ia, t1[mask], t2[mask])
+    tb = np.where(s1[mask] == ia, t2[mask], t1[mask])
+    seg_n = np.stack([_face_normals(wp, ta), _face_normals(wp, tb)], 1)  # (M, 2, 3)
+    pieces = []
+    for nodes, segs, closed in _chain(edges):
+        P = wp.vertices[nodes]
+        sn = seg_n[segs]
+        pieces.append(_Piece(P, _node_normals(sn, closed), closed))
+    return pieces
+
+
+def _surface_pieces(cell: Cell, wp: Workpiece, spec: SeamSpec) -> list[_Piece]:
+    isolid = wp.solid_index(spec.solids[0])
+    tris = np.flatnonzero(wp.tri_solid == isolid)
+    F = wp.faces[tris]
+    d = (wp.vertices - spec.plane_point) @ spec.plane_normal
+    pos = d >= 0
+    npos = pos[F].sum(1)
+    cross = (npos > 0) & (npos < 3)
+    if not cross.any():
+        raise SpecError(
+            f"{cell.source}: {spec.key}.plane: the plane does not cut the surface of solid "
+            f"'{spec.solids[0]}' (valid: a plane through the solid's visible surface)"
+        )
+    F, tris = F[cross], tris[cross]
+    # the two edges of each crossing triangle whose ends are on different sides
+    e = np.stack([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]], 1)  # (T, 3, 2)
+    ce = pos[e[..., 0]] != pos[e[..., 1]]  # (T, 3), exactly two True per row
+    lo, hi = e.min(2), e.max(2)
+    nV = len(wp.vertices) + 1
+    ekey = lo * nV + hi
+    pair = ekey[ce].reshape(-1, 2)
+    uniq, inv = np.unique(pair.ravel(), return_inverse=True)
+    seg = inv.reshape(-1, 2)
+    a, b = uniq // nV, uniq % nV
+    t = d[a] / (d[a] - d[b])
+    X = wp.vertices[a] + t[:, None] * (wp.vertices[b] - wp.vertices[a])
+    seg_n = _face_normals(wp, tris)[:, None, :]  # (M, 1, 3)
+    # which solid a curve meets where it leaves this solid's surface (the other triangle of that edge)
+    edges, t1, t2 = _edge_pairs(wp)
+    all_keys = edges[:, 0] * nV + edges[:, 1]
+    order = np.argsort(all_keys)
+
+    def other_solid(node: int) -> int | None:
+        j = order[np.searchsorted(all_keys, uniq[node], sorter=order)]
+        k = [int(wp.tri_solid[t]) for t in (t1[j], t2[j]) if wp.tri_solid[t] != isolid]
+        return k[0] if k and k[0] >= 0 else None
+
+    pieces = []
+    for nodes, segs, closed in _chain(seg):
+        pc = _Piece(X[nodes], _node_normals(seg_n[segs], closed), closed)
+        if not closed:
+            pc.end_solids = (other_solid(nodes[0]), other_solid(nodes[-1]))
+        pieces.append(pc)
+    return pieces
+
+
+def _geometric_seams(cell: Cell, wp: Workpiece, spec: SeamSpec) -> list[Seam]:
+    solids = [cell.solid(n) for n in spec.solids]
+    surfaces = [_Implicit.of_solid(s) for s in solids]
+    if spec.kind == "intersection":
+        pieces = _intersection_pieces(cell, wp, spec)
+        base = [s for s in surfaces if s is not None]
+    else:
+        pieces = _surface_pieces(cell, wp, spec)
+        plane = _Implicit.plane(spec.plane_point, spec.plane_normal)
+        base = [s for s in surfaces if s is not None] + [plane]
+    for pc in pieces:
+        pc.P = _snap(pc.P, base)
+        for end, k in zip((0, -1), pc.end_solids, strict=True):  # surface curve ends on another solid
+            other = None if k is None else _Implicit.of_solid(cell.solids[k])
+            if other is not None:
+                pc.P[end] = _snap(pc.P[end][None], [*base, other])[0]
+    pieces = _clip(pieces, spec.clip, base) if spec.clip else pieces
+    pieces = [_dedupe(pc) for pc in pieces]
+    spacing = cell.process.spacing
+    curves = []
+    for pc in pieces:
+        if len(pc.P) < (3 if pc.closed else 2):
+            continue
+        cv = _Curve(pc, surfaces, cell.process, spec)
+        if cv.L >= spacing or len(pieces) == 1:
+            curves.append(cv)
+    if not curves:
+        raise SpecError(
+            f"{cell.source}: {spec.key}: no seam left (all pieces shorter than process.spacing "
+            f"or clipped away)"
+        )
+    keyed = sorted(curves, key=lambda c: tuple(-np.round(c.start_point(), 7)))
+    seams = []
+    for k, cv in enumerate(keyed):
+        n = max(1, math.ceil(cv.L / spacing - 1e-9))
+        s = np.linspace(0.0, cv.L, n + 1)
+        T, P, N = cv.evaluate(s)
+        name = spec.name if len(keyed) == 1 else f"{spec.name}#{k + 1}"
+        seams.append(Seam(name, s, T, P, N, cv.closed, spec.kind, spec.name, cv))
+    return seams
+
+
+def extract_seams(cell: Cell, workpiece: Workpiece) -> list[Seam]:
+    """All seams of a cell, in spec order (pieces of one spec seam consecutive).
+
+    Args:
+        cell: the validated cell (SI).
+        workpiece: ``build_workpiece(cell)``.
+
+    Returns:
+        One :class:`Seam` per curve piece.
+
+    Raises:
+        SpecError: two solids that do not intersect, a plane that misses its solid, degenerate frames.
+    """
+    out: list[Seam] = []
+    for spec in cell.seams:
+        if spec.kind == "waypoints":
+            cv = _PathCurve(spec)
+            s = cv.sample_s(cell.process.spacing)
+            T, P, N = cv.evaluate(s)
+            out.append(Seam(spec.name, s, T, P, N, False, "waypoints", spec.name, cv))
+        else:
+            seams = _geometric_seams(cell, workpiece, spec)
+            for sm in seams:
+                if not np.all(np.isfinite(sm.T_world_tcp)):
+                    raise SpecError(
+                        f"{cell.source}: {spec.key}: degenerate torch frame on '{sm.name}' (opposite "
+                        f"normals or tangent along the torch axis) (valid: surfaces meeting at an angle)"
+                    )
+            out.extend(seams)
+    return out
+
+
+__all__ = ["Seam", "extract_seams"]

@@ -1,0 +1,548 @@
+"""Time a :class:`~pipeline.plan.Plan` with ruckig and sample it at the controller rate.
+
+Tracking segments (:func:`time_track`)
+    The joint path is ``q(s)``, a C2 cubic spline (scipy ``CubicSpline``, not-a-knot) through the
+    branch's configurations at their arc lengths; it reproduces them exactly at the waypoints. The
+    motion along it is a 1-D jerk-limited profile ``s(t)`` computed with ruckig. Joint motion is then
+    ``qd = q' sd``, ``qdd = q'' sd^2 + q' sdd``, ``qddd = q''' sd^3 + 3 q'' sd sdd + q' sddd``.
+
+    Per waypoint interval ``i`` the spline's derivative maxima ``d1 = max|q'_j|``, ``d2 = max|q''_j|``,
+    ``d3 = |q'''_j|`` are computed *exactly* (q' is a quadratic, q'' linear, q''' constant per
+    interval). The interval gets a path acceleration bound ``A_i = min(path_acc, min_j amax_j / (2 d1))``,
+    a path jerk bound ``J_i = min(path_jerk, min_j jmax_j / (3 d1))`` and a speed cap
+    ``V_i = min(travel_speed, vmax_j / d1, sqrt((amax_j - d1 A_i) / d2), root of
+    d3 V^3 + 3 d2 A_i V = jmax_j - d1 J_i)`` over joints j. Whenever ``sd <= V_i``, ``|sdd| <= A_i`` and
+    ``|sddd| <= J_i`` inside interval i, the triangle inequality bounds every joint's velocity,
+    acceleration *and jerk* by its limit for every s in the interval, not only at samples.
+
+    Speeds at the interval boundaries come from a forward/backward pass (like a time-optimal path
+    parameterisation, but with the closed-form jerk-limited distance needed to change speed between
+    two rest-acceleration states), starting and ending at rest. Each interval is then one ruckig
+    state-to-state problem ``(s_i, v_i, 0) -> (s_{i+1}, v_{i+1}, 0)`` with limits ``(V_i, A_i, J_i)``,
+    or, when both boundary speeds equal the cap, an exact constant-speed piece (so the cruise runs at
+    exactly ``travel_speed``). Path acceleration is zero at every interval boundary, so the chain is
+    continuous in s, sd and sdd and the joint trajectory is continuous in q, qd, qdd; joint jerk is
+    bounded (piecewise continuous). A stretch whose cap is below travel speed is reported as a
+    :class:`~pipeline.trajectory.Slowdown`, together with the ramps into and out of it.
+
+Bridges (:func:`time_bridge`)
+    Chained rest-to-rest ruckig problems between consecutive via points (zero via velocities). Each
+    leg is timed as a 1-DoF ruckig problem on its parameter u in [0, 1] (``q = via_k + u dq``) with
+    limits ``min_j vmax_j/|dq_j|`` etc.: perfect phase synchronisation, so the joint path is exactly
+    the straight segment between the vias (the one the bridge planner collision-checked) and each
+    joint stays within its own velocity/acceleration/jerk limit. (ruckig's 6-DoF
+    ``Synchronization.Phase`` silently falls back to time synchronisation when different joints limit
+    velocity and acceleration; measured deviations up to 0.1 rad from the segment.) The price is a
+    stop at every via. ``intermediate_positions`` is never used.
+
+Sampling and joining
+    Every segment starts and ends at rest; its duration is rounded up to whole controller periods by
+    holding still, so segments join on samples and the joined trajectory is continuous in position,
+    velocity and acceleration. Samples are ``t = k / rate``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import ruckig
+from scipy.interpolate import CubicSpline
+
+from pipeline.errors import PlanningError
+from pipeline.plan import Plan, TrackSegment
+from pipeline.trajectory import SegmentInfo, Slowdown, Trajectory
+
+# Joint limits are shrunk by this relative amount before computing caps, so float round-off in
+# ruckig and in the spline evaluation cannot push a sample over the true limit.
+_LIMIT_SHRINK = 1e-7
+# Interval lengths are shrunk by this relative amount in the forward/backward pass so that each
+# ruckig problem is strictly (not marginally) feasible.
+_LENGTH_SHRINK = 1e-6
+_LIMIT_KINDS = ("velocity", "acceleration", "jerk")
+
+
+@dataclass(frozen=True)
+class TimedSegment:
+    """One timed segment sampled at the controller rate from its own start (local time).
+
+    Attributes:
+        t: Local sample times [s], ``k / rate``, k = 0..n. Shape: (n+1,).
+        q: Joint positions [rad]. Shape: (n+1, n_dof).
+        qd: Joint velocities [rad/s]. Shape: (n+1, n_dof).
+        qdd: Joint accelerations [rad/s^2]. Shape: (n+1, n_dof).
+        s: Arc length [m] along the seam (tracks), None for bridges. Shape: (n+1,).
+        sd: Path speed ds/dt [m/s] (tracks), None for bridges. Shape: (n+1,).
+        duration: Motion duration [s] before rounding up to whole periods.
+        n: Number of controller periods the segment occupies (``t[-1] = n / rate``).
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    s: np.ndarray | None
+    sd: np.ndarray | None
+    duration: float
+    n: int
+
+    def __post_init__(self):
+        for name in ("t", "q", "qd", "qdd", "s", "sd"):
+            arr = getattr(self, name)
+            if arr is not None:
+                arr = np.asarray(arr, dtype=float)
+                arr.setflags(write=False)
+                object.__setattr__(self, name, arr)
+
+
+def _limits(name: str, value, n: int) -> np.ndarray:
+    arr = np.array(value, dtype=float).reshape(-1)
+    if arr.shape != (n,) or not np.all(np.isfinite(arr)) or not np.all(arr > 0.0):
+        raise PlanningError(f"timing: {name} must be {n} finite positive values, got {np.asarray(value)}")
+    return arr
+
+
+def _positive(name: str, value) -> float:
+    v = float(value)
+    if not (math.isfinite(v) and v > 0.0):
+        raise PlanningError(f"timing: {name} must be finite and > 0, got {value}")
+    return v
+
+
+def _n_periods(duration: float, rate: float) -> int:
+    """Whole controller periods covering ``duration`` [s] (tolerates round-off just above a multiple)."""
+    return int(math.ceil(duration * rate - 1e-9)) if duration > 0.0 else 0
+
+
+# ----------------------------------------------------------------------------------------------
+# 1-D jerk-limited speed changes between rest-acceleration states (closed form)
+# ----------------------------------------------------------------------------------------------
+
+
+def _speed_change_distance(u: float, w: float, a: float, j: float) -> float:
+    """Distance [m] of the fastest jerk-limited change from speed u to w with zero start/end accel."""
+    dv = abs(w - u)
+    t = dv / a + a / j if dv >= a * a / j else 2.0 * math.sqrt(dv / j)
+    return 0.5 * (u + w) * t
+
+
+def _reach(u: float, length: float, a: float, j: float) -> float:
+    """Highest speed [m/s] reachable from speed ``u`` [m/s] within ``length`` [m] (zero start/end accel).
+
+    By symmetry this is also the highest speed from which ``u`` can still be reached within ``length``.
+    """
+    if length <= 0.0:
+        return u
+    dv_thr = a * a / j
+    d_thr = (u + 0.5 * dv_thr) * 2.0 * a / j
+    if length <= d_thr:
+        # (2u + x^2) x = L sqrt(j) with x = sqrt(dv): x^3 + p x + q = 0, p >= 0, q < 0, one real root
+        p, q = 2.0 * u, -length * math.sqrt(j)
+        m = -0.5 * q + math.sqrt(0.25 * q * q + (p / 3.0) ** 3)
+        cm = m ** (1.0 / 3.0)
+        x = cm - (p / 3.0) / cm if cm > 0.0 else 0.0
+        for _ in range(3):  # Newton polish (the closed form cancels when p is large)
+            f = x * x * x + p * x + q
+            x -= f / (3.0 * x * x + p)
+        dv = x * x
+    else:
+        # (2u + dv)(dv/a + a/j) = 2L: dv^2/a + dv (2u/a + a/j) + 2ua/j - 2L = 0, positive root
+        qa, qb, qc = 1.0 / a, 2.0 * u / a + a / j, 2.0 * u * a / j - 2.0 * length
+        dv = (-2.0 * qc) / (qb + math.sqrt(qb * qb - 4.0 * qa * qc))
+    return u + max(dv, 0.0)
+
+
+# ----------------------------------------------------------------------------------------------
+# Tracks
+# ----------------------------------------------------------------------------------------------
+
+
+def _interval_derivative_bounds(cs: CubicSpline, h: np.ndarray):
+    """Exact per-interval maxima of |q'|, |q''|, |q'''| of a cubic spline; each (M, n_dof)."""
+    c3, c2, c1 = cs.c[0], cs.c[1], cs.c[2]  # q = c3 x^3 + c2 x^2 + c1 x + c0, x in [0, h]
+    hh = h[:, None]
+    d1 = np.maximum(np.abs(c1), np.abs(3.0 * c3 * hh * hh + 2.0 * c2 * hh + c1))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        xs = np.where(c3 != 0.0, -c2 / (3.0 * c3), -1.0)
+    inside = (xs > 0.0) & (xs < hh)
+    d1 = np.where(inside, np.maximum(d1, np.abs(3.0 * c3 * xs * xs + 2.0 * c2 * xs + c1)), d1)
+    d2 = np.maximum(np.abs(2.0 * c2), np.abs(6.0 * c3 * hh + 2.0 * c2))
+    d3 = np.abs(6.0 * c3)
+    return d1, d2, d3
+
+
+def _speed_caps(d1, d2, d3, travel_speed, path_acc, path_jerk, vmax, amax, jmax):
+    """Per-interval path limits: A (M,), J (M,), cap V (M,), limiting joint (M,), limit kind (M,)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        a_int = np.min(np.where(d1 > 0.0, 0.5 * amax / d1, np.inf), axis=1)
+        j_int = np.min(np.where(d1 > 0.0, jmax / (3.0 * d1), np.inf), axis=1)
+        a_int = np.minimum(path_acc, a_int)
+        j_int = np.minimum(path_jerk, j_int)
+        v_vel = np.where(d1 > 0.0, vmax / d1, np.inf)
+        v_acc = np.where(d2 > 0.0, np.sqrt(np.maximum(amax - d1 * a_int[:, None], 0.0) / d2), np.inf)
+    # jerk: d3 V^3 + 3 d2 A V <= jmax - d1 J; monotone in V, bisection on [0, travel_speed]
+    rhs = jmax - d1 * j_int[:, None]
+    coef_lin = 3.0 * d2 * a_int[:, None]
+
+    def f(v):
+        return d3 * v**3 + coef_lin * v - rhs
+
+    ok_at_top = f(np.full_like(d1, travel_speed)) <= 0.0
+    lo, hi = np.zeros_like(d1), np.full_like(d1, travel_speed)
+    for _ in range(64):
+        mid = 0.5 * (lo + hi)
+        good = f(mid) <= 0.0
+        lo = np.where(good, mid, lo)
+        hi = np.where(good, hi, mid)
+    v_jerk = np.where(ok_at_top, np.inf, lo)
+    stack = np.stack([v_vel, v_acc, v_jerk], axis=-1)  # (M, n_dof, 3)
+    flat = stack.reshape(stack.shape[0], -1)
+    arg = np.argmin(flat, axis=1)
+    v_joint = flat[np.arange(flat.shape[0]), arg]
+    cap = np.minimum(travel_speed, v_joint)
+    return a_int, j_int, cap, arg // 3, arg % 3
+
+
+def _ruckig_1d(p0, v0, p1, v1, vmax, amax, jmax) -> ruckig.Trajectory:
+    otg = ruckig.Ruckig(1)
+    inp = ruckig.InputParameter(1)
+    inp.current_position, inp.current_velocity, inp.current_acceleration = [p0], [v0], [0.0]
+    inp.target_position, inp.target_velocity, inp.target_acceleration = [p1], [v1], [0.0]
+    inp.max_velocity, inp.max_acceleration, inp.max_jerk = [vmax], [amax], [jmax]
+    traj = ruckig.Trajectory(1)
+    res = otg.calculate(inp, traj)
+    if res != ruckig.Result.Working:
+        raise PlanningError(
+            f"timing: ruckig failed ({res}) on the path from s={p0:.6g} m (v={v0:.3g}) to s={p1:.6g} m "
+            f"(v={v1:.3g}) with limits v={vmax:.3g}, a={amax:.3g}, j={jmax:.3g}"
+        )
+    return traj
+
+
+def _eval_path(pieces, t: np.ndarray):
+    """Evaluate the chained 1-D path at times t [s]: s, sd, sdd (each (len(t),))."""
+    starts = np.array([p[0] for p in pieces])
+    idx = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(pieces) - 1)
+    s = np.empty_like(t)
+    sd = np.empty_like(t)
+    sdd = np.zeros_like(t)
+    const = np.array([p[1] is None for p in pieces])
+    s_start = np.array([p[2] for p in pieces])
+    v_const = np.array([p[3] for p in pieces])
+    dur = np.array([p[4] for p in pieces])
+    tau = np.clip(t - starts[idx], 0.0, dur[idx])
+    m = const[idx]
+    s[m] = s_start[idx[m]] + v_const[idx[m]] * tau[m]
+    sd[m] = v_const[idx[m]]
+    for k in np.flatnonzero(~m):
+        p, v, a = pieces[idx[k]][1].at_time(float(tau[k]))
+        s[k], sd[k], sdd[k] = p[0], v[0], a[0]
+    return s, sd, sdd
+
+
+def joint_path(seg: TrackSegment) -> CubicSpline:
+    """The track's joint path q(s): C2 cubic spline (not-a-knot) through the waypoint configurations.
+
+    Args:
+        seg: The track.
+
+    Returns:
+        A callable ``path(s, nu=0)`` giving q [rad] (or its nu-th derivative in [rad/m^nu]) at arc
+        lengths s [m]; it reproduces ``seg.q`` at ``seg.s``.
+    """
+    if seg.s.shape[0] == 1:
+        raise PlanningError(f"joint_path: track on {seg.seam!r} has one waypoint: nothing to interpolate")
+    return CubicSpline(seg.s, seg.q, axis=0, bc_type="not-a-knot")
+
+
+def time_track(
+    seg: TrackSegment,
+    travel_speed: float,
+    path_acc: float,
+    path_jerk: float,
+    vmax,
+    amax,
+    jmax,
+    rate: float,
+) -> tuple[TimedSegment, tuple[Slowdown, ...]]:
+    """Time a tracking segment: cruise at travel speed along q(s), slowing where joint limits demand.
+
+    Args:
+        seg: The track (waypoint arc lengths and branch configurations).
+        travel_speed: Cruise (weld) speed along the seam [m/s].
+        path_acc: Path acceleration limit [m/s^2].
+        path_jerk: Path jerk limit [m/s^3].
+        vmax: Joint velocity limits [rad/s]. Shape: (n_dof,).
+        amax: Joint acceleration limits [rad/s^2]. Shape: (n_dof,).
+        jmax: Joint jerk limits [rad/s^3]. Shape: (n_dof,).
+        rate: Controller rate [Hz].
+
+    Returns:
+        The sampled segment (starting and ending at rest) and the slowdowns, in order along s.
+
+    Raises:
+        PlanningError: Invalid limits, or ruckig failed on a path piece.
+    """
+    n_dof = seg.q.shape[1]
+    vmax = _limits("vmax", vmax, n_dof) * (1.0 - _LIMIT_SHRINK)
+    amax = _limits("amax", amax, n_dof) * (1.0 - _LIMIT_SHRINK)
+    jmax = _limits("jmax", jmax, n_dof) * (1.0 - _LIMIT_SHRINK)
+    travel_speed = _positive("travel_speed", travel_speed)
+    path_acc = _positive("path_acc", path_acc)
+    path_jerk = _positive("path_jerk", path_jerk)
+    rate = _positive("rate", rate)
+    if seg.s.shape[0] == 1:  # a single waypoint: zero-length track, one sample at rest
+        z = np.zeros((1, n_dof))
+        return TimedSegment(np.zeros(1), seg.q.copy(), z, z, seg.s.copy(), np.zeros(1), 0.0, 0), ()
+
+    s_k = seg.s
+    cs = joint_path(seg)
+    h = np.diff(s_k)
+    d1, d2, d3 = _interval_derivative_bounds(cs, h)
+    a_int, j_int, cap, lim_joint, lim_kind = _speed_caps(
+        d1, d2, d3, travel_speed, path_acc, path_jerk, vmax, amax, jmax
+    )
+    # regions: maximal runs of intervals with identical limits (cap, A, J) form one ruckig problem each,
+    # so a ramp is not cut into a staircase where the limits do not change
+    change = (cap[1:] != cap[:-1]) | (a_int[1:] != a_int[:-1]) | (j_int[1:] != j_int[:-1])
+    first = np.concatenate([[0], np.flatnonzero(change) + 1])
+    sb = s_k[np.concatenate([first, [h.shape[0]]])]  # region boundaries [m], (R+1,)
+    cap, a_int, j_int = cap[first], a_int[first], j_int[first]
+    lim_joint, lim_kind = lim_joint[first], lim_kind[first]
+    m = first.shape[0]
+    length = np.diff(sb) * (1.0 - _LENGTH_SHRINK)
+    vb = np.zeros(m + 1)
+    vb[1:m] = np.minimum(cap[:-1], cap[1:])
+    for i in range(1, m):  # forward: reachable by accelerating through region i-1
+        vb[i] = min(vb[i], _reach(vb[i - 1], length[i - 1], a_int[i - 1], j_int[i - 1]))
+    for i in range(m - 1, 0, -1):  # backward: able to slow down to vb[i+1] within region i
+        vb[i] = min(vb[i], _reach(vb[i + 1], length[i], a_int[i], j_int[i]))
+
+    # pieces: (t_start, ruckig trajectory | None for constant speed, s_start, v_const, duration)
+    pieces = []
+    t0 = 0.0
+    i = 0
+    while i < m:
+        if vb[i] > 0.0 and vb[i] == vb[i + 1] and vb[i] >= cap[i]:
+            j = i
+            while j + 1 < m and vb[j + 1] == vb[i] and vb[j + 2] == vb[i] and vb[j + 1] >= cap[j + 1]:
+                j += 1
+            dur = (sb[j + 1] - sb[i]) / vb[i]
+            pieces.append((t0, None, sb[i], vb[i], dur))
+            i = j + 1
+        else:
+            tr = _ruckig_1d(sb[i], vb[i], sb[i + 1], vb[i + 1], cap[i], a_int[i], j_int[i])
+            dur = tr.duration
+            pieces.append((t0, tr, sb[i], 0.0, dur))
+            i += 1
+        t0 += dur
+    duration = t0
+    n = _n_periods(duration, rate)
+    t = np.arange(n + 1) / rate
+    s, sd, sdd = _eval_path(pieces, np.minimum(t, duration))
+    s = np.clip(s, s_k[0], s_k[-1])
+    hold = t >= duration
+    s[hold], sd[hold], sdd[hold] = s_k[-1], 0.0, 0.0
+    q = cs(s)
+    dq = cs(s, 1)
+    qd = dq * sd[:, None]
+    qdd = cs(s, 2) * (sd * sd)[:, None] + dq * sdd[:, None]
+    q[hold] = seg.q[-1]
+    qd[hold] = 0.0
+    qdd[hold] = 0.0
+
+    # slowdowns: runs of samples slower than travel speed that overlap a region whose cap is below it
+    # (the start/stop ramps alone are not slowdowns); reported from the last full-speed sample before
+    # the run to the first one after it
+    tol = travel_speed * (1.0 - 1e-9)
+    limited = np.flatnonzero(cap < tol)
+    slowdowns = []
+    if limited.size:
+        slow = np.concatenate([[False], sd < tol, [False]])
+        edges = np.flatnonzero(np.diff(slow.astype(np.int8)))
+        for ka, kb in zip(edges[0::2], edges[1::2], strict=True):  # samples ka..kb-1 are slow
+            s0 = float(s[max(ka - 1, 0)])
+            s1 = float(s[min(kb, n)])
+            hit = limited[(sb[limited] < s1) & (sb[limited + 1] > s0)]
+            if hit.size:
+                r = hit[int(np.argmin(cap[hit]))]
+                slowdowns.append(
+                    Slowdown(seam=seg.seam, s0=s0, s1=s1, v_min=float(cap[r]), joint=int(lim_joint[r]),
+                             limit=_LIMIT_KINDS[int(lim_kind[r])])
+                )
+    return TimedSegment(t, q, qd, qdd, s, sd, duration, n), tuple(slowdowns)
+
+
+# ----------------------------------------------------------------------------------------------
+# Bridges
+# ----------------------------------------------------------------------------------------------
+
+
+def time_bridge(q_via, vmax, amax, jmax, rate: float) -> TimedSegment:
+    """Time a joint-space bridge through via points: chained rest-to-rest, exactly straight legs.
+
+    Args:
+        q_via: Via points [rad]; first = start, last = end. Shape: (V, n_dof), V >= 1.
+        vmax: Joint velocity limits [rad/s]. Shape: (n_dof,).
+        amax: Joint acceleration limits [rad/s^2]. Shape: (n_dof,).
+        jmax: Joint jerk limits [rad/s^3]. Shape: (n_dof,).
+        rate: Controller rate [Hz].
+
+    Returns:
+        The sampled bridge; the joint path is exactly the polyline through the vias.
+
+    Raises:
+        PlanningError: Invalid input or a ruckig failure (naming the via pair).
+    """
+    q_via = np.asarray(q_via, dtype=float)
+    if q_via.ndim != 2 or q_via.shape[0] < 1 or not np.all(np.isfinite(q_via)):
+        raise PlanningError(f"time_bridge: q_via must be a finite (V, n_dof) array, got shape {q_via.shape}")
+    n_dof = q_via.shape[1]
+    vmax = _limits("vmax", vmax, n_dof) * (1.0 - _LIMIT_SHRINK)
+    amax = _limits("amax", amax, n_dof) * (1.0 - _LIMIT_SHRINK)
+    jmax = _limits("jmax", jmax, n_dof) * (1.0 - _LIMIT_SHRINK)
+    rate = _positive("rate", rate)
+    keep = np.concatenate([[True], np.max(np.abs(np.diff(q_via, axis=0)), axis=1) > 1e-12])
+    vias = q_via[keep]
+    deltas = np.diff(vias, axis=0)  # (L, n_dof)
+    legs = []
+    for k, dq in enumerate(deltas):
+        ad = np.abs(dq)
+        nz = ad > 0.0
+        # 1-D on the leg parameter u in [0, 1]: q = via_k + u dq; per-joint limits become limits on u
+        vu, au, ju = (float(np.min(lim[nz] / ad[nz])) for lim in (vmax, amax, jmax))
+        try:
+            legs.append(_ruckig_1d(0.0, 0.0, 1.0, 0.0, vu, au, ju))
+        except PlanningError as err:
+            raise PlanningError(f"time_bridge: between via {k} and via {k + 1}: {err}") from None
+    starts = np.cumsum([0.0] + [tr.duration for tr in legs])
+    duration = float(starts[-1])
+    n = _n_periods(duration, rate)
+    t = np.arange(n + 1) / rate
+    q = np.repeat(vias[-1:], n + 1, axis=0)
+    qd = np.zeros((n + 1, n_dof))
+    qdd = np.zeros((n + 1, n_dof))
+    if legs:
+        leg = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(legs) - 1)
+        moving = np.flatnonzero(t < duration)
+        u = np.empty((moving.shape[0], 3))
+        for i, k in enumerate(moving):
+            p, v, a = legs[leg[k]].at_time(float(t[k] - starts[leg[k]]))
+            u[i] = p[0], v[0], a[0]
+        lm = leg[moving]
+        q[moving] = vias[lm] + u[:, :1] * deltas[lm]
+        qd[moving] = u[:, 1:2] * deltas[lm]
+        qdd[moving] = u[:, 2:3] * deltas[lm]
+    return TimedSegment(t, q, qd, qdd, None, None, duration, n)
+
+
+# ----------------------------------------------------------------------------------------------
+# Joining
+# ----------------------------------------------------------------------------------------------
+
+
+def build_trajectory(
+    plan: Plan,
+    vmax,
+    amax,
+    jmax,
+    *,
+    travel_speed: float,
+    path_acc: float,
+    path_jerk: float,
+    rate: float,
+    join_tol: float = 1e-6,
+) -> Trajectory:
+    """Time every plan segment and join them into one trajectory sampled at the controller rate.
+
+    Args:
+        plan: Ordered track and bridge segments.
+        vmax: Joint velocity limits [rad/s]. Shape: (n_dof,).
+        amax: Joint acceleration limits [rad/s^2]. Shape: (n_dof,).
+        jmax: Joint jerk limits [rad/s^3]. Shape: (n_dof,).
+        travel_speed: Cruise speed along seams [m/s].
+        path_acc: Path acceleration limit [m/s^2].
+        path_jerk: Path jerk limit [m/s^3].
+        rate: Controller rate [Hz].
+        join_tol: Largest allowed gap [rad] between the end of a segment and the start of the next.
+
+    Returns:
+        The joined trajectory (continuous in q, qd, qdd; within the joint limits), with slowdowns.
+
+    Raises:
+        PlanningError: Consecutive segments do not meet, invalid limits, or a ruckig failure.
+    """
+    rate = _positive("rate", rate)
+    timed = []
+    slowdowns: list[Slowdown] = []
+    for k, seg in enumerate(plan.segments):
+        if k > 0:
+            prev = plan.segments[k - 1]
+            gap = float(np.max(np.abs(prev.q[-1] - seg.q[0])))
+            if gap > join_tol:
+                raise PlanningError(
+                    f"Plan.segments[{k}] ({type(seg).__name__}) starts {gap:.3g} rad away from the end of "
+                    f"segments[{k - 1}] ({type(prev).__name__}); allowed {join_tol:g} rad"
+                )
+        if isinstance(seg, TrackSegment):
+            ts, sl = time_track(seg, travel_speed, path_acc, path_jerk, vmax, amax, jmax, rate)
+            slowdowns.extend(sl)
+        else:
+            ts = time_bridge(seg.q, vmax, amax, jmax, rate)
+        timed.append(ts)
+
+    n_total = sum(ts.n for ts in timed)
+    n_dof = plan.n_dof
+    big = n_total + 1
+    q = np.empty((big, n_dof))
+    qd = np.empty((big, n_dof))
+    qdd = np.empty((big, n_dof))
+    s = np.full(big, np.nan)
+    seg_idx = np.empty(big, dtype=np.int64)
+    on_seam = np.zeros(big, dtype=bool)
+    infos = []
+    k0 = 0
+    last_nonempty = 0
+    for k, (seg, ts) in enumerate(zip(plan.segments, timed, strict=True)):
+        k1 = k0 + ts.n
+        sl = slice(k0, k1 + 1)  # the end sample is overwritten by the next segment's start sample
+        q[sl], qd[sl], qdd[sl] = ts.q, ts.qd, ts.qdd
+        seg_idx[sl] = k
+        if ts.n > 0:
+            last_nonempty = k
+        if isinstance(seg, TrackSegment):
+            s[sl] = ts.s
+            on_seam[sl] = True
+            infos.append(
+                SegmentInfo(
+                    kind="track", t0=k0 / rate, t1=k1 / rate, seam=seg.seam, s0=float(seg.s[0]),
+                    s1=float(seg.s[-1]), i0=seg.i0, i1=seg.i1, label=f"track {seg.seam}[{seg.i0}..{seg.i1}]",
+                    k0=k0, k1=k1,
+                )
+            )
+        else:
+            s[sl] = np.nan
+            on_seam[sl] = False
+            infos.append(
+                SegmentInfo(kind="bridge", t0=k0 / rate, t1=k1 / rate, label=seg.kind, detail=seg.reason,
+                            k0=k0, k1=k1)
+            )
+        k0 = k1
+    # the final sample belongs to the last segment that owns samples
+    infos = [
+        SegmentInfo(**{**info.__dict__, "k1": info.k1 + 1}) if k == last_nonempty else info
+        for k, info in enumerate(infos)
+    ]
+    seg_idx[-1] = last_nonempty
+    end = timed[last_nonempty]
+    on_seam[-1] = end.s is not None
+    s[-1] = end.s[-1] if end.s is not None else np.nan
+    t = np.arange(big) / rate
+    return Trajectory(
+        t=t, q=q, qd=qd, qdd=qdd, segment=seg_idx, on_seam=on_seam, s=s, segments=tuple(infos),
+        joint_names=plan.joint_names, rate=rate, slowdowns=tuple(slowdowns),
+    )
+
+
+__all__ = ["TimedSegment", "build_trajectory", "joint_path", "time_bridge", "time_track"]

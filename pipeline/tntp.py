@@ -1,0 +1,1082 @@
+"""Paper §IV: fewest reconfigurations along a seam (TNTP), exact count of optima, second cost, baselines.
+
+Abstract problem (no robot here): ``state_sets[i]`` holds the integer continuity-state labels present at
+waypoint i (empty = unreachable). The same label at consecutive waypoints means continuing without a
+reconfiguration; a sequence costs one switch for every i where label(i) != label(i+1), and one more for
+every unreachable gap between reachable parts (the torch must leave the seam there).
+
+Structure used (and proved in the comments of :func:`_layer_dp`). A *run* is a maximal stretch
+[first, last] of consecutive waypoints where a label is present; a label that vanishes and comes back is
+a new run. A per-waypoint sequence compresses to a list of runs r_1..r_k. Inside one reachable part
+[p, q] the lists with the fewest runs are exactly the shortest paths from a run with first == p to a run
+with last == q in the DAG with edges r -> r' iff first(r') <= last(r) + 1 and last(r') > last(r). They
+are found layer by layer: layer k holds the runs that can be the k-th run of a minimal list, and
+reach(k) (the furthest waypoint covered by k runs) is the classic greedy interval cover. Counting the
+shortest paths layer by layer gives the exact number of optimal lists (Python ints when int64 could
+overflow); they are enumerated lazily by walking the layers backwards.
+
+Switch points that differ only inside the overlap of two runs give the same list (paper Fig. 3): the
+count is over lists of runs, not over per-waypoint sequences. In every minimal list each run can be
+kept until its last waypoint (lasts strictly increase), which is the paper's greedy rule.
+
+Candidate level (beyond the paper): :func:`best_by_cost` picks, among the per-waypoint candidate
+sequences with the fewest reconfigurations, the one with the smallest estimated cycle time
+(:class:`CycleTimeModel`), by Viterbi restricted to the runs that lie on a minimal list. Baselines for
+the paper's Table II: :func:`random_greedy_stats` (exact distribution by DP over probabilities),
+:func:`nearest_ik_greedy` (MoveIt-like) and :func:`min_distance_ladder` (Descartes-like).
+"""
+
+from __future__ import annotations
+
+import itertools
+import numbers
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass, field
+from fractions import Fraction
+from types import MappingProxyType
+
+import numpy as np
+
+from pipeline.errors import PlanningError
+
+_WHERE = "pipeline/tntp.py"
+_I64_SAFE = 2**62
+
+
+def _ro(a: np.ndarray) -> np.ndarray:
+    a = np.ascontiguousarray(a)
+    a.setflags(write=False)
+    return a
+
+
+def _ranges(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """Concatenation of ``range(lo[j], hi[j])`` for all j (int64), vectorised."""
+    n = hi - lo
+    tot = int(n.sum())
+    if tot == 0:
+        return np.zeros(0, dtype=np.int64)
+    starts = np.cumsum(n) - n
+    return np.repeat(lo - starts, n) + np.arange(tot, dtype=np.int64)
+
+
+# ----------------------------------------------------------------------------------------------------------
+# Runs
+# ----------------------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class _Runs:
+    """Maximal runs of labels, sorted by first waypoint (ties by label). R runs, P parts, K elements."""
+
+    num_waypoints: int
+    label: np.ndarray  # (R,) int64
+    first: np.ndarray  # (R,) int64, non-decreasing
+    last: np.ndarray  # (R,) int64
+    part: np.ndarray  # (R,) int64 part index of each run
+    part_first: np.ndarray  # (P,) first waypoint of each reachable part
+    part_last: np.ndarray  # (P,) last waypoint (inclusive)
+    states_per_waypoint: np.ndarray  # (N,) int64
+    elem_run: np.ndarray | None = None  # (K,) run of each input element
+    elem_order: np.ndarray | None = None  # (K,) element indices sorted by (run, waypoint)
+    run_start: np.ndarray | None = None  # (R,) position of each run's first element in elem_order
+
+
+def _build_runs(
+    waypoint: np.ndarray, state: np.ndarray, n: int, *, elements: bool, dedupe: bool, where: str
+) -> _Runs:
+    """Runs from flat (waypoint, state) pairs. O(K log K) (one sort of K int64 keys)."""
+    counts = np.bincount(waypoint, minlength=n).astype(np.int64) if waypoint.size else np.zeros(n, np.int64)
+    reach = np.concatenate(([0], (counts > 0).astype(np.int8), [0]))
+    d = np.diff(reach)
+    part_first = np.flatnonzero(d == 1).astype(np.int64)
+    part_last = np.flatnonzero(d == -1).astype(np.int64) - 1
+    if waypoint.size == 0:
+        z = np.zeros(0, dtype=np.int64)
+        return _Runs(n, z, z, z, z, part_first, part_last, counts, z, z, z)
+    smin, smax = int(state.min()), int(state.max())
+    if (smax - smin + 1) * (n + 1) < _I64_SAFE:
+        dense = state.astype(np.int64) - smin
+        uniq = None
+    else:
+        uniq, dense = np.unique(state, return_inverse=True)
+        dense = dense.astype(np.int64)
+    # stride n + 1 so that (label l, waypoint n-1) and (label l+1, waypoint 0) are not "consecutive"
+    key = dense * (n + 1) + waypoint.astype(np.int64)
+    order = None
+    if elements:
+        order = np.argsort(key, kind="stable")
+        ks = key[order]
+    else:
+        ks = np.sort(key)
+    dup = ks[1:] == ks[:-1]
+    if dup.any():
+        if not dedupe:
+            j = int(np.flatnonzero(dup)[0])
+            w = int(ks[j] % (n + 1))
+            lab = int(state[order[j]]) if order is not None else int(ks[j] // (n + 1))
+            raise PlanningError(
+                f"{where}: two candidates at waypoint {w} share state {lab}; "
+                "each (waypoint, state) pair must be unique (one candidate per state per waypoint)"
+            )
+        ks = ks[np.concatenate(([True], ~dup))]
+    brk = np.flatnonzero(ks[1:] - ks[:-1] != 1) + 1
+    starts = np.concatenate(([0], brk))
+    ends = np.concatenate((brk, [ks.size])) - 1
+    first = ks[starts] % (n + 1)
+    last = ks[ends] % (n + 1)
+    dl = ks[starts] // (n + 1)
+    label = (uniq[dl].astype(np.int64) if uniq is not None else dl + smin).astype(np.int64)
+    ro = np.argsort(first, kind="stable")  # runs by first waypoint; ties keep label order
+    first, last, label = first[ro], last[ro], label[ro]
+    part = np.searchsorted(part_first, first, side="right") - 1
+    elem_run = elem_order = run_start = None
+    if elements:
+        inv = np.empty_like(ro)
+        inv[ro] = np.arange(ro.size)
+        run_sorted = np.zeros(ks.size, dtype=np.int64)
+        run_sorted[brk] = 1
+        run_sorted = inv[np.cumsum(run_sorted)]  # run id (new numbering) of each sorted element
+        elem_run = np.empty(ks.size, dtype=np.int64)
+        elem_run[order] = run_sorted
+        # re-sort elements by (new run id, waypoint): runs are contiguous blocks, reorder the blocks
+        run_len = (ends - starts + 1)[ro]
+        run_start = np.cumsum(run_len) - run_len
+        old_start = starts[ro]
+        elem_order = order[_ranges(old_start, old_start + run_len)]
+    return _Runs(
+        num_waypoints=n,
+        label=label,
+        first=first.astype(np.int64),
+        last=last.astype(np.int64),
+        part=part.astype(np.int64),
+        part_first=part_first,
+        part_last=part_last,
+        states_per_waypoint=counts,
+        elem_run=elem_run,
+        elem_order=elem_order,
+        run_start=run_start,
+    )
+
+
+def _flatten_state_sets(state_sets: Sequence, where: str) -> tuple[np.ndarray, np.ndarray, int]:
+    """(waypoint (K,), state (K,), N) from per-waypoint collections of int labels."""
+    try:
+        n = len(state_sets)
+    except TypeError:
+        raise PlanningError(f"{where}: state_sets must be a sequence of collections of int labels") from None
+    sets = list(state_sets)
+    try:
+        sizes = np.fromiter(map(len, sets), dtype=np.int64, count=n)
+    except TypeError:
+        raise PlanningError(
+            f"{where}: state_sets[i] must be a collection (set, list or int array) of state labels"
+        ) from None
+    if all(isinstance(s, np.ndarray) for s in sets):
+        for i, s in enumerate(sets):
+            if s.ndim != 1 or (s.size and s.dtype.kind not in "iu"):
+                raise PlanningError(
+                    f"{where}: state_sets[{i}] must be a 1-D integer array, "
+                    f"got shape {s.shape} dtype {s.dtype}"
+                )
+        vals = np.concatenate([s.astype(np.int64, copy=False) for s in sets]) if n else np.zeros(0, np.int64)
+    else:
+        flat = list(itertools.chain.from_iterable(sets))
+        for t in set(map(type, flat)):
+            if not issubclass(t, numbers.Integral) or issubclass(t, (bool, np.bool_)):
+                i = next(i for i, s in enumerate(sets) if any(type(x) is t for x in s))
+                raise PlanningError(
+                    f"{where}: state_sets[{i}] holds a {t.__name__}; state labels must be int"
+                )
+        try:
+            vals = np.array(flat, dtype=np.int64)
+        except OverflowError:
+            raise PlanningError(f"{where}: state labels must fit in int64") from None
+    wp = np.repeat(np.arange(n, dtype=np.int64), sizes)
+    return wp, vals, n
+
+
+# ----------------------------------------------------------------------------------------------------------
+# Layered DP over runs
+# ----------------------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class _Layer:
+    """Runs that can be the k-th run of a minimal list (sorted by last) and their predecessor windows."""
+
+    runs: np.ndarray  # (L,) run ids
+    last: np.ndarray  # (L,) last waypoint of each, non-decreasing
+    counts: np.ndarray  # (L,) int64 or object: number of minimal prefixes ending with this run
+    lo: np.ndarray  # (L,) predecessors are layer[k-1].runs[lo:hi]
+    hi: np.ndarray
+
+
+def _layer_dp(runs: _Runs) -> tuple[list[_Layer], list[tuple[int, int, int]], list[int]]:
+    """Layers of the minimal-list DAG for all parts at once.
+
+    Definitions per part [p, q]: reach(0) = p - 1; layer 1 = runs with first == p; layer k+1 = runs r
+    with reach(k-1) + 1 < first(r) <= reach(k) + 1 that have a predecessor s in layer k with
+    first(r) - 1 <= last(s) <= last(r) - 1; reach(k) = max(reach(k-1), max last over layer k).
+
+    Why this is exact: (i) a minimal list never needs a run whose last <= the previous run's last, nor
+    one whose first <= the previous run's first (drop a run and the list stays valid), so minimal lists
+    are shortest paths in the DAG of the module docstring, and any path there is a valid list (switch at
+    last(r_j) + 1). (ii) reach(k) is the furthest waypoint coverable with k runs and grows strictly
+    (the run covering reach(k) + 1 is entered from the run attaining reach(k)). (iii) a run r that could
+    be entered after k - 1 runs (first(r) <= reach(k-1) + 1) but has no predecessor among layer k... is
+    dominated: the run attaining reach(k-1) ends at or after last(r), so any list through r can skip r
+    and is not minimal. Hence each run is tested once, at layer lev(r) = min{k: first(r) <= reach(k-1)+1},
+    and the layer-k counts are the numbers of shortest paths.
+
+    Complexity: O(R log R) searchsorted work plus a constant number of numpy calls per layer (the number
+    of layers is the largest minimal list length over the parts, at most N).
+
+    Returns:
+        layers (layer k at index k - 1), part_end[P] = (k, e0, e1): the part's minimal lists have k runs
+        and end in layers[k-1].runs[e0:e1]; part_count[P] = number of minimal lists of part P.
+    """
+    a, b, part = runs.first, runs.last, runs.part
+    pf, pl = runs.part_first, runs.part_last
+    n_parts = pf.size
+    if n_parts == 0:
+        return [], [], []
+    single = n_parts == 1
+    l1 = np.flatnonzero(a == pf[part])
+    l1 = l1[np.argsort(b[l1], kind="stable")]
+    zeros = np.zeros(l1.size, dtype=np.int64)
+    layers = [_Layer(l1, b[l1], np.ones(l1.size, dtype=np.int64), zeros, zeros)]
+    total = int(l1.size)
+    reach_prev = pf - 1
+    reach_cur = reach_prev.copy()
+    np.maximum.at(reach_cur, part[l1], b[l1])
+    done = np.zeros(n_parts, dtype=bool)
+    part_end: list = [None] * n_parts
+    part_count: list = [0] * n_parts
+    k = 1
+    while True:
+        cur = layers[-1]
+        newly = np.flatnonzero(~done & (reach_cur >= pl))
+        for pp in newly.tolist():
+            e0 = int(np.searchsorted(cur.last, pl[pp], side="left"))
+            e1 = int(np.searchsorted(cur.last, pl[pp], side="right"))
+            part_end[pp] = (k, e0, e1)
+            part_count[pp] = sum(int(c) for c in cur.counts[e0:e1].tolist())
+        done[newly] = True
+        if single:
+            if done[0]:
+                break
+            lo_i = int(np.searchsorted(a, reach_prev[0] + 2, side="left"))
+            hi_i = int(np.searchsorted(a, reach_cur[0] + 2, side="left"))
+            cand = np.arange(lo_i, hi_i, dtype=np.int64)
+        else:
+            act = np.flatnonzero(~done)
+            if act.size == 0:
+                break
+            lo_i = np.searchsorted(a, reach_prev[act] + 2, side="left")
+            hi_i = np.searchsorted(a, reach_cur[act] + 2, side="left")
+            cand = _ranges(lo_i, hi_i)
+        ca, cb = a[cand], b[cand]
+        lo = np.searchsorted(cur.last, ca - 1, side="left")
+        hi = np.searchsorted(cur.last, cb - 1, side="right")
+        mem = hi > lo
+        new, lo, hi = cand[mem], lo[mem], hi[mem]
+        cum = np.concatenate((np.zeros(1, dtype=cur.counts.dtype), np.cumsum(cur.counts)))
+        counts = cum[hi] - cum[lo]  # each <= total < 2**62: exact in int64
+        if counts.dtype != object and new.size * total >= _I64_SAFE:
+            counts = counts.astype(object)
+        o = np.argsort(b[new], kind="stable")
+        new, lo, hi, counts = new[o], lo[o], hi[o], counts[o]
+        total = int(counts.sum()) if counts.size else 0
+        before = reach_cur.copy()
+        if single:
+            if new.size:
+                reach_cur[0] = max(reach_cur[0], b[new[-1]])
+        else:
+            np.maximum.at(reach_cur, part[new], b[new])
+        still = ~done
+        if not np.all(reach_cur[still] > before[still]):  # cannot happen (see (ii)); guard against a hang
+            raise PlanningError(f"{_WHERE}: internal error, layer {k + 1} does not extend the reach")
+        reach_prev = before
+        layers.append(_Layer(new, b[new], counts, lo, hi))
+        k += 1
+    return layers, part_end, part_count
+
+
+def _mark_layers(layers: list[_Layer], part_end: list[tuple[int, int, int]], n_runs: int) -> np.ndarray:
+    """(R,) int64: position (1-based layer) of each run in the minimal lists containing it, 0 if none."""
+    marks = [np.zeros(L.runs.size, dtype=bool) for L in layers]
+    for k, e0, e1 in part_end:
+        marks[k - 1][e0:e1] = True
+    for k in range(len(layers), 1, -1):
+        m = marks[k - 1]
+        if m.any():
+            L = layers[k - 1]
+            np_prev = layers[k - 2].runs.size
+            d = np.bincount(L.lo[m], minlength=np_prev + 1) - np.bincount(L.hi[m], minlength=np_prev + 1)
+            marks[k - 2] |= np.cumsum(d[:np_prev]) > 0
+    run_layer = np.zeros(n_runs, dtype=np.int64)
+    for k, L in enumerate(layers, start=1):
+        run_layer[L.runs[marks[k - 1]]] = k
+    return run_layer
+
+
+def _iter_part_runs(layers: list[_Layer], end: tuple[int, int, int]) -> Iterator[tuple[int, ...]]:
+    """Lazily yield the minimal run lists (first to last) of one part by walking the layers backwards."""
+    k_end, e0, e1 = end
+    cache: dict[int, tuple[list, list, list]] = {}
+
+    def lay(k: int) -> tuple[list, list, list]:
+        if k not in cache:
+            L = layers[k - 1]
+            cache[k] = (L.runs.tolist(), L.lo.tolist(), L.hi.tolist())
+        return cache[k]
+
+    stack = [(k_end, iter(range(e0, e1)))]
+    path: list[int] = []  # runs from the last one backwards
+    while stack:
+        k, it = stack[-1]
+        j = next(it, None)
+        if j is None:
+            stack.pop()
+            if stack:
+                path.pop()
+            continue
+        r, lo, hi = lay(k)
+        path.append(r[j])
+        if k == 1:
+            yield tuple(reversed(path))
+            path.pop()
+        else:
+            stack.append((k - 1, iter(range(lo[j], hi[j]))))
+
+
+def _lazy_product(factories: list[Callable[[], Iterator]]) -> Iterator[tuple]:
+    """Like itertools.product but never materialises its factors (each factor is re-created per use)."""
+    n = len(factories)
+    if n == 0:
+        yield ()
+        return
+    iters = [factories[0]()]
+    cur: list = []
+    sentinel = object()
+    while iters:
+        lvl = len(iters) - 1
+        v = next(iters[lvl], sentinel)
+        if v is sentinel:
+            iters.pop()
+            if cur:
+                cur.pop()
+            continue
+        if lvl == n - 1:
+            yield (*cur, v)
+        else:
+            cur.append(v)
+            iters.append(factories[lvl + 1]())
+
+
+# ----------------------------------------------------------------------------------------------------------
+# Solution
+# ----------------------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class Solution:
+    """Fewest reconfigurations for one seam (abstract TNTP), with the exact number of optimal lists.
+
+    An *optimal list* is one list of runs per reachable part (a run = a maximal stretch of consecutive
+    waypoints carrying one label, see the module docstring). When every label is one run (as
+    ``pipeline.states`` produces) a list of runs reads as a list of state labels.
+
+    Attributes:
+        num_waypoints: N.
+        reconfigurations: minimal number of state switches plus one per unreachable gap between
+            reachable parts (leading/trailing unreachable waypoints are not gaps).
+        switches: minimal number of state switches alone (sum of ``part_switches``).
+        gaps: number of unreachable gaps between reachable parts (= number of parts - 1, or 0).
+        num_optimal: exact number of optimal lists (product of ``part_num_optimal``); 0 when no waypoint
+            is reachable.
+        sequence: (N,) one optimal state label per waypoint, ``None`` where unreachable. It follows the
+            first list yielded by :meth:`iter_optimal` with the paper's greedy rule: each state is kept
+            until its last waypoint, then the next one is taken.
+        parts: reachable parts as ``range(first, stop)`` of waypoint indices, in order.
+        unreachable: unreachable stretches as ``range(first, stop)``, in order (including leading and
+            trailing ones).
+        part_switches: minimal switches per part.
+        part_num_optimal: number of optimal lists per part.
+        chosen_runs: per part, the run ids (into ``run_*``) of ``sequence``.
+        run_label: (R,) label of each run.
+        run_first: (R,) first waypoint of each run (non-decreasing).
+        run_last: (R,) last waypoint of each run (inclusive).
+        run_layer: (R,) 1-based position of the run in the optimal lists that contain it; 0 if no optimal
+            list uses it (a state that is never worth visiting).
+    """
+
+    num_waypoints: int
+    reconfigurations: int
+    switches: int
+    gaps: int
+    num_optimal: int
+    sequence: tuple[int | None, ...]
+    parts: tuple[range, ...]
+    unreachable: tuple[range, ...]
+    part_switches: tuple[int, ...]
+    part_num_optimal: tuple[int, ...]
+    chosen_runs: tuple[tuple[int, ...], ...]
+    run_label: np.ndarray
+    run_first: np.ndarray
+    run_last: np.ndarray
+    run_layer: np.ndarray
+    _layers: tuple = field(default=(), repr=False)
+    _part_end: tuple = field(default=(), repr=False)
+
+    def __post_init__(self) -> None:
+        for name in ("run_label", "run_first", "run_last", "run_layer"):
+            object.__setattr__(self, name, _ro(getattr(self, name)))
+
+    def iter_optimal_runs(self) -> Iterator[tuple[tuple[int, ...], ...]]:
+        """Lazily yield every optimal list as a tuple (one entry per part) of tuples of run ids.
+
+        Exactly ``num_optimal`` items, all distinct. Memory O(number of layers); time per item
+        O(list length) amortised. Nothing is yielded when no waypoint is reachable.
+        """
+        if not self.parts:
+            return
+        layers = list(self._layers)
+        factories = [lambda e=e: _iter_part_runs(layers, e) for e in self._part_end]
+        yield from _lazy_product(factories)
+
+    def iter_optimal(self) -> Iterator[tuple[tuple[int, ...], ...]]:
+        """Lazily yield every optimal list as a tuple (one entry per part) of tuples of state labels.
+
+        Same order and count as :meth:`iter_optimal_runs`. If a label comes back within a part after
+        vanishing (never the case with ``pipeline.states``), two different run lists can read the same
+        here; use :meth:`iter_optimal_runs` to tell them apart.
+        """
+        lab = self.run_label.tolist()
+        for item in self.iter_optimal_runs():
+            yield tuple(tuple(lab[r] for r in part) for part in item)
+
+
+def _ranges_of(mask: np.ndarray) -> tuple[range, ...]:
+    d = np.diff(np.concatenate(([0], mask.astype(np.int8), [0])))
+    starts, stops = np.flatnonzero(d == 1).tolist(), np.flatnonzero(d == -1).tolist()
+    return tuple(range(s, e) for s, e in zip(starts, stops, strict=True))
+
+
+def _solve_runs(runs: _Runs) -> tuple[Solution, list[_Layer]]:
+    n = runs.num_waypoints
+    layers, part_end, part_count = _layer_dp(runs)
+    n_parts = runs.part_first.size
+    run_layer = _mark_layers(layers, part_end, runs.label.size) if n_parts else np.zeros(0, np.int64)
+    seq = np.zeros(n, dtype=np.int64)
+    chosen = []
+    for pp in range(n_parts):
+        k, j, _ = part_end[pp]
+        path = [int(layers[k - 1].runs[j])]
+        for kk in range(k, 1, -1):
+            j = int(layers[kk - 1].lo[j])
+            path.append(int(layers[kk - 2].runs[j]))
+        path.reverse()
+        chosen.append(tuple(path))
+        start = int(runs.part_first[pp])
+        for r in path:
+            stop = int(runs.last[r]) + 1
+            seq[start:stop] = runs.label[r]
+            start = stop
+    reach = runs.states_per_waypoint > 0
+    sequence = tuple(v if ok else None for v, ok in zip(seq.tolist(), reach.tolist(), strict=True))
+    part_switches = tuple(int(e[0]) - 1 for e in part_end)
+    gaps = max(n_parts - 1, 0)
+    num = 1
+    for c in part_count:
+        num *= c
+    sol = Solution(
+        num_waypoints=n,
+        reconfigurations=sum(part_switches) + gaps,
+        switches=sum(part_switches),
+        gaps=gaps,
+        num_optimal=num if n_parts else 0,
+        sequence=sequence,
+        parts=_ranges_of(reach),
+        unreachable=_ranges_of(~reach),
+        part_switches=part_switches,
+        part_num_optimal=tuple(part_count),
+        chosen_runs=tuple(chosen),
+        run_label=runs.label,
+        run_first=runs.first,
+        run_last=runs.last,
+        run_layer=run_layer,
+        _layers=tuple(layers),
+        _part_end=tuple(part_end),
+    )
+    return sol, layers
+
+
+def solve_tntp(state_sets: Sequence) -> Solution:
+    """Minimal reconfigurations over per-waypoint state sets (paper §IV), with the exact optimal count.
+
+    Args:
+        state_sets: N collections (set, list, tuple or 1-D int array) of integer state labels present
+            at each waypoint; empty = unreachable. Per-waypoint numpy arrays (``States.state_sets()``)
+            take the fast path; Python containers cost an extra element-by-element type check.
+
+    Returns:
+        The :class:`Solution`.
+
+    Raises:
+        PlanningError: a label is not an integer or a set is not a collection.
+
+    Complexity: O(K log K) for K = total labels (one sort), plus O(R log R) and a few numpy calls per
+    layer (layers = longest minimal list, <= N). The optimal lists are never materialised.
+    """
+    wp, st, n = _flatten_state_sets(state_sets, f"{_WHERE}: solve_tntp")
+    return solve_tntp_flat(wp, st, n, _dedupe=True)
+
+
+def solve_tntp_flat(waypoint, state, num_waypoints: int, *, _dedupe: bool = True) -> Solution:
+    """Same as :func:`solve_tntp` from flat arrays: element k is label ``state[k]`` at ``waypoint[k]``.
+
+    Args:
+        waypoint: (K,) int waypoint index of each element, in [0, num_waypoints); any order.
+        state: (K,) int state label of each element; repeated (waypoint, label) pairs count once.
+        num_waypoints: N.
+
+    Returns:
+        The :class:`Solution`.
+    """
+    where = f"{_WHERE}: solve_tntp_flat"
+    wp, st = _check_flat(waypoint, state, num_waypoints, where)
+    runs = _build_runs(wp, st, int(num_waypoints), elements=False, dedupe=_dedupe, where=where)
+    return _solve_runs(runs)[0]
+
+
+def _check_flat(waypoint, state, n, where: str) -> tuple[np.ndarray, np.ndarray]:
+    if not isinstance(n, numbers.Integral) or isinstance(n, bool) or n < 0:
+        raise PlanningError(f"{where}: num_waypoints must be an int >= 0, got {n!r}")
+    wp = np.asarray(waypoint)
+    st = np.asarray(state)
+    if wp.ndim != 1 or st.shape != wp.shape:
+        raise PlanningError(
+            f"{where}: waypoint and state must be 1-D of equal length, got {wp.shape}, {st.shape}"
+        )
+    if wp.size and (wp.dtype.kind not in "iu" or st.dtype.kind not in "iu"):
+        raise PlanningError(f"{where}: waypoint and state must be integer arrays, got {wp.dtype}, {st.dtype}")
+    wp = wp.astype(np.int64, copy=False)
+    st = st.astype(np.int64, copy=False)
+    if wp.size and (wp.min() < 0 or wp.max() >= n):
+        raise PlanningError(f"{where}: waypoint values must lie in [0, {n}), got [{wp.min()}, {wp.max()}]")
+    return wp, st
+
+
+# ----------------------------------------------------------------------------------------------------------
+# Candidate level: cost model, evaluation, best by cost
+# ----------------------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class CycleTimeModel:
+    """Estimated cycle time of a candidate sequence (the second cost).
+
+    * Tracking step i -> i+1 inside one state: ``max(track_dt[i], max_j |dq_j| / vmax_j)`` if
+      ``joint_limited_tracking`` (the travel speed, slowed where a joint would exceed its speed),
+      else ``track_dt[i]``.
+    * Reconfiguration (state switch at step i -> i+1, or across an unreachable gap from the last
+      waypoint before it to the first after it): ``max_j |dq_j| / vmax_j + bridge_overhead`` (joint
+      motion at full speed between lift-off and landing configurations, plus lift-off/landing time).
+      The tracking time of a switch step is not added (the bridge replaces it); steps into, inside and
+      out of an unreachable gap cost nothing.
+
+    Attributes:
+        track_dt: (N-1,) nominal time of each seam step at travel speed [s], >= 0.
+        vmax: (D,) joint speed limits [rad/s], > 0 (D = 6 for a UR arm).
+        bridge_overhead: time added to every reconfiguration (lift-off + landing) [s], >= 0.
+        joint_limited_tracking: see above.
+    """
+
+    track_dt: np.ndarray
+    vmax: np.ndarray
+    bridge_overhead: float = 0.0
+    joint_limited_tracking: bool = True
+
+    def __post_init__(self) -> None:
+        w = f"{_WHERE}: CycleTimeModel"
+        dt = np.asarray(self.track_dt, dtype=float)
+        v = np.asarray(self.vmax, dtype=float)
+        if dt.ndim != 1 or not np.all(np.isfinite(dt)) or np.any(dt < 0):
+            raise PlanningError(
+                f"{w}.track_dt must be a 1-D array of finite times >= 0 [s], got shape {dt.shape}"
+            )
+        if v.ndim != 1 or v.size == 0 or not np.all(np.isfinite(v)) or np.any(v <= 0):
+            raise PlanningError(f"{w}.vmax must be a 1-D array of finite speeds > 0 [rad/s]")
+        if not np.isfinite(self.bridge_overhead) or self.bridge_overhead < 0:
+            raise PlanningError(
+                f"{w}.bridge_overhead must be finite and >= 0 [s], got {self.bridge_overhead}"
+            )
+        object.__setattr__(self, "track_dt", _ro(dt))
+        object.__setattr__(self, "vmax", _ro(v))
+        object.__setattr__(self, "bridge_overhead", float(self.bridge_overhead))
+
+    @property
+    def num_waypoints(self) -> int:
+        """N = len(track_dt) + 1."""
+        return int(self.track_dt.size) + 1
+
+    def track_time(self, step: np.ndarray, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
+        """(K,) tracking time [s] of steps ``step`` (K,) from q0 (K, D) to q1 (K, D) [rad]."""
+        t = self.track_dt[step]
+        if self.joint_limited_tracking:
+            t = np.maximum(t, np.max(np.abs(q1 - q0) / self.vmax, axis=1))
+        return t
+
+    def bridge_time(self, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
+        """(P, Q) reconfiguration time estimate [s] from each q0 (P, D) to each q1 (Q, D) [rad]."""
+        return np.max(np.abs(q1[None, :, :] - q0[:, None, :]) / self.vmax, axis=2) + self.bridge_overhead
+
+
+@dataclass(frozen=True, eq=False)
+class CandidatePath:
+    """One candidate per waypoint and what it costs.
+
+    Attributes:
+        candidate: (N,) chosen candidate index per waypoint, -1 where unreachable.
+        reconfigurations: state switches + unreachable gaps.
+        switches: state switches between consecutive reachable waypoints.
+        gaps: unreachable gaps crossed.
+        time: estimated cycle time [s] under the model (track_time + bridge_time).
+        track_time: sum of tracking steps [s].
+        bridge_time: sum of reconfiguration estimates [s].
+        joint_distance: sum of joint-space L2 distances between consecutive chosen candidates,
+            including across switches and gaps [rad].
+        reconfiguration_steps: (from_waypoint, to_waypoint) of each reconfiguration, in order
+            (to = from + 1 for a switch; across a gap the two waypoints around it).
+    """
+
+    candidate: np.ndarray
+    reconfigurations: int
+    switches: int
+    gaps: int
+    time: float
+    track_time: float
+    bridge_time: float
+    joint_distance: float
+    reconfiguration_steps: tuple[tuple[int, int], ...]
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "candidate", _ro(np.asarray(self.candidate, dtype=np.int64)))
+
+
+def _check_candidates(waypoint, state, q, n: int, dof: int, where: str):
+    wp = np.asarray(waypoint)
+    st = np.asarray(state)
+    qq = np.asarray(q, dtype=float)
+    if wp.ndim != 1 or st.shape != wp.shape:
+        raise PlanningError(
+            f"{where}: waypoint and state must be 1-D (M,) of equal length, got {wp.shape}, {st.shape}"
+        )
+    if wp.size and (wp.dtype.kind not in "iu" or st.dtype.kind not in "iu"):
+        raise PlanningError(f"{where}: waypoint and state must be integer arrays, got {wp.dtype}, {st.dtype}")
+    if qq.shape != (wp.size, dof):
+        raise PlanningError(f"{where}: q must have shape (M, {dof}) = ({wp.size}, {dof}), got {qq.shape}")
+    if not np.all(np.isfinite(qq)):
+        raise PlanningError(f"{where}: q must be finite [rad]")
+    wp = wp.astype(np.int64, copy=False)
+    st = st.astype(np.int64, copy=False)
+    if wp.size:
+        if wp.min() < 0 or wp.max() >= n:
+            raise PlanningError(f"{where}: waypoint values must lie in [0, {n}) (N from model.track_dt)")
+        if np.any(wp[1:] < wp[:-1]):
+            raise PlanningError(f"{where}: candidates must be sorted by waypoint")
+    offsets = np.searchsorted(wp, np.arange(n + 1), side="left")  # candidates of i: offsets[i]:offsets[i+1]
+    return wp, st, qq, offsets
+
+
+def evaluate_path(waypoint, state, q, model: CycleTimeModel, candidate) -> CandidatePath:
+    """Reconfigurations, cycle-time estimate and joint distance of a given candidate choice.
+
+    Args:
+        waypoint: (M,) int waypoint of each candidate, sorted.
+        state: (M,) int continuity state of each candidate.
+        q: (M, D) joint values [rad].
+        model: the cost model; N = model.num_waypoints.
+        candidate: (N,) chosen candidate per waypoint; -1 exactly where the waypoint has no candidate.
+
+    Returns:
+        The :class:`CandidatePath`.
+
+    Raises:
+        PlanningError: a choice is missing, out of range or at the wrong waypoint.
+    """
+    where = f"{_WHERE}: evaluate_path"
+    n = model.num_waypoints
+    wp, st, qq, offsets = _check_candidates(waypoint, state, q, n, model.vmax.size, where)
+    c = np.asarray(candidate)
+    if c.shape != (n,) or (c.size and c.dtype.kind not in "iu"):
+        raise PlanningError(f"{where}: candidate must be an int array of shape ({n},), got {c.shape}")
+    c = c.astype(np.int64)
+    reach = offsets[1:] > offsets[:-1]
+    if np.any((c >= 0) != reach):
+        i = int(np.flatnonzero((c >= 0) != reach)[0])
+        raise PlanningError(f"{where}: candidate[{i}] must be -1 iff waypoint {i} has no candidate")
+    idx = np.flatnonzero(reach)
+    ch = c[idx]
+    if ch.size and (ch.max() >= wp.size or np.any(wp[ch] != idx)):
+        raise PlanningError(f"{where}: candidate[i] must index a candidate of waypoint i")
+    if ch.size < 2:
+        return CandidatePath(c, 0, 0, 0, 0.0, 0.0, 0.0, 0.0, ())
+    m0, m1 = ch[:-1], ch[1:]
+    i0, i1 = idx[:-1], idx[1:]
+    consecutive = i1 == i0 + 1
+    same = consecutive & (st[m0] == st[m1])
+    recon = ~same
+    tt = model.track_time(i0[same], qq[m0[same]], qq[m1[same]])
+    bt = np.max(np.abs(qq[m1[recon]] - qq[m0[recon]]) / model.vmax, axis=1) + model.bridge_overhead
+    dist = float(np.linalg.norm(qq[m1] - qq[m0], axis=1).sum())
+    steps = tuple(zip(i0[recon].tolist(), i1[recon].tolist(), strict=True))
+    return CandidatePath(
+        candidate=c,
+        reconfigurations=int(recon.sum()),
+        switches=int((recon & consecutive).sum()),
+        gaps=int((~consecutive).sum()),
+        time=float(tt.sum() + bt.sum()),
+        track_time=float(tt.sum()),
+        bridge_time=float(bt.sum()),
+        joint_distance=dist,
+        reconfiguration_steps=steps,
+    )
+
+
+def _prev_same_run(runs: _Runs, m: int) -> np.ndarray:
+    """(M,) index of the same-run candidate at the previous waypoint, -1 at a run's first waypoint."""
+    o = runs.elem_order
+    prev = np.full(m, -1, dtype=np.int64)
+    if o.size > 1:
+        same = runs.elem_run[o[1:]] == runs.elem_run[o[:-1]]
+        prev[o[1:][same]] = o[:-1][same]
+    return prev
+
+
+def _backtrack(back: np.ndarray, last: int, n: int, wp: np.ndarray) -> np.ndarray:
+    cand = np.full(n, -1, dtype=np.int64)
+    m = last
+    while m >= 0:
+        cand[wp[m]] = m
+        m = int(back[m])
+    return cand
+
+
+def best_by_cost(waypoint, state, q, model: CycleTimeModel) -> CandidatePath:
+    """Among the candidate sequences with the fewest reconfigurations, the one with the smallest cycle time.
+
+    Lexicographic (reconfigurations, time) optimum: the DP of :func:`solve_tntp` first keeps only the
+    runs that lie on some minimal list (``run_layer`` > 0); every path that stays in a run or switches
+    from a layer-k run to a layer-(k+1) run is then minimal, and every minimal sequence is such a path.
+    A Viterbi over those candidates minimises the time of :class:`CycleTimeModel`, choosing where inside
+    each overlap to switch and which candidates to link across gaps. Ties prefer staying in the state.
+
+    Args:
+        waypoint: (M,) int waypoint of each candidate, sorted non-decreasing, in [0, N).
+        state: (M,) int continuity state of each candidate; (waypoint, state) pairs unique.
+        q: (M, D) joint values [rad].
+        model: cost model; N = model.num_waypoints.
+
+    Returns:
+        The :class:`CandidatePath`; its ``reconfigurations`` equals ``solve_tntp``'s.
+
+    Complexity: O(M log M) + per waypoint transition a (P_i x Q_i) bridge matrix between the useful
+    candidates of consecutive layers only (bounded memory, vectorised per transition).
+    """
+    where = f"{_WHERE}: best_by_cost"
+    n = model.num_waypoints
+    wp, st, qq, offsets = _check_candidates(waypoint, state, q, n, model.vmax.size, where)
+    m_all = wp.size
+    runs = _build_runs(wp, st, n, elements=True, dedupe=False, where=where)
+    if runs.part_first.size == 0:
+        return evaluate_path(wp, st, qq, model, np.full(n, -1, dtype=np.int64))
+    sol, _ = _solve_runs(runs)
+    layer = sol.run_layer[runs.elem_run]  # (M,) 0 = not on any minimal list
+    useful = np.flatnonzero(layer > 0)
+    u_off = np.searchsorted(wp[useful], np.arange(n + 1), side="left")
+    prev = _prev_same_run(runs, m_all)
+    has_prev = np.flatnonzero(prev >= 0)
+    tcost = np.full(m_all, np.inf)
+    tcost[has_prev] = model.track_time(wp[has_prev] - 1, qq[prev[has_prev]], qq[has_prev])
+    V = np.full(m_all, np.inf)
+    back = np.full(m_all, -1, dtype=np.int64)
+
+    def switch_in(cur: np.ndarray, nxt: np.ndarray, mask: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+        tot = V[cur][:, None] + model.bridge_time(qq[cur], qq[nxt])
+        if mask is not None:
+            tot[~mask] = np.inf
+        j = np.argmin(tot, axis=0)
+        return tot[j, np.arange(nxt.size)], cur[j]
+
+    end_prev = None
+    for pp in range(runs.part_first.size):
+        p, q_last = int(runs.part_first[pp]), int(runs.part_last[pp])
+        cur = useful[u_off[p] : u_off[p + 1]]
+        if end_prev is None:
+            V[cur] = 0.0
+        else:
+            V[cur], back[cur] = switch_in(end_prev, cur, None)
+        for i in range(p, q_last):
+            nxt = useful[u_off[i + 1] : u_off[i + 2]]
+            ps = prev[nxt]
+            v = np.where(ps >= 0, V[np.maximum(ps, 0)] + tcost[nxt], np.inf)
+            bk = ps.copy()
+            lc, ln = layer[cur], layer[nxt]
+            mask = (lc[:, None] + 1) == ln[None, :]
+            if mask.any():
+                cols = np.flatnonzero(mask.any(axis=0))
+                vs, bs = switch_in(cur, nxt[cols], mask[:, cols])
+                better = vs < v[cols]
+                v[cols[better]] = vs[better]
+                bk[cols[better]] = bs[better]
+            V[nxt] = v
+            back[nxt] = bk
+            cur = nxt
+        end_prev = cur[np.isfinite(V[cur])]
+    best = int(end_prev[np.argmin(V[end_prev])])
+    cand = _backtrack(back, best, n, wp)
+    return evaluate_path(wp, st, qq, model, cand)
+
+
+# ----------------------------------------------------------------------------------------------------------
+# Baselines
+# ----------------------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class RandomGreedyStats:
+    """Random-greedy baseline (paper §V-B, Table II), exact.
+
+    Policy: at the first waypoint of each part pick a state uniformly at random (after a gap this
+    counts one reconfiguration); keep the current state while it continues; when it is absent at the
+    next waypoint pick uniformly at random among the states there (+1).
+
+    Attributes:
+        optimum: ``solve_tntp(...).reconfigurations``.
+        distribution: read-only mapping reconfigurations -> probability (float, or Fraction if exact).
+        mean: expected reconfigurations.
+        p_optimal: probability of hitting the optimum.
+        leaves: number of distinct greedy runs (leaves of the policy's choice tree), as in the paper.
+        leaf_distribution: read-only mapping reconfigurations -> number of leaves.
+        leaves_optimal: leaves with the optimal count.
+        unweighted_mean: mean over leaves, every leaf counted once (the paper's "Mean").
+        unweighted_p_optimal: leaves_optimal / leaves (the paper's "chance of optimal").
+    """
+
+    optimum: int
+    distribution: MappingProxyType
+    mean: float | Fraction
+    p_optimal: float | Fraction
+    leaves: int
+    leaf_distribution: MappingProxyType
+    leaves_optimal: int
+    unweighted_mean: Fraction
+    unweighted_p_optimal: Fraction
+
+
+def _greedy_dp(runs: _Runs, mode: str) -> np.ndarray:
+    """Distribution (over reconfiguration counts) of the random-greedy policy at the seam's end.
+
+    mode: "float" (probabilities), "exact" (Fractions) or "leaves" (number of leaves, Python ints).
+
+    Let J_t be the per-state mass that jumps into waypoint t (by a random pick) as a vector over counts,
+    C_t = sum_{t' <= t} J_t'. The mass in run r when it ends is D_r = C_last(r) - C_first(r)-1; at
+    t = last(r) + 1 it is stuck and S_t = sum of D_r over runs ending at t - 1 is spread: J_t = shift(S_t)
+    / n_t. C only changes at such t, so one snapshot of C per alive run suffices.
+    Complexity: O(R) Python steps + O(E * Cmax) vector work (E = jump waypoints, Cmax = count bound).
+    """
+    pf, pl = runs.part_first, runs.part_last
+    a, b, part = runs.first, runs.last, runs.part
+    inner = b[b < pl[part]]
+    cmax = int(np.unique(inner).size) + int(pf.size) + 1
+    if mode == "float":
+        zero, one = 0.0, 1.0
+        vec = np.zeros(cmax + 1)
+    elif mode == "exact":
+        zero, one = Fraction(0), Fraction(1)
+        vec = np.array([zero] * (cmax + 1), dtype=object)
+    else:
+        zero, one = 0, 1
+        vec = np.zeros(cmax + 1, dtype=object)
+
+    def shift(x: np.ndarray) -> np.ndarray:
+        y = vec.copy()
+        y[1:] = x[:-1]
+        return y
+
+    nt = runs.states_per_waypoint.tolist()
+    E = vec.copy()
+    E[0] = one
+    run_bounds = np.searchsorted(part, np.arange(pf.size + 1), side="left")
+    for pp in range(pf.size):
+        p, ql = int(pf[pp]), int(pl[pp])
+        r0, r1 = int(run_bounds[pp]), int(run_bounds[pp + 1])
+        starts: dict[int, list[int]] = {}
+        ends: dict[int, list[int]] = {}
+        for r, ar, br in zip(range(r0, r1), a[r0:r1].tolist(), b[r0:r1].tolist(), strict=True):
+            starts.setdefault(ar, []).append(r)
+            ends.setdefault(br + 1, []).append(r)
+        inflow = E if pp == 0 else shift(E)
+        times = sorted(set(starts) | {t for t in ends if t <= ql} | {p})
+        C = vec.copy()
+        snap: dict[int, np.ndarray] = {}
+        for t in times:
+            if t == p:
+                S = inflow
+            else:
+                enders = ends.get(t, ())
+                S = None
+                if enders:
+                    S = C * len(enders)
+                    for r in enders:
+                        S = S - snap.pop(r)
+                    S = shift(S)
+            for r in starts.get(t, ()):
+                snap[r] = C
+            if S is not None:
+                C = C + (S if mode == "leaves" else S / nt[t])
+        E = vec.copy()
+        for r in ends.get(ql + 1, ()):
+            E = E + (C - snap.pop(r))
+    _ = zero
+    return E
+
+
+def random_greedy_stats(state_sets: Sequence, *, exact: bool = False) -> RandomGreedyStats:
+    """Exact statistics of the random-greedy baseline by DP over probabilities (no enumeration).
+
+    Args:
+        state_sets: as for :func:`solve_tntp`.
+        exact: probabilities as :class:`fractions.Fraction` (slow on big inputs) instead of float.
+
+    Returns:
+        The :class:`RandomGreedyStats`.
+
+    Raises:
+        PlanningError: bad input, or no waypoint is reachable.
+    """
+    where = f"{_WHERE}: random_greedy_stats"
+    wp, st, n = _flatten_state_sets(state_sets, where)
+    runs = _build_runs(wp, st, n, elements=False, dedupe=True, where=where)
+    if runs.part_first.size == 0:
+        raise PlanningError(f"{where}: no waypoint is reachable; nothing to compare")
+    opt = _solve_runs(runs)[0].reconfigurations
+    probs = _greedy_dp(runs, "exact" if exact else "float")
+    leaves = _greedy_dp(runs, "leaves")
+    dist = {c: (p if exact else float(p)) for c, p in enumerate(probs.tolist()) if p != 0}
+    ldist = {c: int(v) for c, v in enumerate(leaves.tolist()) if v != 0}
+    n_leaves = sum(ldist.values())
+    mean = sum(c * p for c, p in dist.items())
+    umean = Fraction(sum(c * v for c, v in ldist.items()), n_leaves)
+    return RandomGreedyStats(
+        optimum=opt,
+        distribution=MappingProxyType(dist),
+        mean=mean,
+        p_optimal=dist.get(opt, Fraction(0) if exact else 0.0),
+        leaves=n_leaves,
+        leaf_distribution=MappingProxyType(ldist),
+        leaves_optimal=ldist.get(opt, 0),
+        unweighted_mean=umean,
+        unweighted_p_optimal=Fraction(ldist.get(opt, 0), n_leaves),
+    )
+
+
+def nearest_ik_greedy(waypoint, state, q, q_home, model: CycleTimeModel) -> CandidatePath:
+    """MoveIt-like baseline: nearest start, keep the state while it continues, else jump to the nearest.
+
+    Start at the candidate of the first reachable waypoint nearest to ``q_home`` (joint-space L2). At
+    each step, if the current state is present at the next waypoint move to that candidate; otherwise
+    (or at the first waypoint after an unreachable gap) jump to the candidate nearest (L2) to the
+    current q, counting one reconfiguration. Ties go to the lowest candidate index.
+
+    Args:
+        waypoint: (M,) int waypoint of each candidate, sorted.
+        state: (M,) int continuity state of each candidate.
+        q: (M, D) joint values [rad].
+        q_home: (D,) home configuration [rad].
+        model: cost model (for N and the reported time).
+
+    Returns:
+        The :class:`CandidatePath`.
+
+    Complexity: O(M log M) + O(M_t) per jump (jumps only happen at run ends).
+    """
+    where = f"{_WHERE}: nearest_ik_greedy"
+    n = model.num_waypoints
+    wp, st, qq, offsets = _check_candidates(waypoint, state, q, n, model.vmax.size, where)
+    qh = np.asarray(q_home, dtype=float)
+    if qh.shape != (model.vmax.size,) or not np.all(np.isfinite(qh)):
+        raise PlanningError(f"{where}: q_home must be finite with shape ({model.vmax.size},) [rad]")
+    cand = np.full(n, -1, dtype=np.int64)
+    runs = _build_runs(wp, st, n, elements=True, dedupe=False, where=where)
+    ref = qh
+    for pp in range(runs.part_first.size):
+        t, ql = int(runs.part_first[pp]), int(runs.part_last[pp])
+        while t <= ql:
+            cs = np.arange(offsets[t], offsets[t + 1])
+            m = int(cs[np.argmin(np.linalg.norm(qq[cs] - ref, axis=1))])
+            r = int(runs.elem_run[m])
+            end = int(runs.last[r])
+            base = int(runs.run_start[r]) - int(runs.first[r])
+            cand[t : end + 1] = runs.elem_order[base + t : base + end + 1]
+            ref = qq[cand[end]]
+            t = end + 1
+    return evaluate_path(wp, st, qq, model, cand)
+
+
+def min_distance_ladder(waypoint, state, q, model: CycleTimeModel) -> CandidatePath:
+    """Descartes-like baseline: the candidate path of least total joint-space L2 distance, state-blind.
+
+    Shortest path over the ladder graph (all pairs between consecutive reachable waypoints, also across
+    unreachable gaps) with edge cost ||q' - q||_2. The reconfigurations reported are those its answer
+    implies (state changes + gaps). Ties go to the lowest candidate index.
+
+    Args:
+        waypoint: (M,) int waypoint of each candidate, sorted.
+        state: (M,) int continuity state of each candidate.
+        q: (M, D) joint values [rad].
+        model: cost model (for N and the reported time).
+
+    Returns:
+        The :class:`CandidatePath` (``joint_distance`` is the minimum).
+
+    Complexity: O(sum_i M_i * M_{i+1} * D), memory O(max M_i * M_{i+1} * D) per transition.
+    """
+    where = f"{_WHERE}: min_distance_ladder"
+    n = model.num_waypoints
+    wp, st, qq, offsets = _check_candidates(waypoint, state, q, n, model.vmax.size, where)
+    reach = np.flatnonzero(offsets[1:] > offsets[:-1])
+    cand = np.full(n, -1, dtype=np.int64)
+    if reach.size == 0:
+        return evaluate_path(wp, st, qq, model, cand)
+    V = np.full(wp.size, np.inf)
+    back = np.full(wp.size, -1, dtype=np.int64)
+    cur = np.arange(offsets[reach[0]], offsets[reach[0] + 1])
+    V[cur] = 0.0
+    for i in reach[1:].tolist():
+        nxt = np.arange(offsets[i], offsets[i + 1])
+        d = np.linalg.norm(qq[nxt][None, :, :] - qq[cur][:, None, :], axis=2)
+        tot = V[cur][:, None] + d
+        j = np.argmin(tot, axis=0)
+        V[nxt] = tot[j, np.arange(nxt.size)]
+        back[nxt] = cur[j]
+        cur = nxt
+    best = int(cur[np.argmin(V[cur])])
+    return evaluate_path(wp, st, qq, model, _backtrack(back, best, n, wp))
+
+
+__all__ = [
+    "CandidatePath",
+    "CycleTimeModel",
+    "RandomGreedyStats",
+    "Solution",
+    "best_by_cost",
+    "evaluate_path",
+    "min_distance_ladder",
+    "nearest_ik_greedy",
+    "random_greedy_stats",
+    "solve_tntp",
+    "solve_tntp_flat",
+]

@@ -1,0 +1,145 @@
+"""Independent re-check of a trajectory against a cell: trust nothing the planner computed.
+
+Every sample is checked for: joint position limits, velocity and acceleration limits (the robot
+file's values), collision with the full world (robot + tool + workpiece + obstacles, clearance
+margin of the spec), and — during tracking segments — the TCP deviation from the seam: position
+[m] and orientation [rad] between FK (pinocchio on the URDF, not the DH formulas the IK used) of
+the sampled joints and the seam's own pose at the sample's arc length. Velocities and
+accelerations are also re-derived by finite differences of the sampled positions, so a file whose
+``qd``/``qdd`` columns lie is caught too.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from pipeline.transforms import rotation_angle
+
+# tolerances
+LIMIT_TOL = 1e-6  # [rad], [rad/s], [rad/s^2]
+FD_TOL = 0.05  # relative slack on finite-difference velocity/acceleration (sampling at the control rate)
+SEAM_POS_TOL = 1e-4  # [m] 0.1 mm: tracking must follow the seam poses exactly (interpolation only)
+SEAM_ANG_TOL = 2e-3  # [rad] ~0.11°
+
+
+@dataclass(frozen=True)
+class Check:
+    """One row of the verification table.
+
+    Attributes:
+        name: what was checked.
+        worst: worst observed value (same unit as ``limit``).
+        limit: the allowed bound.
+        unit: unit of worst/limit.
+        violations: number of samples over the bound.
+        t_worst: time [s] of the worst sample.
+    """
+
+    name: str
+    worst: float
+    limit: float
+    unit: str
+    violations: int
+    t_worst: float
+
+    @property
+    def ok(self) -> bool:
+        """No sample exceeded the bound."""
+        return self.violations == 0
+
+
+@dataclass(frozen=True)
+class Verification:
+    """All checks of one trajectory; ``ok`` when every check passed."""
+
+    checks: tuple[Check, ...]
+    samples: int
+    duration: float
+
+    @property
+    def ok(self) -> bool:
+        """True when no check found a violation."""
+        return all(c.ok for c in self.checks)
+
+    @property
+    def violations(self) -> int:
+        """Total number of (sample, check) violations."""
+        return sum(c.violations for c in self.checks)
+
+
+def _row(name: str, value: np.ndarray, limit: float, unit: str, t: np.ndarray, tol: float = 0.0) -> Check:
+    if value.size == 0:
+        return Check(name, 0.0, limit, unit, 0, 0.0)
+    k = int(np.argmax(value))
+    return Check(name, float(value[k]), limit, unit, int(np.sum(value > limit + tol)), float(t[k]))
+
+
+def _ratio_row(name: str, value: np.ndarray, limits: np.ndarray, t: np.ndarray, tol: float) -> Check:
+    """Worst |value|/limit over all joints (K, 6) -> a row with limit 1.0."""
+    r = np.abs(value) / limits[None, :]
+    per = r.max(axis=1) if r.size else np.zeros(0)
+    over = (np.abs(value) > limits[None, :] * (1.0 + tol) + LIMIT_TOL).any(axis=1)
+    k = int(np.argmax(per)) if per.size else 0
+    return Check(name, float(per[k]) if per.size else 0.0, 1.0, "× limit", int(over.sum()),
+                 float(t[k]) if per.size else 0.0)
+
+
+def verify_trajectory(
+    traj,
+    robot,
+    tool,
+    world,
+    seam_poses: Mapping[str, Callable[[np.ndarray], np.ndarray]] | None = None,
+) -> Verification:
+    """Check a :class:`~pipeline.trajectory.Trajectory` sample by sample.
+
+    Args:
+        traj: the trajectory (t (K,), q/qd/qdd (K, 6), segment, s, segments).
+        robot: :class:`~pipeline.robot.Robot` (limits and pinocchio FK).
+        tool: :class:`~pipeline.robot.Tool` (``T_tool0_tcp``).
+        world: :class:`~pipeline.collision.CollisionWorld` of the cell.
+        seam_poses: per seam name, a function arc length (K,) [m] -> TCP poses (K, 4, 4); without it
+            the seam-deviation checks are skipped (reported as not run).
+
+    Returns:
+        The table of checks.
+    """
+    t, q, qd, qdd = traj.t, traj.q, traj.qd, traj.qdd
+    dt = 1.0 / traj.rate
+    below = np.max(robot.lower[None] - q, axis=1)
+    above = np.max(q - robot.upper[None], axis=1)
+    checks = [
+        _row("joint position below lower limit", below, 0.0, "rad", t, LIMIT_TOL),
+        _row("joint position above upper limit", above, 0.0, "rad", t, LIMIT_TOL),
+        _ratio_row("joint velocity", qd, robot.vel, t, 0.0),
+        _ratio_row("joint acceleration", qdd, robot.acc, t, 0.0),
+    ]
+    if len(t) > 2:
+        v_fd = np.diff(q, axis=0) / dt
+        a_fd = np.diff(q, 2, axis=0) / dt**2
+        checks.append(_ratio_row("velocity by finite differences", v_fd, robot.vel, t[1:], FD_TOL))
+        checks.append(_ratio_row("acceleration by finite differences", a_fd, robot.acc, t[1:-1], FD_TOL))
+    collides = world.check(q)
+    checks.append(_row("collision (samples in contact)", collides.astype(float), 0.5, "", t))
+
+    on_track = np.array([traj.segments[i].kind == "track" for i in traj.segment]) & np.isfinite(traj.s)
+    if seam_poses is not None and on_track.any():
+        idx = np.flatnonzero(on_track)
+        T_fk = robot.fk_tcp_batch(q[idx], tool, method="pinocchio")
+        dpos = np.zeros(len(idx))
+        dang = np.zeros(len(idx))
+        seams = np.array([traj.segments[traj.segment[k]].seam for k in idx])
+        for name in np.unique(seams):
+            sel = seams == name
+            T_ref = seam_poses[str(name)](traj.s[idx[sel]])
+            dpos[sel] = np.linalg.norm(T_fk[sel, :3, 3] - T_ref[:, :3, 3], axis=1)
+            dang[sel] = rotation_angle(T_fk[sel, :3, :3], T_ref[:, :3, :3])
+        checks.append(_row("TCP position off the seam", dpos, SEAM_POS_TOL, "m", t[idx]))
+        checks.append(_row("TCP orientation off the seam", dang, SEAM_ANG_TOL, "rad", t[idx]))
+    return Verification(tuple(checks), len(t), float(t[-1]))
+
+
+__all__ = ["Check", "Verification", "verify_trajectory"]

@@ -1,0 +1,424 @@
+"""MCAP export: round trip, independent decoding (rosbags, mcap-ros2, protobuf), atomic writes, errors."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import mcap.writer
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+from rosbags.typesys import Stores, get_typestore, get_types_from_msg
+from scipy.spatial.transform import Rotation
+
+from pipeline.errors import ExportError
+from pipeline.export_mcap import (
+    SEGMENT_JSON_SCHEMA,
+    TfFrames,
+    quat_from_matrix,
+    read_mcap,
+    scene_box,
+    scene_cylinder,
+    scene_line,
+    scene_mesh,
+    scene_sphere,
+    write_mcap,
+)
+from pipeline.plan import BridgeSegment, Plan, TrackSegment
+from pipeline.timing import build_trajectory
+from pipeline.transforms import make_T, rot_x, rot_z
+
+NAMES = ("shoulder_pan", "shoulder_lift", "elbow", "wrist_1", "wrist_2", "wrist_3")
+VMAX = np.full(6, 3.0)
+AMAX = np.full(6, 10.0)
+JMAX = np.full(6, 100.0)
+URDF = '<?xml version="1.0"?>\n<robot name="ur5">\n  <link name="base_link"/>\n</robot>\n'
+REPO = Path(__file__).resolve().parents[1]
+
+
+def make_traj(rate=125.0, seed=0):
+    rng = np.random.default_rng(seed)
+    s = np.linspace(0.0, 0.04, 40)
+    q = np.stack([0.2 * np.sin(20 * s + j) + 0.1 * j for j in range(6)], axis=1)
+    q[:, 5] += 2.0 * np.exp(-(((s - 0.02) / 0.004) ** 2))  # forces a slowdown
+    track = TrackSegment("saddle", 3, 42, s, q, np.tile(np.eye(4), (40, 1, 1)), state=2)
+    plan = Plan(
+        (
+            BridgeSegment("approach", np.vstack([np.zeros(6), q[0]]), "from home", seam_to="saddle", s_to=0.0),
+            track,
+            BridgeSegment("transfer", np.vstack([q[-1], rng.uniform(-1, 1, 6), np.zeros(6)]), "reconfiguration"),
+        ),
+        NAMES,
+    )
+    return build_trajectory(plan, VMAX, AMAX, JMAX, travel_speed=0.02, path_acc=0.5, path_jerk=5.0, rate=rate)
+
+
+def fk_frames(Q):
+    """A toy chain: base_link -> link1 (rot z q0) -> link2 (rot x q1, 0.1 m up); one static world frame."""
+    k = Q.shape[0]
+    Ts = np.tile(np.eye(4), (k, 2, 1, 1))
+    c0, s0, c1, s1 = np.cos(Q[:, 0]), np.sin(Q[:, 0]), np.cos(Q[:, 1]), np.sin(Q[:, 1])
+    Ts[:, 0, 0, 0], Ts[:, 0, 0, 1], Ts[:, 0, 1, 0], Ts[:, 0, 1, 1] = c0, -s0, s0, c0
+    Ts[:, 1, 1, 1], Ts[:, 1, 1, 2], Ts[:, 1, 2, 1], Ts[:, 1, 2, 2] = c1, -s1, s1, c1
+    Ts[:, 1, 2, 3] = 0.1
+    T_world_base = make_T(rot_z(0.3), [0.5, -0.2, 0.8])
+    return TfFrames(("base_link", "link1"), ("link1", "link2"), Ts, ("world",), ("base_link",), T_world_base[None])
+
+
+def demo_scene():
+    v = np.array([[0, 0, 0], [0.1, 0, 0], [0, 0.1, 0], [0, 0, 0.1]], dtype=float)
+    f = np.array([[0, 1, 2], [0, 1, 3], [0, 2, 3], [1, 2, 3]])
+    return [
+        scene_mesh("workpiece", v, f),
+        scene_line("seam:saddle", np.array([[0, 0, 0], [0.05, 0.01, 0], [0.1, 0, 0]], dtype=float)),
+        scene_box("obstacle:table", (1.0, 0.8, 0.05), make_T(rot_x(0.2), [0, 0, -0.03])),
+        scene_sphere("obstacle:ball", 0.05),
+        scene_cylinder("obstacle:post", 0.03, 0.5),
+    ]
+
+
+@pytest.fixture(scope="module")
+def traj():
+    return make_traj()
+
+
+@pytest.fixture(scope="module")
+def written(traj, tmp_path_factory):
+    path = tmp_path_factory.mktemp("out") / "plan.mcap"
+    write_mcap(path, traj, urdf=URDF, tf_frames=fk_frames, scene=demo_scene(),
+               metadata={"robot": "ur5", "spec": "tee.yaml", "num_optimal": str(2**70)},
+               summary={"reconfigurations": 1, "cycle_time": float(traj.duration), "n": np.int64(3)})
+    return path
+
+
+def messages(path, topic):
+    with open(path, "rb") as f:
+        return [(schema, channel, msg) for schema, channel, msg in make_reader(f).iter_messages(topics=[topic])]
+
+
+# ------------------------------------------------------------------ round trip
+
+
+def test_round_trip_identical(traj, written):
+    assert traj.slowdowns, "the fixture should exercise slowdown serialisation"
+    loaded = read_mcap(written)
+    back = loaded.trajectory
+    for name in ("t", "q", "qd", "qdd", "segment", "on_seam"):
+        assert np.array_equal(getattr(back, name), getattr(traj, name)), name
+    assert np.array_equal(back.s, traj.s, equal_nan=True)
+    assert back.segments == traj.segments
+    assert back.slowdowns == traj.slowdowns
+    assert back.joint_names == traj.joint_names and back.rate == traj.rate
+    assert loaded.urdf == URDF
+    assert loaded.metadata == {"robot": "ur5", "spec": "tee.yaml", "num_optimal": str(2**70)}
+    assert loaded.summary == {"reconfigurations": 1, "cycle_time": float(traj.duration), "n": 3}
+
+
+def test_file_is_ros2_profile_with_expected_topics(written, traj):
+    with open(written, "rb") as f:
+        reader = make_reader(f)
+        assert reader.get_header().profile == "ros2"
+        summ = reader.get_summary()
+    topics = {ch.topic: ch for ch in summ.channels.values()}
+    assert set(topics) == {"/robot_description", "/joint_trajectory", "/joint_states", "/tf", "/tf_static",
+                           "/seamplan/segments", "/seamplan/scene"}
+    for t in ("/robot_description", "/joint_trajectory", "/joint_states", "/tf", "/tf_static"):
+        assert topics[t].message_encoding == "cdr"
+        assert summ.schemas[topics[t].schema_id].encoding == "ros2msg"
+    assert summ.schemas[topics["/seamplan/scene"].schema_id].name == "foxglove.SceneUpdate"
+    counts = summ.statistics.channel_message_counts
+    assert counts[topics["/joint_states"].id] == len(traj)
+    assert counts[topics["/joint_trajectory"].id] == 1
+
+
+# ------------------------------------------------------------------ independent decoders
+
+
+def test_rosbags_decodes_joint_values(written, traj):
+    humble = get_typestore(Stores.ROS2_HUMBLE)  # rosbags' own definitions: an independent oracle
+    ((schema, _, msg),) = messages(written, "/joint_trajectory")
+    from_file = get_typestore(Stores.EMPTY)
+    from_file.register(get_types_from_msg(schema.data.decode(), schema.name))  # the embedded schema text
+    for store in (humble, from_file):
+        jt = store.deserialize_cdr(msg.data, "trajectory_msgs/msg/JointTrajectory")
+        assert tuple(jt.joint_names) == NAMES
+        assert len(jt.points) == len(traj)
+        assert np.array_equal(np.array([p.positions for p in jt.points]), traj.q)
+        assert np.array_equal(np.array([p.velocities for p in jt.points]), traj.qd)
+        assert np.array_equal(np.array([p.accelerations for p in jt.points]), traj.qdd)
+        tfs = np.array([p.time_from_start.sec * 10**9 + p.time_from_start.nanosec for p in jt.points])
+        assert np.array_equal(tfs, np.rint(traj.t * 1e9).astype(np.int64))
+
+    js_msgs = messages(written, "/joint_states")
+    from_file = get_typestore(Stores.EMPTY)
+    from_file.register(get_types_from_msg(js_msgs[0][0].data.decode(), js_msgs[0][0].name))
+    for store in (humble, from_file):
+        dec = [store.deserialize_cdr(m.data, "sensor_msgs/msg/JointState") for _, _, m in js_msgs]
+        assert np.array_equal(np.array([d.position for d in dec]), traj.q)
+        assert np.array_equal(np.array([d.velocity for d in dec]), traj.qd)
+        assert all(tuple(d.name) == NAMES and len(d.effort) == 0 for d in dec)
+        stamps = np.array([d.header.stamp.sec * 10**9 + d.header.stamp.nanosec for d in dec])
+        assert np.array_equal(stamps, np.rint(traj.t * 1e9).astype(np.int64))  # epoch: t=0 at 0 ns
+        assert np.array_equal(stamps, np.array([m.log_time for _, _, m in js_msgs]))
+
+    ((_, _, rd),) = messages(written, "/robot_description")
+    assert humble.deserialize_cdr(rd.data, "std_msgs/msg/String").data == URDF
+
+
+def test_rosbags_decodes_tf(written, traj):
+    humble = get_typestore(Stores.ROS2_HUMBLE)
+    tf = messages(written, "/tf")
+    assert len(tf) == len(traj)  # 125 Hz: every sample
+    want = fk_frames(traj.q)
+    for k in (0, len(tf) // 3, len(tf) - 1):
+        m = humble.deserialize_cdr(tf[k][2].data, "tf2_msgs/msg/TFMessage")
+        assert [(x.header.frame_id, x.child_frame_id) for x in m.transforms] == [("base_link", "link1"),
+                                                                                 ("link1", "link2")]
+        for i, x in enumerate(m.transforms):
+            r = x.transform.rotation
+            R = Rotation.from_quat([r.x, r.y, r.z, r.w]).as_matrix()
+            assert np.allclose(R, want.Ts_parent_child[k, i, :3, :3], atol=1e-12)
+            tr = x.transform.translation
+            assert np.allclose([tr.x, tr.y, tr.z], want.Ts_parent_child[k, i, :3, 3], atol=1e-15)
+    ((_, _, st),) = messages(written, "/tf_static")
+    m = humble.deserialize_cdr(st.data, "tf2_msgs/msg/TFMessage")
+    assert (m.transforms[0].header.frame_id, m.transforms[0].child_frame_id) == ("world", "base_link")
+    assert np.allclose([m.transforms[0].transform.translation.x, m.transforms[0].transform.translation.z],
+                       [0.5, 0.8])
+
+
+def test_mcap_ros2_decoder_reads_every_ros_message(written, traj):
+    from mcap_ros2.decoder import DecoderFactory
+
+    with open(written, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        n = {}
+        for _, ch, _, dec in reader.iter_decoded_messages(
+            topics=["/joint_states", "/tf", "/tf_static", "/joint_trajectory", "/robot_description"]
+        ):
+            n[ch.topic] = n.get(ch.topic, 0) + 1
+            if ch.topic == "/joint_trajectory":
+                assert np.array_equal(np.array([p.accelerations for p in dec.points]), traj.qdd)
+    assert n == {"/joint_states": len(traj), "/tf": len(traj), "/tf_static": 1, "/joint_trajectory": 1,
+                 "/robot_description": 1}
+
+
+def test_scene_decodes_from_embedded_descriptor(written):
+    from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
+
+    ((schema, ch, msg),) = messages(written, "/seamplan/scene")
+    assert schema.encoding == "protobuf" and ch.message_encoding == "protobuf"
+    pool = descriptor_pool.DescriptorPool()
+    for fd in descriptor_pb2.FileDescriptorSet.FromString(schema.data).file:
+        pool.Add(fd)
+    cls = message_factory.GetMessageClass(pool.FindMessageTypeByName("foxglove.SceneUpdate"))
+    upd = cls.FromString(msg.data)
+    ents = {e.id: e for e in upd.entities}
+    assert set(ents) == {"workpiece", "seam:saddle", "obstacle:table", "obstacle:ball", "obstacle:post"}
+    tri = ents["workpiece"].triangles[0]
+    assert len(tri.points) == 4 and list(tri.indices) == [0, 1, 2, 0, 1, 3, 0, 2, 3, 1, 2, 3]
+    assert len(ents["seam:saddle"].lines[0].points) == 3
+    cube = ents["obstacle:table"].cubes[0]
+    assert (cube.size.x, cube.size.y, cube.size.z) == (1.0, 0.8, 0.05)
+    o = cube.pose.orientation
+    assert np.allclose(Rotation.from_quat([o.x, o.y, o.z, o.w]).as_matrix(), rot_x(0.2), atol=1e-12)
+    assert ents["obstacle:ball"].spheres[0].size.x == pytest.approx(0.1)
+    assert ents["obstacle:post"].cylinders[0].size.z == pytest.approx(0.5)
+    assert all(e.frame_id == "world" for e in upd.entities)
+
+
+def _check_json_type(value, spec):
+    types = spec["type"] if isinstance(spec["type"], list) else [spec["type"]]
+    ok = {
+        "null": value is None,
+        "string": isinstance(value, str),
+        "integer": isinstance(value, int) and not isinstance(value, bool),
+        "number": isinstance(value, int | float) and not isinstance(value, bool),
+    }
+    assert any(ok[t] for t in types), (value, spec)
+    if "enum" in spec:
+        assert value in spec["enum"]
+
+
+def test_segments_json_matches_schema(written, traj):
+    msgs = messages(written, "/seamplan/segments")
+    schema = json.loads(msgs[0][0].data)
+    assert msgs[0][0].encoding == "jsonschema" and schema == SEGMENT_JSON_SCHEMA
+    assert len(msgs) == len(traj.segments)
+    for (_, _, m), info in zip(msgs, traj.segments, strict=True):
+        d = json.loads(m.data)
+        for key in schema["required"]:
+            assert key in d
+        for key, value in d.items():
+            _check_json_type(value, schema["properties"][key])
+        assert (d["kind"], d["t0"], d["t1"]) == (info.kind, info.t0, info.t1)
+        assert m.log_time == round(info.t0 * 1e9)
+        if d["kind"] == "track":
+            assert (d["seam"], d["s0"], d["s1"], d["i0"], d["i1"]) == ("saddle", 0.0, 0.04, 3, 42)
+        else:
+            assert d["s0"] is None and d["i0"] is None
+
+
+def test_start_time_and_tf_stride(tmp_path):
+    traj = make_traj(rate=500.0)
+    path = tmp_path / "fast.mcap"
+    write_mcap(path, traj, tf_frames=fk_frames(traj.q), start_time_ns=1_700_000_000_000_000_000)
+    js = messages(path, "/joint_states")
+    assert js[0][2].log_time == 1_700_000_000_000_000_000
+    assert js[-1][2].log_time == 1_700_000_000_000_000_000 + round(traj.t[-1] * 1e9)
+    tf = messages(path, "/tf")
+    stamps = np.array([m.log_time for _, _, m in tf]) - 1_700_000_000_000_000_000
+    expect = np.arange(0, len(traj), 4)
+    if expect[-1] != len(traj) - 1:
+        expect = np.append(expect, len(traj) - 1)
+    assert np.array_equal(stamps, np.rint(traj.t[expect] * 1e9).astype(np.int64))
+    assert np.array_equal(read_mcap(path).trajectory.q, traj.q)
+
+
+def test_quat_from_matrix_matches_scipy():
+    rng = np.random.default_rng(3)
+    R = Rotation.random(500, random_state=4).as_matrix()
+    # include near-180-degree rotations, where the trace formula is ill-conditioned
+    axes = rng.normal(size=(50, 3))
+    R = np.concatenate([R, Rotation.from_rotvec(axes / np.linalg.norm(axes, axis=1)[:, None] * (np.pi - 1e-9))
+                        .as_matrix(), np.eye(3)[None]])
+    qx = quat_from_matrix(R)
+    assert np.allclose(Rotation.from_quat(qx).as_matrix(), R, atol=1e-12)
+    assert np.allclose(np.linalg.norm(qx, axis=1), 1.0) and np.all(qx[:, 3] >= 0)
+
+
+# ------------------------------------------------------------------ atomic writes and errors
+
+
+def _raise_after(n, exc):
+    orig = mcap.writer.Writer.add_message
+    calls = [0]
+
+    def add_message(self, *a, **k):
+        calls[0] += 1
+        if calls[0] > n:
+            raise exc
+        return orig(self, *a, **k)
+
+    return add_message
+
+
+@pytest.mark.parametrize("tmpfile", [True, False], ids=["O_TMPFILE", "named-temp"])
+def test_interrupted_write_leaves_nothing(traj, tmp_path, monkeypatch, tmpfile):
+    if not tmpfile:
+        monkeypatch.delattr(os, "O_TMPFILE", raising=False)
+    out = tmp_path / "plan.mcap"
+    monkeypatch.setattr(mcap.writer.Writer, "add_message", _raise_after(50, OSError(28, "No space left")))
+    with pytest.raises(ExportError, match=r"plan\.mcap.*No space left"):
+        write_mcap(out, traj)
+    assert list(tmp_path.iterdir()) == []
+    monkeypatch.setattr(mcap.writer.Writer, "add_message", _raise_after(50, KeyboardInterrupt()))
+    with pytest.raises(KeyboardInterrupt):
+        write_mcap(out, traj)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_failed_write_keeps_previous_file(traj, tmp_path, monkeypatch):
+    out = tmp_path / "plan.mcap"
+    write_mcap(out, traj, urdf="old")
+    before = out.read_bytes()
+    monkeypatch.setattr(mcap.writer.Writer, "add_message", _raise_after(10, RuntimeError("boom")))
+    with pytest.raises(ExportError):
+        write_mcap(out, traj, urdf="new")
+    assert out.read_bytes() == before and sorted(p.name for p in tmp_path.iterdir()) == ["plan.mcap"]
+
+
+def test_named_temp_fallback_cleans_stale_temps(traj, tmp_path, monkeypatch):
+    monkeypatch.delattr(os, "O_TMPFILE", raising=False)
+    stale = tmp_path / ".plan.mcap.999999999.deadbeef.seamplan-tmp"  # pid above any pid_max: gone
+    stale.write_bytes(b"partial")
+    write_mcap(tmp_path / "plan.mcap", traj)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["plan.mcap"]
+    assert np.array_equal(read_mcap(tmp_path / "plan.mcap").trajectory.q, traj.q)
+
+
+_KILL_SCRIPT = textwrap.dedent(
+    """
+    import sys, time
+    import numpy as np
+    import mcap.writer
+    from pipeline.export_mcap import write_mcap
+    from pipeline.trajectory import SegmentInfo, Trajectory
+
+    orig = mcap.writer.Writer.add_message
+    calls = [0]
+    def slow(self, *a, **k):
+        calls[0] += 1
+        if calls[0] == 20:
+            print("WRITING", flush=True)
+        if calls[0] >= 20:
+            time.sleep(0.005)
+        return orig(self, *a, **k)
+    mcap.writer.Writer.add_message = slow
+    k = 4000
+    t = np.arange(k) / 125.0
+    q = np.zeros((k, 6))
+    traj = Trajectory(t=t, q=q, qd=q, qdd=q, segment=np.zeros(k, int), on_seam=np.zeros(k, bool),
+                      s=np.full(k, np.nan), segments=(SegmentInfo("bridge", 0.0, t[-1], k0=0, k1=k),),
+                      joint_names=tuple("abcdef"), rate=125.0)
+    write_mcap(sys.argv[1], traj)
+    print("FINISHED", flush=True)
+    """
+)
+
+
+@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGINT], ids=["SIGKILL", "SIGINT"])
+def test_killed_writer_leaves_no_file(tmp_path, sig):
+    out = tmp_path / "plan.mcap"
+    proc = subprocess.Popen([sys.executable, "-c", _KILL_SCRIPT, str(out)], cwd=REPO, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    try:
+        assert proc.stdout.readline().strip() == "WRITING"
+        proc.send_signal(sig)
+        proc.wait(timeout=30)
+    finally:
+        proc.kill()
+    assert proc.returncode != 0
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_unwritable_destinations(traj, tmp_path):
+    blocker = tmp_path / "not_a_dir"
+    blocker.write_text("x")
+    with pytest.raises(ExportError, match=r"not_a_dir.*not a directory"):
+        write_mcap(blocker / "plan.mcap", traj)
+    with pytest.raises(ExportError, match="is a directory"):
+        write_mcap(tmp_path, traj)
+    with pytest.raises(ExportError, match="does not exist"):
+        write_mcap(tmp_path / "missing" / "plan.mcap", traj)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["not_a_dir"]
+
+
+def test_bad_scene_entry_is_export_error(traj, tmp_path):
+    with pytest.raises(ExportError, match=r"scene\[0\]\.type.*mesh"):
+        write_mcap(tmp_path / "x.mcap", traj, scene=[{"type": "teapot"}])
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_corrupt_or_foreign_files(written, tmp_path):
+    rng = np.random.default_rng(0)
+    junk = tmp_path / "junk.mcap"
+    junk.write_bytes(rng.integers(0, 256, 5000, dtype=np.uint8).tobytes())
+    trunc = tmp_path / "trunc.mcap"
+    trunc.write_bytes(written.read_bytes()[: written.stat().st_size // 2])
+    empty = tmp_path / "empty.mcap"
+    empty.write_bytes(b"")
+    foreign = tmp_path / "foreign.mcap"
+    with open(foreign, "wb") as f:
+        w = mcap.writer.Writer(f)
+        w.start(profile="ros2", library="test")
+        w.finish()
+    for path in (junk, trunc, empty, foreign, tmp_path / "missing.mcap"):
+        with pytest.raises(ExportError, match=path.name):
+            read_mcap(path)

@@ -1,0 +1,18 @@
+# Pipe tee: a 60 mm main pipe with a 30 mm branch; the default demo of `seamplan plan`.
+name: tee
+units: {length: mm, angle: deg}
+robot: ur5
+tool: torch22
+workpiece:
+  pose: {xyz: [500, 0, 0], rpy: [0, 0, 0]}
+  solids:
+    - {name: main,   cylinder: {radius: 60, length: 500, center: [0, 0, 120], axis: [1, 0, 0]}}
+    - {name: branch, cylinder: {radius: 30, length: 150, center: [0, 0, 195], axis: [0, 0, 1]}}
+seams:
+  - {name: saddle, intersection: [main, branch]}
+process:
+  travel_speed: 8
+  work_angle: 0
+  travel_angle: 10
+  standoff: 15
+  spacing: 1
