@@ -297,6 +297,16 @@ class CollisionWorld:
         # broadphase (AABB pre-check of all objects, inflated by the margins) for check()/is_free();
         # the naive O(n^2) manager beats the tree managers at ~15 objects (measured)
         self._bp = pin.BroadPhaseManager_NaiveCollisionManager(model, gm, self._gd)
+        # classify(): one GeometryData per reason (same pair order), only that reason's pairs active;
+        # scanning collision results from Python costs ~1.5 us per pair, a group call ~2-3 us
+        self._groups: list[tuple[int, Any]] = []
+        for code in dict.fromkeys(self._pair_code.tolist()):  # unique codes in evaluation order
+            gdg = pin.GeometryData(gm)
+            for i, c in enumerate(self._pair_code):
+                gdg.collisionRequests[i].security_margin = self._gd.collisionRequests[i].security_margin
+                if c != code:
+                    gdg.deactivateCollisionPair(i)
+            self._groups.append((int(code), gdg))
         self.static_contacts: tuple[str, ...] = tuple(static)
 
     def __reduce__(self):
@@ -348,8 +358,9 @@ class CollisionWorld:
     def classify(self, Q: Any) -> np.ndarray:
         """Why each configuration is rejected: 0 free, 1 self-collision, ``2 + k`` environment shape k.
 
-        The code is that of the first colliding pair in evaluation order (halfspaces, self pairs,
-        primitives, meshes), so a configuration that both self-collides and hits a mesh reports 1.
+        The reported reason is the first one that holds in evaluation order: halfspaces (floors), self
+        pairs, environment primitives, meshes (each in environment order); a configuration that both
+        self-collides and hits a mesh reports 1.
 
         Args:
             Q: joint configurations (M, 6) [rad].
@@ -358,19 +369,16 @@ class CollisionWorld:
             int64 (M,) codes; environment names in :attr:`env_names`.
         """
         Qa = self._Q(Q)
-        m, d, gm, gd = self._model, self._data, self._gm, self._gd
-        res = gd.collisionResults
-        codes = self._pair_code
+        m, d, gm, bp = self._model, self._data, self._gm, self._bp
         out = np.zeros(Qa.shape[0], dtype=np.int64)
         cc = pin.computeCollisions
-        bp = self._bp
+        groups = self._groups
         for i in range(Qa.shape[0]):
-            # broadphase first (fast for free configurations), then the ordered pair list
-            if cc(m, d, bp, Qa[i], True) and cc(m, d, gm, gd, Qa[i], True):
-                # pairs before the stopping one were evaluated (and are free) in this call
-                for p in range(len(codes)):
-                    if res[p].isCollision():
-                        out[i] = codes[p]
+            q = Qa[i]
+            if cc(m, d, bp, q, True):  # broadphase first (fast for free configurations)
+                for code, gdg in groups:  # then reason by reason, in evaluation order
+                    if cc(m, d, gm, gdg, q, True):
+                        out[i] = code
                         break
         return out
 

@@ -54,7 +54,6 @@ import numpy as np
 from pipeline.errors import RobotModelError
 
 TWO_PI = 2.0 * np.pi
-_HALF_PI = 0.5 * np.pi
 
 BRANCH_NAMES: tuple[str, ...] = tuple(
     f"shoulder-{s}/wrist-{w}/elbow-{e}"
@@ -134,22 +133,6 @@ def wrap_to_pi(x: np.ndarray) -> np.ndarray:
     w = x - TWO_PI * np.rint(x * (1.0 / TWO_PI))
     w = np.where(w > np.pi, w - TWO_PI, w)
     return np.where(w <= -np.pi, w + TWO_PI, w)
-
-
-def _atan2(y: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """``np.arctan2`` built on the SIMD ``np.arctan`` (about 2x faster here; within 2 ulp of pi).
-
-    Returns 0 for (0, 0), is odd in ``y`` (``-0.0`` gives the negative branch) like ``np.arctan2``.
-    """
-    ax = np.abs(x)
-    ay = np.abs(y)
-    swap = ay > ax
-    num = np.where(swap, ax, ay)
-    den = np.maximum(np.where(swap, ay, ax), 1e-300)
-    a = np.arctan(num / den)
-    a = np.where(swap, _HALF_PI - a, a)
-    a = np.where(x < 0.0, np.pi - a, a)
-    return np.copysign(a, y)
 
 
 def _check_Ts(Ts: np.ndarray, name: str) -> tuple[np.ndarray, bool]:
@@ -240,7 +223,7 @@ def _singular_q6(ref: np.ndarray, u5: np.ndarray, v5: np.ndarray, a: tuple, b: t
     cl = (rmin * rmin - r2) / dens  # cos(q6 - t0) >= cl
     ch = (rmax * rmax - r2) / dens  # cos(q6 - t0) <= ch
     feasible = ok & (cl <= 1.0) & (ch >= -1.0) & (cl <= ch)
-    t0 = _atan2(A, B)
+    t0 = np.arctan2(A, B)
     dlo = np.arccos(np.clip(ch, -1.0, 1.0))  # admissible |q6 - t0| in [dlo, dhi]
     dhi = np.arccos(np.clip(cl, -1.0, 1.0))
     dref = wrap_to_pi(ref - t0)
@@ -318,7 +301,7 @@ def _ik_planes(
     sa = np.clip(s_arg, -1.0, 1.0)
     ca = np.sqrt((1.0 - sa) * (1.0 + sa))
     asn = np.arcsin(sa)
-    phi = _atan2(p5y, p5x)
+    phi = np.arctan2(p5y, p5x)
     # left: q1 = phi + pi - asin, right: q1 = phi + asin
     q1 = np.stack([phi + np.pi - asn, phi + asn])  # (2, N)
     c1 = np.stack([-(cphi * ca + sphi * sa), cphi * ca - sphi * sa])
@@ -329,7 +312,7 @@ def _ik_planes(
     zy = s1 * y6x - c1 * y6y  # z1 . y6
     zz = s1 * z6x - c1 * z6y  # z1 . z6 = cos q5
     s5a = np.hypot(zx, zy)
-    q5u = _atan2(s5a, zz)
+    q5u = np.arctan2(s5a, zz)
     q5 = np.stack([q5u, -q5u], axis=1)  # atan2 is odd in its first argument
     s5 = np.stack([s5a, -s5a], axis=1)
     c5 = zz[:, None, :]
@@ -339,7 +322,7 @@ def _ik_planes(
     s6u = -zy / s5s
     c6 = np.stack([c6u, -c6u], axis=1)
     s6 = np.stack([s6u, -s6u], axis=1)
-    q6u = _atan2(-zy, zx)
+    q6u = np.arctan2(-zy, zx)
     q6 = np.stack([q6u, q6u + np.pi], axis=1)
     if sing.any():
         ref = np.asarray(q6_ref, dtype=float)
@@ -367,7 +350,7 @@ def _ik_planes(
     o4y = p5y + d5 * (s6 * x6y + c6 * y6y)
     o4z = p5z + d5 * (s6 * x6z + c6 * y6z)
     c1w, s1w = c1[:, None, :], s1[:, None, :]
-    q234 = _atan2(x4z, c1w * x4x + s1w * x4y)
+    q234 = np.arctan2(x4z, c1w * x4x + s1w * x4y)
     u = c1w * o4x + s1w * o4y  # o4 . x1 (o1 = (0, 0, d1) has no x1 part)
     v = o4z - d1  # o4 . y1 - d1
 
@@ -377,8 +360,8 @@ def _ik_planes(
     cc = np.clip(c3, -1.0, 1.0)
     q3u = np.arccos(cc)
     s3u = np.sqrt((1.0 - cc) * (1.0 + cc))
-    beta = _atan2(a3 * s3u, a2 + a3 * cc)
-    gam = _atan2(v, u)
+    beta = np.arctan2(a3 * s3u, a2 + a3 * cc)
+    gam = np.arctan2(v, u)
 
     QT = np.empty((6, 2, 2, 2, N))
     QT[0] = wrap_to_pi(q1)[:, None, None, :]
@@ -416,16 +399,19 @@ def _first_k(Q: np.ndarray, bound: np.ndarray, side: int) -> np.ndarray:
     """Smallest (side=+1) or largest (side=-1) integer k [-] with Q + k*2pi >= / <= bound, exactly.
 
     Args:
-        Q: Angles (P, 6) [rad].
-        bound: Lower (side=+1) or upper (side=-1) limits (6,) [rad].
+        Q: Angles (6, P) [rad].
+        bound: Lower (side=+1) or upper (side=-1) limits (6, 1) [rad].
         side: +1 for the lower limit, -1 for the upper limit.
     """
-    t = (bound - Q) * (1.0 / TWO_PI)
+    t = bound - Q
+    t *= 1.0 / TWO_PI
     k = np.ceil(t) if side > 0 else np.floor(t)
-    near = np.abs(t - np.rint(t)) < 1e-9
+    r = np.rint(t)
+    r -= t
+    near = np.abs(r, out=r) < 1e-9
     if near.any():
-        r, c = np.nonzero(near)
-        q, b, kk = Q[r, c], bound[c], k[r, c]
+        j, c = np.nonzero(near)
+        q, b, kk = Q[j, c], bound[j, 0], k[j, c]
         for _ in range(2):  # the estimate is off by at most one near an integer
             if side > 0:
                 kk = np.where(q + kk * TWO_PI < b, kk + 1.0, kk)
@@ -433,7 +419,7 @@ def _first_k(Q: np.ndarray, bound: np.ndarray, side: int) -> np.ndarray:
             else:
                 kk = np.where(q + kk * TWO_PI > b, kk - 1.0, kk)
                 kk = np.where(q + (kk + 1.0) * TWO_PI <= b, kk + 1.0, kk)
-        k[r, c] = kk
+        k[j, c] = kk
     return k
 
 
@@ -449,7 +435,7 @@ def expand_shifts(Q: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> tuple[
         upper: Upper joint limits (6,) [rad].
 
     Returns:
-        ``Qx`` (M, 6) [rad] and ``parent`` (M,) int64, the row of ``Q`` each came from. Rows are
+        ``Qx`` (M, 6) [rad] and ``parent`` (M,) int32, the row of ``Q`` each came from. Rows are
         parent-major; inside one parent the shifts are in lexicographic order of ``(k_1, ..., k_6)``
         (ascending values per joint, joint 6 fastest). A solution with a joint that no shift brings
         inside the limits contributes no row.
@@ -468,22 +454,29 @@ def _expand(Q: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, 
         raise ValueError("pipeline.ik: 'Q' must be finite [rad]")
     P = Qa.shape[0]
     if P == 0:
-        return np.zeros((0, 6)), np.zeros(0, dtype=np.intp), np.zeros(0, dtype=np.intp)
-    # first / last admissible k per (solution, joint); the exact test lo <= Q + k*2pi <= hi defines them,
-    # the float estimate is corrected where it lies within 1e-9 of an integer (boundary cases)
-    k_lo = _first_k(Qa, lo, +1)  # (P, 6) float, integral values
-    k_hi = _first_k(Qa, hi, -1)
-    n = np.maximum(k_hi - k_lo + 1.0, 0.0).astype(np.intp)  # (P, 6) options per joint
-    count = n[:, 0] * n[:, 1] * n[:, 2] * n[:, 3] * n[:, 4] * n[:, 5]  # (P,)
-    parent = np.repeat(np.arange(P, dtype=np.intp), count)
+        return np.zeros((0, 6)), np.zeros(0, dtype=np.int32), np.zeros(0, dtype=np.int32)
+    # first / last admissible k per (joint, solution), joint-major so numpy runs long inner loops; the
+    # exact test lo <= Q + k*2pi <= hi defines them, the float estimate is corrected near integers
+    QT = np.ascontiguousarray(Qa.T)  # (6, P)
+    k_lo = _first_k(QT, lo[:, None], +1)  # (6, P) float, integral values
+    k_hi = _first_k(QT, hi[:, None], -1)
+    n = np.maximum(k_hi - k_lo + 1.0, 0.0).astype(np.int32)  # (6, P) options per joint
+    count = n[0] * n[1] * n[2] * n[3] * n[4] * n[5]  # (P,)
+    parent = np.repeat(np.arange(P, dtype=np.int32), count)
     M = parent.shape[0]
     if M == 0:
         return np.zeros((0, 6)), parent, count
     nmax = int(n.max())
-    opts = np.empty((P, 6, nmax))  # valid values per joint, ascending in k
-    for i in range(nmax):
-        opts[:, :, i] = Qa + (k_lo + i) * TWO_PI
-    opts = opts.reshape(P, 6 * nmax)
+    # joint-pair table: entry (pair m, a, b) holds (Q_2m + (k_lo + a) 2pi, Q_2m+1 + (k_lo + b) 2pi); read
+    # as complex128 so the gather below moves 16-byte items (1.4x faster than 8-byte ones)
+    vals = [QT + (k_lo + i) * TWO_PI for i in range(nmax)]  # nmax x (6, P), ascending in k
+    pairs = np.empty((P, 3, nmax, nmax, 2))
+    for a in range(nmax):
+        for b in range(nmax):
+            pairs[:, :, a, b, 0] = vals[a][0::2].T
+            pairs[:, :, a, b, 1] = vals[b][1::2].T
+    pairs = pairs.reshape(P, 6 * nmax * nmax).view(np.complex128)  # (P, 3 nmax^2)
+    n = n.T  # (P, 6)
 
     has = count > 0
     base = nmax + 1
@@ -501,11 +494,11 @@ def _expand(Q: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, 
     offsets = np.cumsum(count) - count
     for idx in groups:
         nj = n[int(np.argmax(has))] if idx is None else n[idx[0]]
-        # lexicographic digits (joint 6 fastest) -> column index into the rows of opts
+        # lexicographic digits (joint 6 fastest) -> column of the joint-pair table
         digits = np.indices(tuple(int(x) for x in nj)).reshape(6, -1).T  # (c, 6)
-        take_cols = (np.arange(6) * nmax + digits).ravel()
-        src = opts if idx is None else opts[idx]
-        block = np.take(src, take_cols, axis=1).reshape(-1, 6)  # (G * c, 6)
+        take_cols = (np.arange(3) * nmax * nmax + digits[:, 0::2] * nmax + digits[:, 1::2]).ravel()
+        src = pairs if idx is None else pairs[idx]
+        block = np.take(src, take_cols, axis=1).view(np.float64).reshape(-1, 6)  # (G * c, 6)
         if len(groups) == 1:
             Qx = block
         else:
@@ -523,17 +516,17 @@ class IkSolutions:
     q: np.ndarray
     """Every configuration incl. 2 pi shifts inside the limits (M, 6) [rad]."""
     pose: np.ndarray
-    """Index of the target pose of each configuration (M,) int, 0..N-1."""
+    """Index of the target pose of each configuration (M,) int32, 0..N-1."""
     branch: np.ndarray
-    """Branch id of each configuration (M,) int, 0..7 (see :data:`BRANCH_NAMES`)."""
+    """Branch id of each configuration (M,) int32, 0..7 (see :data:`BRANCH_NAMES`)."""
     parent: np.ndarray
-    """Row of ``q_phys`` each configuration is a shift of (M,) int."""
+    """Row of ``q_phys`` each configuration is a shift of (M,) int32."""
     q_phys: np.ndarray
     """Valid unshifted branch solutions, wrapped to (-pi, pi] (P, 6) [rad], pose-major then branch."""
     pose_phys: np.ndarray
-    """Index of the target pose of each physical solution (P,) int."""
+    """Index of the target pose of each physical solution (P,) int32."""
     branch_phys: np.ndarray
-    """Branch id of each physical solution (P,) int, 0..7."""
+    """Branch id of each physical solution (P,) int32, 0..7."""
     n_poses: int = -1
     """Number of target poses N (-1: unknown)."""
 
@@ -589,11 +582,11 @@ def solve_ik(
     """
     lo, hi = _check_limits(lower, upper)
     T, _ = _check_Ts(Ts_base_tool0, "Ts_base_tool0")
-    Qb, valid = ik_branches(dh, T, wrist_tol=wrist_tol, reach_tol=reach_tol, q6_ref=q6_ref)
-    flat = np.flatnonzero(valid)
-    q_phys = Qb.reshape(-1, 6)[flat]
-    pose_phys = flat // 8
-    branch_phys = flat % 8
+    QT, validT = _ik_planes(dh, T, wrist_tol, reach_tol, q6_ref)  # (6, 8, N), (8, N)
+    pose_phys, branch_phys = np.nonzero(validT.T)  # pose-major, then branch
+    q_phys = np.ascontiguousarray(QT[:, branch_phys, pose_phys].T)  # (P, 6)
+    pose_phys = pose_phys.astype(np.int32)
+    branch_phys = branch_phys.astype(np.int32)
     Qx, parent, count = _expand(q_phys, lo, hi)
     return IkSolutions(
         q=Qx,

@@ -343,6 +343,7 @@ def time_track(
     s, sd, sdd = _eval_path(pieces, np.minimum(t, duration))
     s = np.clip(s, s_k[0], s_k[-1])
     hold = t >= duration
+    hold[-1] = True  # the last sample is the end state exactly, even if n/rate rounds just below duration
     s[hold], sd[hold], sdd[hold] = s_k[-1], 0.0, 0.0
     q = cs(s)
     dq = cs(s, 1)
@@ -425,7 +426,7 @@ def time_bridge(q_via, vmax, amax, jmax, rate: float) -> TimedSegment:
     qdd = np.zeros((n + 1, n_dof))
     if legs:
         leg = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(legs) - 1)
-        moving = np.flatnonzero(t < duration)
+        moving = np.flatnonzero(t[:-1] < duration)  # the last sample is the final via, at rest
         u = np.empty((moving.shape[0], 3))
         for i, k in enumerate(moving):
             p, v, a = legs[leg[k]].at_time(float(t[k] - starts[leg[k]]))

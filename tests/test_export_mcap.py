@@ -14,7 +14,7 @@ import mcap.writer
 import numpy as np
 import pytest
 from mcap.reader import make_reader
-from rosbags.typesys import Stores, get_typestore, get_types_from_msg
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from scipy.spatial.transform import Rotation
 
 from pipeline.errors import ExportError
@@ -50,9 +50,9 @@ def make_traj(rate=125.0, seed=0):
     track = TrackSegment("saddle", 3, 42, s, q, np.tile(np.eye(4), (40, 1, 1)), state=2)
     plan = Plan(
         (
-            BridgeSegment("approach", np.vstack([np.zeros(6), q[0]]), "from home", seam_to="saddle", s_to=0.0),
+            BridgeSegment("approach", np.vstack([np.zeros(6), q[0]]), "from home", seam_to="saddle"),
             track,
-            BridgeSegment("transfer", np.vstack([q[-1], rng.uniform(-1, 1, 6), np.zeros(6)]), "reconfiguration"),
+            BridgeSegment("transfer", np.vstack([q[-1], rng.uniform(-1, 1, 6), np.zeros(6)]), "reconfig"),
         ),
         NAMES,
     )
@@ -68,7 +68,8 @@ def fk_frames(Q):
     Ts[:, 1, 1, 1], Ts[:, 1, 1, 2], Ts[:, 1, 2, 1], Ts[:, 1, 2, 2] = c1, -s1, s1, c1
     Ts[:, 1, 2, 3] = 0.1
     T_world_base = make_T(rot_z(0.3), [0.5, -0.2, 0.8])
-    return TfFrames(("base_link", "link1"), ("link1", "link2"), Ts, ("world",), ("base_link",), T_world_base[None])
+    return TfFrames(("base_link", "link1"), ("link1", "link2"), Ts, ("world",), ("base_link",),
+                    T_world_base[None])
 
 
 def demo_scene():
@@ -99,7 +100,7 @@ def written(traj, tmp_path_factory):
 
 def messages(path, topic):
     with open(path, "rb") as f:
-        return [(schema, channel, msg) for schema, channel, msg in make_reader(f).iter_messages(topics=[topic])]
+        return list(make_reader(f).iter_messages(topics=[topic]))
 
 
 # ------------------------------------------------------------------ round trip
@@ -296,8 +297,11 @@ def test_quat_from_matrix_matches_scipy():
 # ------------------------------------------------------------------ atomic writes and errors
 
 
+_ORIG_ADD_MESSAGE = mcap.writer.Writer.add_message
+
+
 def _raise_after(n, exc):
-    orig = mcap.writer.Writer.add_message
+    orig = _ORIG_ADD_MESSAGE
     calls = [0]
 
     def add_message(self, *a, **k):

@@ -5,8 +5,8 @@ from __future__ import annotations
 import pickle
 from pathlib import Path
 
-import numpy as np
 import coal
+import numpy as np
 import pinocchio as pin
 import placo
 import pytest
@@ -61,7 +61,9 @@ def test_urdf_fk_equals_dh_fk(name):
     assert np.abs(robot.fk_tool0_batch(Q, ref="base", method="pinocchio") - ref).max() < 1e-9
     assert np.abs(robot.fk_tool0_batch(Q, ref="base", method="dh") - ref).max() < 1e-9
     # base_link -> base is exactly Rz(pi), for every q (fixed joint)
-    Rz_pi = np.array([[-1.0, 0.0, 0.0, 0.0], [0.0, -1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]])
+    Rz_pi = np.array(
+        [[-1.0, 0.0, 0.0, 0.0], [0.0, -1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]]
+    )
     for q in Q[:5]:
         assert np.abs(robot.fk(q, "base") - Rz_pi).max() < 1e-15
     assert np.abs(robot.T_base_link_base - Rz_pi).max() < 1e-15
@@ -92,7 +94,9 @@ def test_zero_pose_matches_real_robot():
     robot = load_robot("ur5")
     T = robot.fk_tool0(np.zeros(6))
     dh = raw_yaml("ur5")["dh"]
-    assert np.allclose(T[:3, 3], [-(dh["a2"] + dh["a3"]), dh["d4"] + dh["d6"], dh["d1"] - dh["d5"]], atol=1e-12)
+    assert np.allclose(
+        T[:3, 3], [-(dh["a2"] + dh["a3"]), dh["d4"] + dh["d6"], dh["d1"] - dh["d5"]], atol=1e-12
+    )
     elbow = robot.link_poses(np.zeros(6))["forearm_link"][:3, 3]
     assert np.allclose(elbow, [-dh["a2"], 0.0, dh["d1"]], atol=1e-12)
 
@@ -277,9 +281,15 @@ def _write_variant(tmp_path: Path, mutate) -> Path:
         (lambda d: d["dh"].__setitem__("d1", "tall"), "dh.d1"),
         (lambda d: d.pop("controller_rate"), "controller_rate"),
         (lambda d: d.__setitem__("units", {"length": "mm"}), "units.length"),
-        (lambda d: d["collision"]["forearm_link"][0].__setitem__("type", "cone"), "collision.forearm_link[0].type"),
+        (
+            lambda d: d["collision"]["forearm_link"][0].__setitem__("type", "cone"),
+            "collision.forearm_link[0].type",
+        ),
         (lambda d: d["collision"]["forearm_link"][1].pop("radius"), "collision.forearm_link[1].radius"),
-        (lambda d: d["disabled_collision_pairs"].append(["base_link", "hand"]), "disabled_collision_pairs[9]"),
+        (
+            lambda d: d["disabled_collision_pairs"].append(["base_link", "hand"]),
+            "disabled_collision_pairs[9]",
+        ),
         (lambda d: d.__setitem__("home", [0.0] * 5), "home"),
     ],
 )
