@@ -66,10 +66,14 @@ def main() -> None:
     print(f"  physical solutions P = {q_phys.shape[0]} ({q_phys.shape[0] / args.poses:.2f}/pose)")
     print(f"  configurations incl. 2pi shifts M = {M} ({M / args.poses:.1f}/pose, {M * 48 / 1e6:.0f} MB)")
     for name, (med, best) in res.items():
-        print(f"  {name:34s} median {med:8.2f} ms   min {best:8.2f} ms   {med * 1e3 / args.poses:7.2f} us/pose")
+        print(
+            f"  {name:34s} median {med:8.2f} ms   min {best:8.2f} ms   {med * 1e3 / args.poses:7.2f} us/pose"
+        )
     target = 50.0
     med = res["solve_ik"][0]
-    print(f"  target solve_ik <= {target:.0f} ms: {'met' if med <= target else 'NOT met'} (median {med:.1f} ms)")
+    print(
+        f"  target solve_ik <= {target:.0f} ms: {'met' if med <= target else 'NOT met'} (median {med:.1f} ms)"
+    )
 
 
 if __name__ == "__main__":

@@ -11,6 +11,7 @@ follow a random walk per slot (0.01 rad steps) and jump when the state changes.
 Run: cd /work/main && /work/venv/bin/python benchmarks/bench_tntp.py
 """
 
+import math
 import statistics
 import time
 
@@ -58,7 +59,7 @@ def median_ms(fn, repeat=7):
 def bench_solve():
     n, w = 10_000, 64
     print(f"solve_tntp, {n} waypoints x {w} states (median of 7)")
-    for mean_len in (500, 200, 50, 10, 1):
+    for mean_len in (500, 200, 50, 10, 2):
         lab = slots_instance(n, w, mean_len)["labels"]
         arrays = list(lab)  # per-waypoint int arrays, as States.state_sets() gives
         wp = np.repeat(np.arange(n), w)
@@ -69,8 +70,9 @@ def bench_solve():
         sets = [set(r.tolist()) for r in lab]
         t_sets = median_ms(lambda sets=sets: solve_tntp(sets), repeat=3)
         print(
-            f"  mean run {mean_len:4d}: runs {sol.run_label.size:7d}, reconfigurations {sol.reconfigurations:5d}, "
-            f"num_optimal ~ 10^{len(str(sol.num_optimal)) - 1:<5d} | arrays {t_arr:7.1f} ms, "
+            f"  mean run {mean_len:4d}: runs {sol.run_label.size:6d}, reconf {sol.reconfigurations:5d}, "
+            f"num_optimal ~ 10^{int(sol.num_optimal.bit_length() * math.log10(2)):<5d} | "
+            f"arrays {t_arr:6.1f} ms, "
             f"flat {t_flat:7.1f} ms, python sets {t_sets:7.1f} ms"
         )
 
@@ -93,10 +95,15 @@ def bench_cost():
             f"DP only {t_dp:6.1f} ms, DP + second cost {t_all:6.1f} ms"
         )
         if mean_len == 50:
-            t_nik = median_ms(lambda: nearest_ik_greedy(wp, st, qq, np.zeros(6), model), repeat=3)
-            t_lad = median_ms(lambda: min_distance_ladder(wp, st, qq, model), repeat=3)
+            t_nik = median_ms(
+                lambda wp=wp, st=st, qq=qq, model=model: nearest_ik_greedy(wp, st, qq, np.zeros(6), model),
+                repeat=3,
+            )
+            t_lad = median_ms(
+                lambda wp=wp, st=st, qq=qq, model=model: min_distance_ladder(wp, st, qq, model), repeat=3
+            )
             sets = list(lab)
-            t_rg = median_ms(lambda: random_greedy_stats(sets), repeat=3)
+            t_rg = median_ms(lambda sets=sets: random_greedy_stats(sets), repeat=3)
             nik = nearest_ik_greedy(wp, st, qq, np.zeros(6), model)
             lad = min_distance_ladder(wp, st, qq, model)
             rg = random_greedy_stats(sets)

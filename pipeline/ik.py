@@ -41,7 +41,13 @@ Singularities (never NaN/inf, always deterministic):
   reported valid. The caller's manipulability filter removes them; nothing here deduplicates.
 
 ``expand_shifts`` adds every ``q_j + 2 pi k_j`` inside the joint limits (a 2 pi shift is a different
-configuration for cable winding, the physical pose is identical).
+configuration for cable winding, the physical pose is identical). Membership is the exact float test
+``lower <= q + k * 2pi <= upper`` (no tolerance), the stored value is that same float.
+
+Performance (``benchmarks/bench_ik.py``, 10k UR5 poses, +-2 pi limits, elbow +-pi): about 7 physical
+solutions and 227 configurations per pose (2.3 M rows, 109 MB). The IK runs with the pose axis last;
+the expansion gathers 16-byte joint pairs per row, which is within about 1.3x of merely allocating
+and filling the output on this machine. Index arrays are int32.
 """
 
 from __future__ import annotations
@@ -470,12 +476,13 @@ def _expand(Q: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, 
     # joint-pair table: entry (pair m, a, b) holds (Q_2m + (k_lo + a) 2pi, Q_2m+1 + (k_lo + b) 2pi); read
     # as complex128 so the gather below moves 16-byte items (1.4x faster than 8-byte ones)
     vals = [QT + (k_lo + i) * TWO_PI for i in range(nmax)]  # nmax x (6, P), ascending in k
-    pairs = np.empty((P, 3, nmax, nmax, 2))
+    pairs_t = np.empty((3, nmax, nmax, P, 2))  # built joint-major (long inner loops), transposed once
     for a in range(nmax):
         for b in range(nmax):
-            pairs[:, :, a, b, 0] = vals[a][0::2].T
-            pairs[:, :, a, b, 1] = vals[b][1::2].T
-    pairs = pairs.reshape(P, 6 * nmax * nmax).view(np.complex128)  # (P, 3 nmax^2)
+            pairs_t[:, a, b, :, 0] = vals[a][0::2]
+            pairs_t[:, a, b, :, 1] = vals[b][1::2]
+    pairs = pairs_t.reshape(3 * nmax * nmax, 2 * P).view(np.complex128)
+    pairs = np.ascontiguousarray(pairs.T)  # (P, 3 nmax^2)
     n = n.T  # (P, 6)
 
     has = count > 0

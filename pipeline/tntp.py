@@ -5,7 +5,7 @@ waypoint i (empty = unreachable). The same label at consecutive waypoints means 
 reconfiguration; a sequence costs one switch for every i where label(i) != label(i+1), and one more for
 every unreachable gap between reachable parts (the torch must leave the seam there).
 
-Structure used (and proved in the comments of :func:`_layer_dp`). A *run* is a maximal stretch
+Structure used (and proved in the docstring of :func:`_levels`). A *run* is a maximal stretch
 [first, last] of consecutive waypoints where a label is present; a label that vanishes and comes back is
 a new run. A per-waypoint sequence compresses to a list of runs r_1..r_k. Inside one reachable part
 [p, q] the lists with the fewest runs are exactly the shortest paths from a run with first == p to a run
@@ -82,10 +82,22 @@ class _Runs:
 
 
 def _build_runs(
-    waypoint: np.ndarray, state: np.ndarray, n: int, *, elements: bool, dedupe: bool, where: str
+    waypoint: np.ndarray,
+    state: np.ndarray,
+    n: int,
+    *,
+    elements: bool,
+    dedupe: bool,
+    where: str,
+    counts: np.ndarray | None = None,
 ) -> _Runs:
-    """Runs from flat (waypoint, state) pairs. O(K log K) (one sort of K int64 keys)."""
-    counts = np.bincount(waypoint, minlength=n).astype(np.int64) if waypoint.size else np.zeros(n, np.int64)
+    """Runs from flat (waypoint, state) pairs. O(K log K) (one sort of K integer keys).
+
+    ``counts`` (N,), elements per waypoint, may be passed when known (only valid without duplicates).
+    """
+    if counts is None or dedupe:
+        counts = np.bincount(waypoint, minlength=n) if waypoint.size else np.zeros(n, np.int64)
+    counts = counts.astype(np.int64, copy=False)
     reach = np.concatenate(([0], (counts > 0).astype(np.int8), [0]))
     d = np.diff(reach)
     part_first = np.flatnonzero(d == 1).astype(np.int64)
@@ -94,16 +106,24 @@ def _build_runs(
         z = np.zeros(0, dtype=np.int64)
         return _Runs(n, z, z, z, z, part_first, part_last, counts, z, z, z)
     smin, smax = int(state.min()), int(state.max())
-    if (smax - smin + 1) * (n + 1) < _I64_SAFE:
-        dense = state.astype(np.int64) - smin
-        uniq = None
-    else:
+    span = smax - smin + 1
+    uniq = None
+    if span * (n + 1) >= _I64_SAFE:
         uniq, dense = np.unique(state, return_inverse=True)
-        dense = dense.astype(np.int64)
-    # stride n + 1 so that (label l, waypoint n-1) and (label l+1, waypoint 0) are not "consecutive"
-    key = dense * (n + 1) + waypoint.astype(np.int64)
+        span = uniq.size
+    else:
+        dense = state - smin
+    # stride n + 1 so that (label l, waypoint n-1) and (label l+1, waypoint 0) are not "consecutive";
+    # int32 keys when they fit (numpy sorts them about twice as fast)
+    kt = np.int32 if span * (n + 1) < 2**31 else np.int64
+    key = dense.astype(kt) * kt(n + 1) + waypoint.astype(kt)
     order = None
-    if elements:
+    k_all = key.size
+    if elements and span * (n + 1) * k_all < _I64_SAFE:
+        packed = np.sort(key.astype(np.int64) * k_all + np.arange(k_all))  # sort faster than argsort
+        order = packed % k_all
+        ks = packed // k_all
+    elif elements:
         order = np.argsort(key, kind="stable")
         ks = key[order]
     else:
@@ -119,12 +139,13 @@ def _build_runs(
                 "each (waypoint, state) pair must be unique (one candidate per state per waypoint)"
             )
         ks = ks[np.concatenate(([True], ~dup))]
-    brk = np.flatnonzero(ks[1:] - ks[:-1] != 1) + 1
+    brk = np.flatnonzero(np.diff(ks) != 1) + 1
     starts = np.concatenate(([0], brk))
     ends = np.concatenate((brk, [ks.size])) - 1
-    first = ks[starts] % (n + 1)
-    last = ks[ends] % (n + 1)
-    dl = ks[starts] // (n + 1)
+    k_first, k_last = ks[starts].astype(np.int64), ks[ends].astype(np.int64)
+    first = k_first % (n + 1)
+    last = k_last % (n + 1)
+    dl = k_first // (n + 1)
     label = (uniq[dl].astype(np.int64) if uniq is not None else dl + smin).astype(np.int64)
     ro = np.argsort(first, kind="stable")  # runs by first waypoint; ties keep label order
     first, last, label = first[ro], last[ro], label[ro]
@@ -158,8 +179,8 @@ def _build_runs(
     )
 
 
-def _flatten_state_sets(state_sets: Sequence, where: str) -> tuple[np.ndarray, np.ndarray, int]:
-    """(waypoint (K,), state (K,), N) from per-waypoint collections of int labels."""
+def _flatten_state_sets(state_sets: Sequence, where: str) -> tuple[np.ndarray, np.ndarray, int, np.ndarray]:
+    """(waypoint (K,), state (K,), N, sizes (N,)) from per-waypoint collections of int labels."""
     try:
         n = len(state_sets)
     except TypeError:
@@ -172,13 +193,13 @@ def _flatten_state_sets(state_sets: Sequence, where: str) -> tuple[np.ndarray, n
             f"{where}: state_sets[i] must be a collection (set, list or int array) of state labels"
         ) from None
     if all(isinstance(s, np.ndarray) for s in sets):
-        for i, s in enumerate(sets):
-            if s.ndim != 1 or (s.size and s.dtype.kind not in "iu"):
-                raise PlanningError(
-                    f"{where}: state_sets[{i}] must be a 1-D integer array, "
-                    f"got shape {s.shape} dtype {s.dtype}"
-                )
-        vals = np.concatenate([s.astype(np.int64, copy=False) for s in sets]) if n else np.zeros(0, np.int64)
+        if {s.ndim for s in sets} - {1} or {s.dtype.kind for s in sets if s.size} - {"i", "u"}:
+            i = next(i for i, s in enumerate(sets) if s.ndim != 1 or (s.size and s.dtype.kind not in "iu"))
+            raise PlanningError(
+                f"{where}: state_sets[{i}] must be a 1-D integer array, "
+                f"got shape {sets[i].shape} dtype {sets[i].dtype}"
+            )
+        vals = np.concatenate(sets).astype(np.int64, copy=False) if n else np.zeros(0, np.int64)
     else:
         flat = list(itertools.chain.from_iterable(sets))
         for t in set(map(type, flat)):
@@ -192,7 +213,7 @@ def _flatten_state_sets(state_sets: Sequence, where: str) -> tuple[np.ndarray, n
         except OverflowError:
             raise PlanningError(f"{where}: state labels must fit in int64") from None
     wp = np.repeat(np.arange(n, dtype=np.int64), sizes)
-    return wp, vals, n
+    return wp, vals, n, sizes
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -201,137 +222,134 @@ def _flatten_state_sets(state_sets: Sequence, where: str) -> tuple[np.ndarray, n
 
 
 @dataclass(frozen=True, eq=False)
-class _Layer:
-    """Runs that can be the k-th run of a minimal list (sorted by last) and their predecessor windows."""
+class _Levels:
+    """Layer structure of the minimal-list DAG (see :func:`_levels`). R runs, G = sum of layers over parts.
 
-    runs: np.ndarray  # (L,) run ids
-    last: np.ndarray  # (L,) last waypoint of each, non-decreasing
-    counts: np.ndarray  # (L,) int64 or object: number of minimal prefixes ending with this run
-    lo: np.ndarray  # (L,) predecessors are layer[k-1].runs[lo:hi]
-    hi: np.ndarray
+    Positions sort the runs by (global layer, last); runs beyond the last layer of their part go last.
+    """
+
+    layer: np.ndarray  # (R,) by run: 0-based layer inside its part, -1 if it can never be in a minimal list
+    member: np.ndarray  # (R,) by run: the run really can be the (layer+1)-th run of a minimal prefix
+    part_layers: np.ndarray  # (P,) m_P: runs in a minimal list of the part (= switches + 1)
+    part_offset: np.ndarray  # (P,) global index of the part's first layer
+    pos_run: np.ndarray  # (R,) run at each position
+    pos_key: np.ndarray  # (R,) sorted keys global_layer * (N + 1) + last
+    lo: np.ndarray  # (R,) by position: predecessors are positions lo:hi (previous layer of the part)
+    hi: np.ndarray  # (R,)
+    block: np.ndarray  # (G + 1,) positions of global layer g are block[g]:block[g+1]
 
 
-def _layer_dp(runs: _Runs) -> tuple[list[_Layer], list[tuple[int, int, int]], list[int]]:
-    """Layers of the minimal-list DAG for all parts at once.
+def _levels(first, last, part, part_first, part_last, n: int) -> _Levels:
+    """Layers of the minimal-run-list DAG of every part, fully vectorised.
 
-    Definitions per part [p, q]: reach(0) = p - 1; layer 1 = runs with first == p; layer k+1 = runs r
-    with reach(k-1) + 1 < first(r) <= reach(k) + 1 that have a predecessor s in layer k with
-    first(r) - 1 <= last(s) <= last(r) - 1; reach(k) = max(reach(k-1), max last over layer k).
+    Per part [p, q]: reach(0) = p - 1 and reach(k) = max{last(r) : first(r) <= reach(k-1) + 1}, the
+    furthest waypoint k runs can cover (greedy interval cover; it grows strictly because the run covering
+    reach(k-1) + 1 qualifies), m = min{k : reach(k) = q}. lev(r) = min{k : first(r) <= reach(k-1) + 1}.
 
-    Why this is exact: (i) a minimal list never needs a run whose last <= the previous run's last, nor
-    one whose first <= the previous run's first (drop a run and the list stays valid), so minimal lists
-    are shortest paths in the DAG of the module docstring, and any path there is a valid list (switch at
-    last(r_j) + 1). (ii) reach(k) is the furthest waypoint coverable with k runs and grows strictly
-    (the run covering reach(k) + 1 is entered from the run attaining reach(k)). (iii) a run r that could
-    be entered after k - 1 runs (first(r) <= reach(k-1) + 1) but has no predecessor among layer k... is
-    dominated: the run attaining reach(k-1) ends at or after last(r), so any list through r can skip r
-    and is not minimal. Hence each run is tested once, at layer lev(r) = min{k: first(r) <= reach(k-1)+1},
-    and the layer-k counts are the numbers of shortest paths.
+    Facts (edges r -> r' iff first(r') <= last(r) + 1 < last(r') + 1, see the module docstring):
+    (a) dist(r) >= lev(r) (k - 1 runs cover at most reach(k-1)). (b) If dist(r) > lev(r) = k then the run
+    s* attaining reach(k-1) has last(s*) >= last(r) (else s* -> r is an edge and dist(r) <= k); such an
+    r is on no minimal list (from s* one can jump to the first later run of the list that ends after s*,
+    saving a run) and last(r) <= reach(k-1). (c) So a run r with lev(r) = k >= 2 has dist(r) = k
+    ("member") iff some run s with lev(s) = k - 1 ends in [first(r) - 1, last(r) - 1]: a non-member s
+    of layer k - 1 ends at or before reach(k-2) < first(r) - 1 and never falls in that window. The
+    shortest-path counts of layer k are therefore window sums over layer k - 1 (non-members count 0).
 
-    Complexity: O(R log R) searchsorted work plus a constant number of numpy calls per layer (the number
-    of layers is the largest minimal list length over the parts, at most N).
+    Complexity: O(R log R) vectorised, plus a scalar loop of sum_P m_P <= N steps for the reach chain.
+    """
+    n_runs = first.size
+    G = np.full(n, -1, dtype=np.int64)
+    if n_runs:
+        np.maximum.at(G, first, last)
+    G = np.maximum.accumulate(G).tolist() if n else []
+    thr: list[int] = []  # reach(k-1) + 1 for every layer of every part, increasing
+    offs, ms = [], []
+    for p, q in zip(part_first.tolist(), part_last.tolist(), strict=True):
+        offs.append(len(thr))
+        x = p - 1
+        while x < q:
+            thr.append(x + 1)
+            x = G[x + 1]
+        ms.append(len(thr) - offs[-1])
+    thr_a = np.array(thr, dtype=np.int64)
+    offs_a = np.array(offs, dtype=np.int64)
+    ms_a = np.array(ms, dtype=np.int64)
+    n_layers = thr_a.size
+    g = np.searchsorted(thr_a, first, side="left")  # global layer of each run
+    k = g - offs_a[part] if n_runs else g
+    valid = k < ms_a[part] if n_runs else np.zeros(0, dtype=bool)
+    g = np.where(valid, g, n_layers)
+    stride = n + 1
+    key = g * stride + last
+    pos_run = np.argsort(key, kind="stable")
+    pos_key = key[pos_run]
+    pa, pb, pk, pv = first[pos_run], last[pos_run], k[pos_run], valid[pos_run]
+    prev = (g[pos_run] - 1) * stride
+    lo = np.searchsorted(pos_key, prev + pa - 1, side="left")
+    hi = np.searchsorted(pos_key, prev + pb - 1, side="right")
+    inner = pv & (pk > 0)
+    member_pos = (pv & (pk == 0)) | (inner & (hi > lo))
+    lo = np.where(inner & member_pos, lo, 0)
+    hi = np.where(inner & member_pos, hi, 0)
+    member = np.empty(n_runs, dtype=bool)
+    member[pos_run] = member_pos
+    block = np.searchsorted(pos_key, np.arange(n_layers + 1, dtype=np.int64) * stride, side="left")
+    return _Levels(
+        layer=np.where(valid, k, -1),
+        member=member,
+        part_layers=ms_a,
+        part_offset=offs_a,
+        pos_run=pos_run,
+        pos_key=pos_key,
+        lo=lo,
+        hi=hi,
+        block=block,
+    )
+
+
+def _count_paths(lv: _Levels, n: int, part_last: np.ndarray) -> tuple[np.ndarray, list[tuple[int, int]]]:
+    """Shortest-path counts per position (exact: int64 while safe, then Python ints) and each part's ends.
 
     Returns:
-        layers (layer k at index k - 1), part_end[P] = (k, e0, e1): the part's minimal lists have k runs
-        and end in layers[k-1].runs[e0:e1]; part_count[P] = number of minimal lists of part P.
+        counts (R,) by position, and per part (e0, e1): its minimal lists end at positions e0:e1.
     """
-    a, b, part = runs.first, runs.last, runs.part
-    pf, pl = runs.part_first, runs.part_last
-    n_parts = pf.size
-    if n_parts == 0:
-        return [], [], []
-    single = n_parts == 1
-    l1 = np.flatnonzero(a == pf[part])
-    l1 = l1[np.argsort(b[l1], kind="stable")]
-    zeros = np.zeros(l1.size, dtype=np.int64)
-    layers = [_Layer(l1, b[l1], np.ones(l1.size, dtype=np.int64), zeros, zeros)]
-    total = int(l1.size)
-    reach_prev = pf - 1
-    reach_cur = reach_prev.copy()
-    np.maximum.at(reach_cur, part[l1], b[l1])
-    done = np.zeros(n_parts, dtype=bool)
-    part_end: list = [None] * n_parts
-    part_count: list = [0] * n_parts
-    k = 1
-    while True:
-        cur = layers[-1]
-        newly = np.flatnonzero(~done & (reach_cur >= pl))
-        for pp in newly.tolist():
-            e0 = int(np.searchsorted(cur.last, pl[pp], side="left"))
-            e1 = int(np.searchsorted(cur.last, pl[pp], side="right"))
-            part_end[pp] = (k, e0, e1)
-            part_count[pp] = sum(int(c) for c in cur.counts[e0:e1].tolist())
-        done[newly] = True
-        if single:
-            if done[0]:
-                break
-            lo_i = int(np.searchsorted(a, reach_prev[0] + 2, side="left"))
-            hi_i = int(np.searchsorted(a, reach_cur[0] + 2, side="left"))
-            cand = np.arange(lo_i, hi_i, dtype=np.int64)
-        else:
-            act = np.flatnonzero(~done)
-            if act.size == 0:
-                break
-            lo_i = np.searchsorted(a, reach_prev[act] + 2, side="left")
-            hi_i = np.searchsorted(a, reach_cur[act] + 2, side="left")
-            cand = _ranges(lo_i, hi_i)
-        ca, cb = a[cand], b[cand]
-        lo = np.searchsorted(cur.last, ca - 1, side="left")
-        hi = np.searchsorted(cur.last, cb - 1, side="right")
-        mem = hi > lo
-        new, lo, hi = cand[mem], lo[mem], hi[mem]
-        cum = np.concatenate((np.zeros(1, dtype=cur.counts.dtype), np.cumsum(cur.counts)))
-        counts = cum[hi] - cum[lo]  # each <= total < 2**62: exact in int64
-        if counts.dtype != object and new.size * total >= _I64_SAFE:
+    n_parts = part_last.size
+    counts = np.zeros(lv.pos_run.size, dtype=np.int64)
+    first_layer = set(lv.part_offset.tolist())
+    for g in first_layer:
+        b0, b1 = int(lv.block[g]), int(lv.block[g + 1])
+        counts[b0:b1] = 1
+    blk = lv.block.tolist()
+    total = {g: blk[g + 1] - blk[g] for g in first_layer}
+    for g in range(len(blk) - 1):
+        if g in first_layer:
+            continue
+        b0, b1, c0 = blk[g], blk[g + 1], blk[g - 1]
+        if counts.dtype != object and (b1 - b0) * total[g - 1] >= _I64_SAFE:
             counts = counts.astype(object)
-        o = np.argsort(b[new], kind="stable")
-        new, lo, hi, counts = new[o], lo[o], hi[o], counts[o]
-        total = int(counts.sum()) if counts.size else 0
-        before = reach_cur.copy()
-        if single:
-            if new.size:
-                reach_cur[0] = max(reach_cur[0], b[new[-1]])
-        else:
-            np.maximum.at(reach_cur, part[new], b[new])
-        still = ~done
-        if not np.all(reach_cur[still] > before[still]):  # cannot happen (see (ii)); guard against a hang
-            raise PlanningError(f"{_WHERE}: internal error, layer {k + 1} does not extend the reach")
-        reach_prev = before
-        layers.append(_Layer(new, b[new], counts, lo, hi))
-        k += 1
-    return layers, part_end, part_count
+        cum = np.concatenate((np.zeros(1, dtype=counts.dtype), np.cumsum(counts[c0:b0])))
+        total[g - 1] = cum[-1]
+        # non-members have lo = hi = 0 -> both clip to 0 -> count 0
+        counts[b0:b1] = cum[np.maximum(lv.hi[b0:b1] - c0, 0)] - cum[np.maximum(lv.lo[b0:b1] - c0, 0)]
+        total[g] = int(counts[b0:b1].sum()) if b1 > b0 else 0
+    ends = []
+    stride = n + 1
+    last = lv.pos_key % stride
+    for pp in range(n_parts):
+        g = int(lv.part_offset[pp] + lv.part_layers[pp] - 1)
+        b0, b1 = blk[g], blk[g + 1]
+        q = int(part_last[pp])
+        e0 = b0 + int(np.searchsorted(last[b0:b1], q, side="left"))
+        ends.append((e0, b1))
+    return counts, ends
 
 
-def _mark_layers(layers: list[_Layer], part_end: list[tuple[int, int, int]], n_runs: int) -> np.ndarray:
-    """(R,) int64: position (1-based layer) of each run in the minimal lists containing it, 0 if none."""
-    marks = [np.zeros(L.runs.size, dtype=bool) for L in layers]
-    for k, e0, e1 in part_end:
-        marks[k - 1][e0:e1] = True
-    for k in range(len(layers), 1, -1):
-        m = marks[k - 1]
-        if m.any():
-            L = layers[k - 1]
-            np_prev = layers[k - 2].runs.size
-            d = np.bincount(L.lo[m], minlength=np_prev + 1) - np.bincount(L.hi[m], minlength=np_prev + 1)
-            marks[k - 2] |= np.cumsum(d[:np_prev]) > 0
-    run_layer = np.zeros(n_runs, dtype=np.int64)
-    for k, L in enumerate(layers, start=1):
-        run_layer[L.runs[marks[k - 1]]] = k
-    return run_layer
-
-
-def _iter_part_runs(layers: list[_Layer], end: tuple[int, int, int]) -> Iterator[tuple[int, ...]]:
+def _iter_part_runs(lv: _Levels, cache: dict, end: tuple[int, int], m: int) -> Iterator[tuple[int, ...]]:
     """Lazily yield the minimal run lists (first to last) of one part by walking the layers backwards."""
-    k_end, e0, e1 = end
-    cache: dict[int, tuple[list, list, list]] = {}
-
-    def lay(k: int) -> tuple[list, list, list]:
-        if k not in cache:
-            L = layers[k - 1]
-            cache[k] = (L.runs.tolist(), L.lo.tolist(), L.hi.tolist())
-        return cache[k]
-
-    stack = [(k_end, iter(range(e0, e1)))]
+    if "lists" not in cache:
+        cache["lists"] = (lv.pos_run.tolist(), lv.lo.tolist(), lv.hi.tolist())
+    run, lo, hi = cache["lists"]
+    stack = [(m, iter(range(*end)))]
     path: list[int] = []  # runs from the last one backwards
     while stack:
         k, it = stack[-1]
@@ -341,8 +359,7 @@ def _iter_part_runs(layers: list[_Layer], end: tuple[int, int, int]) -> Iterator
             if stack:
                 path.pop()
             continue
-        r, lo, hi = lay(k)
-        path.append(r[j])
+        path.append(run[j])
         if k == 1:
             yield tuple(reversed(path))
             path.pop()
@@ -426,8 +443,9 @@ class Solution:
     run_first: np.ndarray
     run_last: np.ndarray
     run_layer: np.ndarray
-    _layers: tuple = field(default=(), repr=False)
-    _part_end: tuple = field(default=(), repr=False)
+    _levels: _Levels | None = field(default=None, repr=False)
+    _ends: tuple = field(default=(), repr=False)
+    _cache: dict = field(default_factory=dict, repr=False)
 
     def __post_init__(self) -> None:
         for name in ("run_label", "run_first", "run_last", "run_layer"):
@@ -441,8 +459,11 @@ class Solution:
         """
         if not self.parts:
             return
-        layers = list(self._layers)
-        factories = [lambda e=e: _iter_part_runs(layers, e) for e in self._part_end]
+        lv, cache = self._levels, self._cache
+        ms = [s + 1 for s in self.part_switches]
+        factories = [
+            lambda e=e, m=m: _iter_part_runs(lv, cache, e, m) for e, m in zip(self._ends, ms, strict=True)
+        ]
         yield from _lazy_product(factories)
 
     def iter_optimal(self) -> Iterator[tuple[tuple[int, ...], ...]]:
@@ -463,40 +484,64 @@ def _ranges_of(mask: np.ndarray) -> tuple[range, ...]:
     return tuple(range(s, e) for s, e in zip(starts, stops, strict=True))
 
 
-def _solve_runs(runs: _Runs) -> tuple[Solution, list[_Layer]]:
+def _on_minimal_lists(runs: _Runs, fwd: _Levels) -> np.ndarray:
+    """(R,) 1-based position of each run in the minimal lists that contain it, 0 if none.
+
+    A run is on a minimal list iff it is a member forwards and backwards (time reversed) and its two
+    layer numbers add up to the part's list length (shortest-path criterion d_s + d_t - 1 = m).
+    """
     n = runs.num_waypoints
-    layers, part_end, part_count = _layer_dp(runs)
+    P = runs.part_first.size
+    bwd = _levels(
+        n - 1 - runs.last,
+        n - 1 - runs.first,
+        P - 1 - runs.part,
+        n - 1 - runs.part_last[::-1],
+        n - 1 - runs.part_first[::-1],
+        n,
+    )
+    m = fwd.part_layers[runs.part]
+    on = fwd.member & bwd.member & (fwd.layer + bwd.layer + 1 == m)
+    return np.where(on, fwd.layer + 1, 0)
+
+
+def _solve_runs(runs: _Runs) -> Solution:
+    n = runs.num_waypoints
     n_parts = runs.part_first.size
-    run_layer = _mark_layers(layers, part_end, runs.label.size) if n_parts else np.zeros(0, np.int64)
+    lv = _levels(runs.first, runs.last, runs.part, runs.part_first, runs.part_last, n)
+    counts, ends = _count_paths(lv, n, runs.part_last)
+    run_layer = _on_minimal_lists(runs, lv)
     seq = np.zeros(n, dtype=np.int64)
-    chosen = []
+    chosen, part_count = [], []
     for pp in range(n_parts):
-        k, j, _ = part_end[pp]
-        path = [int(layers[k - 1].runs[j])]
-        for kk in range(k, 1, -1):
-            j = int(layers[kk - 1].lo[j])
-            path.append(int(layers[kk - 2].runs[j]))
+        e0, e1 = ends[pp]
+        part_count.append(sum(int(c) for c in counts[e0:e1].tolist()))
+        j = e0
+        path = [int(lv.pos_run[j])]
+        for _ in range(int(lv.part_layers[pp]) - 1):
+            j = int(lv.lo[j])
+            path.append(int(lv.pos_run[j]))
         path.reverse()
         chosen.append(tuple(path))
-        start = int(runs.part_first[pp])
-        for r in path:
-            stop = int(runs.last[r]) + 1
-            seq[start:stop] = runs.label[r]
-            start = stop
+        lasts = runs.last[path]
+        lens = np.diff(np.concatenate(([runs.part_first[pp] - 1], lasts)))
+        seq[runs.part_first[pp] : lasts[-1] + 1] = np.repeat(runs.label[path], lens)
     reach = runs.states_per_waypoint > 0
-    sequence = tuple(v if ok else None for v, ok in zip(seq.tolist(), reach.tolist(), strict=True))
-    part_switches = tuple(int(e[0]) - 1 for e in part_end)
+    sequence = seq.tolist()
+    for i in np.flatnonzero(~reach).tolist():
+        sequence[i] = None
+    part_switches = tuple(int(m) - 1 for m in lv.part_layers.tolist())
     gaps = max(n_parts - 1, 0)
     num = 1
     for c in part_count:
         num *= c
-    sol = Solution(
+    return Solution(
         num_waypoints=n,
         reconfigurations=sum(part_switches) + gaps,
         switches=sum(part_switches),
         gaps=gaps,
         num_optimal=num if n_parts else 0,
-        sequence=sequence,
+        sequence=tuple(sequence),
         parts=_ranges_of(reach),
         unreachable=_ranges_of(~reach),
         part_switches=part_switches,
@@ -506,10 +551,9 @@ def _solve_runs(runs: _Runs) -> tuple[Solution, list[_Layer]]:
         run_first=runs.first,
         run_last=runs.last,
         run_layer=run_layer,
-        _layers=tuple(layers),
-        _part_end=tuple(part_end),
+        _levels=lv,
+        _ends=tuple(ends),
     )
-    return sol, layers
 
 
 def solve_tntp(state_sets: Sequence) -> Solution:
@@ -529,11 +573,14 @@ def solve_tntp(state_sets: Sequence) -> Solution:
     Complexity: O(K log K) for K = total labels (one sort), plus O(R log R) and a few numpy calls per
     layer (layers = longest minimal list, <= N). The optimal lists are never materialised.
     """
-    wp, st, n = _flatten_state_sets(state_sets, f"{_WHERE}: solve_tntp")
-    return solve_tntp_flat(wp, st, n, _dedupe=True)
+    where = f"{_WHERE}: solve_tntp"
+    wp, st, n, sizes = _flatten_state_sets(state_sets, where)
+    dedupe = not all(isinstance(s, (set, frozenset)) for s in state_sets)
+    runs = _build_runs(wp, st, n, elements=False, dedupe=dedupe, where=where, counts=sizes)
+    return _solve_runs(runs)
 
 
-def solve_tntp_flat(waypoint, state, num_waypoints: int, *, _dedupe: bool = True) -> Solution:
+def solve_tntp_flat(waypoint, state, num_waypoints: int) -> Solution:
     """Same as :func:`solve_tntp` from flat arrays: element k is label ``state[k]`` at ``waypoint[k]``.
 
     Args:
@@ -546,8 +593,8 @@ def solve_tntp_flat(waypoint, state, num_waypoints: int, *, _dedupe: bool = True
     """
     where = f"{_WHERE}: solve_tntp_flat"
     wp, st = _check_flat(waypoint, state, num_waypoints, where)
-    runs = _build_runs(wp, st, int(num_waypoints), elements=False, dedupe=_dedupe, where=where)
-    return _solve_runs(runs)[0]
+    runs = _build_runs(wp, st, int(num_waypoints), elements=False, dedupe=True, where=where)
+    return _solve_runs(runs)
 
 
 def _check_flat(waypoint, state, n, where: str) -> tuple[np.ndarray, np.ndarray]:
@@ -792,7 +839,7 @@ def best_by_cost(waypoint, state, q, model: CycleTimeModel) -> CandidatePath:
     runs = _build_runs(wp, st, n, elements=True, dedupe=False, where=where)
     if runs.part_first.size == 0:
         return evaluate_path(wp, st, qq, model, np.full(n, -1, dtype=np.int64))
-    sol, _ = _solve_runs(runs)
+    sol = _solve_runs(runs)
     layer = sol.run_layer[runs.elem_run]  # (M,) 0 = not on any minimal list
     useful = np.flatnonzero(layer > 0)
     u_off = np.searchsorted(wp[useful], np.arange(n + 1), side="left")
@@ -958,11 +1005,11 @@ def random_greedy_stats(state_sets: Sequence, *, exact: bool = False) -> RandomG
         PlanningError: bad input, or no waypoint is reachable.
     """
     where = f"{_WHERE}: random_greedy_stats"
-    wp, st, n = _flatten_state_sets(state_sets, where)
+    wp, st, n, _ = _flatten_state_sets(state_sets, where)
     runs = _build_runs(wp, st, n, elements=False, dedupe=True, where=where)
     if runs.part_first.size == 0:
         raise PlanningError(f"{where}: no waypoint is reachable; nothing to compare")
-    opt = _solve_runs(runs)[0].reconfigurations
+    opt = _solve_runs(runs).reconfigurations
     probs = _greedy_dp(runs, "exact" if exact else "float")
     leaves = _greedy_dp(runs, "leaves")
     dist = {c: (p if exact else float(p)) for c, p in enumerate(probs.tolist()) if p != 0}

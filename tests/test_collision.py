@@ -58,11 +58,29 @@ def world_segments(robot, tool, q):
     return out
 
 
-def oracle(robot, tool, q, world):
+def expected_pairs(robot, tool):
+    """Pairs the module docstring promises: link pairs minus disabled, tool vs links but wrist_3, floor."""
+    off = {frozenset(p) for p in robot.disabled_pairs}
+    prims = [(s.link, s.full_name) for s in robot.shapes]
+    pairs = {
+        frozenset((na, nb))
+        for i, (la, na) in enumerate(prims)
+        for lb, nb in prims[i + 1 :]
+        if la != lb and frozenset((la, lb)) not in off
+    }
+    pairs |= {
+        frozenset((f"tool/{t.name}", n)) for t in tool.shapes for link, n in prims if link != "wrist_3_link"
+    }
+    moving = [n for link, n in prims if link not in ("base_link", "shoulder_link")]
+    pairs |= {frozenset((n, "floor")) for n in moving + [f"tool/{t.name}" for t in tool.shapes]}
+    return pairs
+
+
+def oracle(robot, tool, q):
     """Self + floor collision from segment distances; None when the base cylinder makes it ambiguous."""
     seg = world_segments(robot, tool, q)
     verdict = False
-    for na, nb in world.pair_names:
+    for na, nb in sorted(tuple(sorted(p, key=lambda x: x == "floor")) for p in expected_pairs(robot, tool)):
         if nb == "floor":
             _, r, p0, p1 = seg[na]
             if min(p0[2], p1[2]) - r <= 1e-9:
@@ -154,12 +172,14 @@ def test_torch_into_sphere_and_weld_pool_is_free(ur5, torch):
 
 def test_check_agrees_with_numpy_oracle(ur5, torch):
     w = CollisionWorld(ur5, torch, [FLOOR])
+    # the shoulder (it only spins) vs the floor is q-independent: checked once, not per q
+    assert {frozenset(p) for p in w.pair_names} == expected_pairs(ur5, torch)
     rng = np.random.default_rng(10)
     Q = rng.uniform(ur5.lower, ur5.upper, (1500, 6))
     got = w.check(Q)
     n_cmp = 0
     for q, g in zip(Q, got, strict=True):
-        o = oracle(ur5, torch, q, w)
+        o = oracle(ur5, torch, q)
         if o is None:
             continue
         n_cmp += 1

@@ -512,3 +512,30 @@ def test_wrap_to_pi() -> None:
     assert ((w > -np.pi) & (w <= np.pi)).all()
     assert np.abs(np.sin(w) - np.sin(x)).max() < 1e-12 and np.abs(np.cos(w) - np.cos(x)).max() < 1e-12
     assert w[0] == np.pi and w[1] == np.pi
+
+
+def test_expand_shifts_ulp_neighbourhood_of_limits() -> None:
+    """Values a few ulp either side of every shifted limit: kept iff lo <= q + 2 pi k <= hi exactly."""
+    lo = np.array([-TWO_PI, -np.pi, -3.0, -1.0, -5.0, -TWO_PI])
+    hi = np.array([TWO_PI, np.pi, 3.0, 4.0, 0.5, 7.0])
+    cols = []
+    for j in range(6):
+        vals = []
+        for bnd in (lo[j], hi[j]):
+            for k in range(-2, 3):
+                b = bnd + k * TWO_PI
+                if -4.0 < b < 4.0:
+                    x = b
+                    for _ in range(12):
+                        x = np.nextafter(x, -np.inf)
+                    for _ in range(25):
+                        vals.append(x)
+                        x = np.nextafter(x, np.inf)
+        cols.append(np.array(vals))
+    P = max(len(c) for c in cols)
+    Q = np.stack([np.resize(c, P) for c in cols], axis=1)
+    rng = np.random.default_rng(14)
+    Q = np.concatenate([Q, rng.permuted(Q, axis=0)])
+    Qx, parent = expand_shifts(Q, lo, hi)
+    Bx, bp = brute_force_shifts(Q, lo, hi)
+    assert np.array_equal(parent, bp) and np.array_equal(Qx, Bx)

@@ -171,6 +171,8 @@ def test_jacobian_vs_finite_differences(name):
         assert np.abs(J - _fd_jacobian(robot.fk_tool0, q)).max() < 1e-6
         Jt = robot.jacobian(q, torch)
         assert np.abs(Jt - _fd_jacobian(lambda x: robot.fk_tcp(x, torch), q)).max() < 1e-6
+    Tt = robot.fk_tcp_batch(Q, torch)
+    assert np.abs(Tt - np.stack([robot.fk_tcp(q, torch) for q in Q])).max() < 1e-12
     Jb = robot.jacobian_batch(Q)
     assert np.abs(Jb - np.stack([robot.jacobian(q) for q in Q])).max() < 1e-12
     Jbt = robot.jacobian_batch(Q, torch)

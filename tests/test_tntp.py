@@ -580,7 +580,9 @@ def test_baselines_on_random_instances():
         best = best_by_cost(wp, state, q, model)
         for other in (best, nik):
             assert lad.joint_distance <= other.joint_distance + 1e-9
-        assert oracle_cost(wp, state, q, model, to_choice(lad.candidate))[2] == pytest.approx(lad.joint_distance)
+        assert oracle_cost(wp, state, q, model, to_choice(lad.candidate))[2] == pytest.approx(
+            lad.joint_distance
+        )
         if n <= 6:
             dmin = min(oracle_cost(wp, state, q, model, ch)[2] for ch in all_choices(wp, n))
             assert lad.joint_distance == pytest.approx(dmin, abs=1e-12)
