@@ -38,12 +38,10 @@ KeyboardInterrupt (stale ones whose process is gone are removed on the next writ
 
 from __future__ import annotations
 
-import errno
 import io
 import json
 import math
 import os
-import secrets
 import struct
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass
@@ -52,6 +50,7 @@ from typing import Any
 
 import numpy as np
 
+from pipeline.atomic import check_writable, one_line, write_atomic
 from pipeline.errors import ExportError
 from pipeline.trajectory import SegmentInfo, Slowdown, Trajectory
 
@@ -603,93 +602,6 @@ def _scene_update(scene: Sequence[Mapping], frame_id: str, stamp_ns: int) -> byt
 
 
 # ----------------------------------------------------------------------------------------------
-# Atomic output file
-# ----------------------------------------------------------------------------------------------
-
-
-def _one_line(err: BaseException) -> str:
-    return f"{type(err).__name__}: {err}".replace("\n", " ")
-
-
-def check_writable(path: str | os.PathLike) -> Path:
-    """Fail fast if ``path`` cannot become an output file; returns it as a Path.
-
-    Raises:
-        ExportError: The path is a directory, its parent is missing or not a directory, or the parent
-            is not writable.
-    """
-    p = Path(path)
-    if p.is_dir():
-        raise ExportError(f"{p}: is a directory, expected an output file path (e.g. {p / 'plan.mcap'})")
-    parent = p.parent
-    if not parent.exists():
-        raise ExportError(f"{p}: output directory {parent} does not exist")
-    if not parent.is_dir():
-        raise ExportError(f"{p}: {parent} is not a directory")
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise ExportError(f"{p}: output directory {parent} is not writable")
-    return p
-
-
-def _remove_stale_temps(parent: Path, name: str):
-    for cand in parent.glob(f".{name}.*.seamplan-tmp"):
-        try:
-            pid = int(cand.name[len(name) + 2 :].split(".")[0])
-            os.kill(pid, 0)
-        except ProcessLookupError:
-            cand.unlink(missing_ok=True)
-        except (ValueError, PermissionError, OSError):
-            pass
-
-
-class _AtomicFile:
-    """Open an anonymous temp file next to ``path``; ``commit()`` puts it in place atomically."""
-
-    def __init__(self, path: Path):
-        self.path = path
-        self.parent = path.parent
-        self.named: Path | None = None
-        self._tag = f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.seamplan-tmp"
-        fd = None
-        if hasattr(os, "O_TMPFILE"):
-            try:
-                fd = os.open(self.parent, os.O_TMPFILE | os.O_RDWR, 0o644)
-            except OSError as err:
-                if err.errno not in (errno.EOPNOTSUPP, errno.EISDIR, errno.EINVAL):
-                    raise
-        if fd is None:
-            _remove_stale_temps(self.parent, path.name)
-            self.named = self.parent / self._tag
-            fd = os.open(self.named, os.O_CREAT | os.O_EXCL | os.O_RDWR, 0o644)
-        self.file = os.fdopen(fd, "w+b")
-
-    def commit(self):
-        self.file.flush()
-        os.fsync(self.file.fileno())
-        if self.named is None:
-            self.named = self.parent / self._tag
-            # linkat(AT_SYMLINK_FOLLOW) through /proc gives the anonymous file a name (os.link uses
-            # plain link(), which does not follow the magic symlink, unless a dir_fd is given)
-            dfd = os.open(self.parent, os.O_RDONLY | os.O_DIRECTORY)
-            try:
-                src = f"/proc/self/fd/{self.file.fileno()}"
-                os.link(src, self._tag, dst_dir_fd=dfd, follow_symlinks=True)
-            finally:
-                os.close(dfd)
-        os.replace(self.named, self.path)
-        self.named = None
-        self.file.close()
-
-    def discard(self):
-        try:
-            self.file.close()
-        finally:
-            if self.named is not None:
-                self.named.unlink(missing_ok=True)
-                self.named = None
-
-
-# ----------------------------------------------------------------------------------------------
 # Writer
 # ----------------------------------------------------------------------------------------------
 
@@ -873,22 +785,11 @@ def write_mcap(
         ExportError: The path is not writable or anything failed while writing (no partial file and no
             temp file are left behind). KeyboardInterrupt is re-raised after the same cleanup.
     """
-    p = check_writable(path)
-    try:
-        atomic = _AtomicFile(p)
-    except OSError as err:
-        raise ExportError(f"{p}: cannot create a file in {p.parent} ({_one_line(err)})") from None
-    try:
-        _write(atomic.file, traj, urdf, tf_frames, scene or (), scene_frame, metadata or {}, summary or {},
+    def write(f) -> None:
+        _write(f, traj, urdf, tf_frames, scene or (), scene_frame, metadata or {}, summary or {},
                int(start_time_ns), float(tf_max_rate))
-        atomic.commit()
-    except Exception as err:
-        atomic.discard()
-        raise ExportError(f"{p}: writing MCAP failed ({_one_line(err)})") from err
-    except BaseException:
-        atomic.discard()
-        raise
-    return p
+
+    return write_atomic(path, write)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -947,7 +848,7 @@ def read_mcap(path: str | os.PathLike) -> LoadedPlan:
     except ExportError:
         raise
     except Exception as err:
-        raise ExportError(f"{p}: not a readable MCAP file ({_one_line(err)})") from None
+        raise ExportError(f"{p}: not a readable MCAP file ({one_line(err)})") from None
     if "seamplan.trajectory" not in meta:
         raise ExportError(f"{p}: metadata record 'seamplan.trajectory' missing (not written by seamplan?)")
     if jt is None:
@@ -979,7 +880,7 @@ def read_mcap(path: str | os.PathLike) -> LoadedPlan:
     except ExportError:
         raise
     except Exception as err:
-        raise ExportError(f"{p}: seamplan content is inconsistent ({_one_line(err)})") from None
+        raise ExportError(f"{p}: seamplan content is inconsistent ({one_line(err)})") from None
     return LoadedPlan(trajectory=traj, urdf=urdf, metadata=meta.get("seamplan", {}), summary=summary)
 
 

@@ -460,14 +460,15 @@ def _expand(Q: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, 
         raise ValueError("pipeline.ik: 'Q' must be finite [rad]")
     P = Qa.shape[0]
     if P == 0:
-        return np.zeros((0, 6)), np.zeros(0, dtype=np.int32), np.zeros(0, dtype=np.int32)
+        return np.zeros((0, 6)), np.zeros(0, dtype=np.int32), np.zeros(0, dtype=np.int64)
     # first / last admissible k per (joint, solution), joint-major so numpy runs long inner loops; the
     # exact test lo <= Q + k*2pi <= hi defines them, the float estimate is corrected near integers
     QT = np.ascontiguousarray(Qa.T)  # (6, P)
     k_lo = _first_k(QT, lo[:, None], +1)  # (6, P) float, integral values
     k_hi = _first_k(QT, hi[:, None], -1)
     n = np.maximum(k_hi - k_lo + 1.0, 0.0).astype(np.int32)  # (6, P) options per joint
-    count = n[0] * n[1] * n[2] * n[3] * n[4] * n[5]  # (P,)
+    n64 = n.astype(np.int64)
+    count = n64[0] * n64[1] * n64[2] * n64[3] * n64[4] * n64[5]  # (P,) int64, no overflow
     parent = np.repeat(np.arange(P, dtype=np.int32), count)
     M = parent.shape[0]
     if M == 0:
@@ -483,7 +484,7 @@ def _expand(Q: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, 
             pairs_t[:, a, b, :, 1] = vals[b][1::2]
     pairs = pairs_t.reshape(3 * nmax * nmax, 2 * P).view(np.complex128)
     pairs = np.ascontiguousarray(pairs.T)  # (P, 3 nmax^2)
-    n = n.T  # (P, 6)
+    n = n64.T  # (P, 6)
 
     has = count > 0
     base = nmax + 1
