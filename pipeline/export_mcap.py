@@ -66,31 +66,45 @@ MSGDEF_STRING = "string data\n"
 #: Full ROS 2 definition of sensor_msgs/msg/JointState (with dependencies).
 MSGDEF_JOINT_STATE = (
     "std_msgs/Header header\nstring[] name\nfloat64[] position\nfloat64[] velocity\nfloat64[] effort\n"
-    + _SEP + "MSG: std_msgs/Header\n" + _HEADER
-    + _SEP + "MSG: builtin_interfaces/Time\n" + _TIME
+    + _SEP
+    + "MSG: std_msgs/Header\n"
+    + _HEADER
+    + _SEP
+    + "MSG: builtin_interfaces/Time\n"
+    + _TIME
 )
 
 #: Full ROS 2 definition of trajectory_msgs/msg/JointTrajectory (with dependencies).
 MSGDEF_JOINT_TRAJECTORY = (
     "std_msgs/Header header\nstring[] joint_names\nJointTrajectoryPoint[] points\n"
-    + _SEP + "MSG: std_msgs/Header\n" + _HEADER
-    + _SEP + "MSG: builtin_interfaces/Time\n" + _TIME
-    + _SEP + "MSG: trajectory_msgs/JointTrajectoryPoint\n"
+    + _SEP
+    + "MSG: std_msgs/Header\n"
+    + _HEADER
+    + _SEP
+    + "MSG: builtin_interfaces/Time\n"
+    + _TIME
+    + _SEP
+    + "MSG: trajectory_msgs/JointTrajectoryPoint\n"
     "float64[] positions\nfloat64[] velocities\nfloat64[] accelerations\nfloat64[] effort\n"
-    "builtin_interfaces/Duration time_from_start\n"
-    + _SEP + "MSG: builtin_interfaces/Duration\n" + _TIME
+    "builtin_interfaces/Duration time_from_start\n" + _SEP + "MSG: builtin_interfaces/Duration\n" + _TIME
 )
 
 #: Full ROS 2 definition of tf2_msgs/msg/TFMessage (with dependencies).
 MSGDEF_TF_MESSAGE = (
-    "geometry_msgs/TransformStamped[] transforms\n"
-    + _SEP + "MSG: geometry_msgs/TransformStamped\n"
+    "geometry_msgs/TransformStamped[] transforms\n" + _SEP + "MSG: geometry_msgs/TransformStamped\n"
     "std_msgs/Header header\nstring child_frame_id\nTransform transform\n"
-    + _SEP + "MSG: std_msgs/Header\n" + _HEADER
-    + _SEP + "MSG: builtin_interfaces/Time\n" + _TIME
-    + _SEP + "MSG: geometry_msgs/Transform\nVector3 translation\nQuaternion rotation\n"
-    + _SEP + "MSG: geometry_msgs/Vector3\nfloat64 x\nfloat64 y\nfloat64 z\n"
-    + _SEP + "MSG: geometry_msgs/Quaternion\nfloat64 x 0\nfloat64 y 0\nfloat64 z 0\nfloat64 w 1\n"
+    + _SEP
+    + "MSG: std_msgs/Header\n"
+    + _HEADER
+    + _SEP
+    + "MSG: builtin_interfaces/Time\n"
+    + _TIME
+    + _SEP
+    + "MSG: geometry_msgs/Transform\nVector3 translation\nQuaternion rotation\n"
+    + _SEP
+    + "MSG: geometry_msgs/Vector3\nfloat64 x\nfloat64 y\nfloat64 z\n"
+    + _SEP
+    + "MSG: geometry_msgs/Quaternion\nfloat64 x 0\nfloat64 y 0\nfloat64 z 0\nfloat64 w 1\n"
 )
 
 #: JSON schema of one /seamplan/segments message.
@@ -177,8 +191,14 @@ class TfFrames:
 
 def scene_mesh(id: str, vertices, faces, color=(0.7, 0.7, 0.75, 1.0), T_world=None) -> dict:
     """A triangle mesh scene entity (workpiece, obstacle). vertices (V, 3) [m], faces (F, 3) int."""
-    return {"type": "mesh", "id": id, "vertices": vertices, "faces": faces, "color": color,
-            "T_world": T_world}
+    return {
+        "type": "mesh",
+        "id": id,
+        "vertices": vertices,
+        "faces": faces,
+        "color": color,
+        "T_world": T_world,
+    }
 
 
 def scene_line(id: str, points, color=(1.0, 0.3, 0.0, 1.0), thickness: float = 0.002) -> dict:
@@ -198,8 +218,14 @@ def scene_sphere(id: str, radius: float, T_world=None, color=(0.5, 0.5, 0.5, 0.5
 
 def scene_cylinder(id: str, radius: float, length: float, T_world=None, color=(0.5, 0.5, 0.5, 0.5)) -> dict:
     """A cylinder scene entity along its local z: radius, length [m], centre pose T_world (4, 4)."""
-    return {"type": "cylinder", "id": id, "radius": radius, "length": length, "T_world": T_world,
-            "color": color}
+    return {
+        "type": "cylinder",
+        "id": id,
+        "radius": radius,
+        "length": length,
+        "T_world": T_world,
+        "color": color,
+    }
 
 
 @dataclass(frozen=True)
@@ -461,14 +487,42 @@ def quat_from_matrix(R: np.ndarray) -> np.ndarray:
     tr = m00 + m11 + m22
     cands = np.stack(
         [
-            np.stack([R[..., 2, 1] - R[..., 1, 2], R[..., 0, 2] - R[..., 2, 0], R[..., 1, 0] - R[..., 0, 1],
-                      1.0 + tr], -1),
-            np.stack([1.0 + m00 - m11 - m22, R[..., 0, 1] + R[..., 1, 0], R[..., 0, 2] + R[..., 2, 0],
-                      R[..., 2, 1] - R[..., 1, 2]], -1),
-            np.stack([R[..., 0, 1] + R[..., 1, 0], 1.0 - m00 + m11 - m22, R[..., 1, 2] + R[..., 2, 1],
-                      R[..., 0, 2] - R[..., 2, 0]], -1),
-            np.stack([R[..., 0, 2] + R[..., 2, 0], R[..., 1, 2] + R[..., 2, 1], 1.0 - m00 - m11 + m22,
-                      R[..., 1, 0] - R[..., 0, 1]], -1),
+            np.stack(
+                [
+                    R[..., 2, 1] - R[..., 1, 2],
+                    R[..., 0, 2] - R[..., 2, 0],
+                    R[..., 1, 0] - R[..., 0, 1],
+                    1.0 + tr,
+                ],
+                -1,
+            ),
+            np.stack(
+                [
+                    1.0 + m00 - m11 - m22,
+                    R[..., 0, 1] + R[..., 1, 0],
+                    R[..., 0, 2] + R[..., 2, 0],
+                    R[..., 2, 1] - R[..., 1, 2],
+                ],
+                -1,
+            ),
+            np.stack(
+                [
+                    R[..., 0, 1] + R[..., 1, 0],
+                    1.0 - m00 + m11 - m22,
+                    R[..., 1, 2] + R[..., 2, 1],
+                    R[..., 0, 2] - R[..., 2, 0],
+                ],
+                -1,
+            ),
+            np.stack(
+                [
+                    R[..., 0, 2] + R[..., 2, 0],
+                    R[..., 1, 2] + R[..., 2, 1],
+                    1.0 - m00 - m11 + m22,
+                    R[..., 1, 0] - R[..., 0, 1],
+                ],
+                -1,
+            ),
         ],
         -2,
     )  # (..., 4 candidates, 4): each is 4*q_big*q, best conditioned when its big entry is largest
@@ -669,20 +723,27 @@ def _write(
     ch = channel("/robot_description", "std_msgs/msg/String", "ros2msg", MSGDEF_STRING)
     w.add_message(ch, t0, _encode_string(urdf), t0)
 
-    ch = channel("/joint_trajectory", "trajectory_msgs/msg/JointTrajectory", "ros2msg",
-                 MSGDEF_JOINT_TRAJECTORY)
+    ch = channel(
+        "/joint_trajectory", "trajectory_msgs/msg/JointTrajectory", "ros2msg", MSGDEF_JOINT_TRAJECTORY
+    )
     msg = _encode_joint_trajectory(traj.joint_names, t0, traj.t, traj.q, traj.qd, traj.qdd)
     w.add_message(ch, t0, msg, t0)
 
-    ch = channel("/seamplan/segments", "seamplan.Segment", "jsonschema", json.dumps(SEGMENT_JSON_SCHEMA),
-                 "json")
+    ch = channel(
+        "/seamplan/segments", "seamplan.Segment", "jsonschema", json.dumps(SEGMENT_JSON_SCHEMA), "json"
+    )
     for k, info in enumerate(traj.segments):
         tk = start_time_ns + round(info.t0 * 1e9)
         w.add_message(ch, tk, _segment_json(k, info), tk, sequence=k)
 
     if scene:
-        ch = channel("/seamplan/scene", "foxglove.SceneUpdate", "protobuf", _file_descriptor_set(SceneUpdate),
-                     "protobuf")
+        ch = channel(
+            "/seamplan/scene",
+            "foxglove.SceneUpdate",
+            "protobuf",
+            _file_descriptor_set(SceneUpdate),
+            "protobuf",
+        )
         w.add_message(ch, t0, _scene_update(scene, scene_frame, t0), t0)
 
     frames = None
@@ -785,9 +846,20 @@ def write_mcap(
         ExportError: The path is not writable or anything failed while writing (no partial file and no
             temp file are left behind). KeyboardInterrupt is re-raised after the same cleanup.
     """
+
     def write(f) -> None:
-        _write(f, traj, urdf, tf_frames, scene or (), scene_frame, metadata or {}, summary or {},
-               int(start_time_ns), float(tf_max_rate))
+        _write(
+            f,
+            traj,
+            urdf,
+            tf_frames,
+            scene or (),
+            scene_frame,
+            metadata or {},
+            summary or {},
+            int(start_time_ns),
+            float(tf_max_rate),
+        )
 
     return write_atomic(path, write)
 
@@ -802,10 +874,18 @@ def _segment_from_json(d: Mapping) -> SegmentInfo:
         return math.nan if v is None else float(v)
 
     return SegmentInfo(
-        kind=d["kind"], t0=float(d["t0"]), t1=float(d["t1"]), seam=d["seam"],
-        s0=num(d["s0"]), s1=num(d["s1"]),
-        i0=-1 if d["i0"] is None else int(d["i0"]), i1=-1 if d["i1"] is None else int(d["i1"]),
-        label=d.get("label", ""), detail=d.get("detail", ""), k0=int(d["k0"]), k1=int(d["k1"]),
+        kind=d["kind"],
+        t0=float(d["t0"]),
+        t1=float(d["t1"]),
+        seam=d["seam"],
+        s0=num(d["s0"]),
+        s1=num(d["s1"]),
+        i0=-1 if d["i0"] is None else int(d["i0"]),
+        i1=-1 if d["i1"] is None else int(d["i1"]),
+        label=d.get("label", ""),
+        detail=d.get("detail", ""),
+        k0=int(d["k0"]),
+        k1=int(d["k1"]),
     )
 
 
@@ -873,8 +953,17 @@ def read_mcap(path: str | os.PathLike) -> LoadedPlan:
         s = np.full(k, np.nan) if arc is None else arc
         slowdowns = tuple(Slowdown(**d) for d in json.loads(tmeta.get("slowdowns", "[]")))
         traj = Trajectory(
-            t=t, q=q, qd=qd, qdd=qdd, segment=seg_idx, on_seam=on_seam, s=s, segments=infos,
-            joint_names=tuple(names), rate=rate, slowdowns=slowdowns,
+            t=t,
+            q=q,
+            qd=qd,
+            qdd=qdd,
+            segment=seg_idx,
+            on_seam=on_seam,
+            s=s,
+            segments=infos,
+            joint_names=tuple(names),
+            rate=rate,
+            slowdowns=slowdowns,
         )
         summary = json.loads(meta.get("seamplan.summary", {}).get("json", "{}"))
     except ExportError:

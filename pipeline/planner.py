@@ -86,21 +86,23 @@ class SeamPlan:
         seam: the seam (its own sampling; ``states.s`` may hold inserted points too).
         states: waypoints, candidates and continuity states.
         solution: ``solve_tntp`` on the state sets (min reconfigurations, exact count, greedy sequence).
-        chosen: chosen candidate per waypoint (N,), -1 where unreachable (second cost: min time).
-        reconfigurations: reconfigurations of ``chosen`` (== solution.reconfigurations).
-        est_time: estimated cycle time of ``chosen`` [s] (tracking + bridge estimates).
-        baselines: baseline results for the comparison table (plain dicts).
+        best: the chosen candidate path (fewest reconfigurations, then least estimated cycle time);
+            ``best.candidate`` (N,) is -1 where unreachable.
+        baselines: baseline results for the comparison table (see :func:`compute_baselines`).
         timings: wall time per stage [s].
     """
 
     seam: Seam
     states: States
     solution: tntp.Solution
-    chosen: np.ndarray
-    reconfigurations: int
-    est_time: float
+    best: tntp.CandidatePath
     baselines: dict
     timings: dict[str, float]
+
+    @property
+    def chosen(self) -> np.ndarray:
+        """Chosen candidate index per waypoint (N,), -1 where unreachable."""
+        return self.best.candidate
 
     def runs(self) -> list[tuple[int, int]]:
         """Tracking runs (i0, i1) inclusive: consecutive waypoints on the same chosen state."""
@@ -127,7 +129,9 @@ def _candidates_fn(ctx: Context) -> Callable[[np.ndarray], Candidates]:
     spins = tool_spins(ctx.cell.planner.tool_spin)
 
     def compute(Ts: np.ndarray) -> Candidates:
-        return compute_candidates(ctx.robot, ctx.tool, ctx.world, Ts, eps_sing=ctx.cell.planner.eps_sing, spins=spins)
+        return compute_candidates(
+            ctx.robot, ctx.tool, ctx.world, Ts, eps_sing=ctx.cell.planner.eps_sing, spins=spins
+        )
 
     return compute
 
@@ -150,16 +154,16 @@ def plan_seam(ctx: Context, seam: Seam) -> SeamPlan:
     timings["tntp"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     c = states.candidates
-    ds = np.diff(states.s)
-    best = tntp.best_by_cost(
-        c.waypoint,
-        states.state,
-        c.q,
-        n_waypoints=c.n_waypoints,
+    model = tntp.CycleTimeModel(
+        track_dt=np.diff(states.s) / ctx.cell.process.travel_speed,
         vmax=ctx.robot.vel,
-        track_dt=ds / ctx.cell.process.travel_speed,
         bridge_overhead=LIFT_TIME,
     )
+    if not solution.parts:  # nothing reachable: reported (unreachable ranges), nothing to weld
+        n = c.n_waypoints
+        best = tntp.CandidatePath(np.full(n, -1), 0, 0, 0, 0.0, 0.0, 0.0, 0.0, ())
+        return SeamPlan(seam, states, solution, best, {}, timings)
+    best = tntp.best_by_cost(c.waypoint, states.state, c.q, model)
     timings["second_cost"] = time.perf_counter() - t0
     if best.reconfigurations != solution.reconfigurations:
         raise PlanningError(
@@ -167,36 +171,23 @@ def plan_seam(ctx: Context, seam: Seam) -> SeamPlan:
             f"reconfigurations, DP gives {solution.reconfigurations}"
         )
     t0 = time.perf_counter()
-    baselines = compute_baselines(ctx, states, solution)
+    baselines = compute_baselines(ctx, states, model)
     timings["baselines"] = time.perf_counter() - t0
-    return SeamPlan(
-        seam, states, solution, np.asarray(best.chosen), int(best.reconfigurations), float(best.cost), baselines,
-        timings,
-    )
+    return SeamPlan(seam, states, solution, best, baselines, timings)
 
 
-def compute_baselines(ctx: Context, states: States, solution: tntp.Solution) -> dict:
-    """Random-greedy (exact distribution), nearest-IK greedy and min-joint-distance ladder."""
+def compute_baselines(ctx: Context, states: States, model: tntp.CycleTimeModel) -> dict:
+    """The paper's Table II baselines on this seam's candidates (same cycle-time model as ours).
+
+    Returns:
+        ``random_greedy`` (:class:`~pipeline.tntp.RandomGreedyStats`), ``nearest_ik`` and ``ladder``
+        (:class:`~pipeline.tntp.CandidatePath`).
+    """
     c = states.candidates
-    rg = tntp.random_greedy_distribution(states.state_sets())
-    near = tntp.nearest_ik_greedy(c.waypoint, states.state, c.q, n_waypoints=c.n_waypoints, home=ctx.home)
-    lad = tntp.ladder(c.waypoint, states.state, c.q, n_waypoints=c.n_waypoints)
     return {
-        "random_greedy": {
-            "distribution": {str(k): float(v) for k, v in sorted(rg.distribution.items())},
-            "mean": float(rg.mean),
-            "p_optimal": float(rg.p_optimal),
-            "greedy_leaves": str(rg.leaves),
-            "unweighted_mean": float(rg.unweighted_mean),
-            "unweighted_p_optimal": float(rg.unweighted_p_optimal),
-        },
-        "nearest_ik": {"reconfigurations": int(near.reconfigurations), "chosen": near.chosen},
-        "ladder": {
-            "reconfigurations": int(lad.reconfigurations),
-            "joint_distance": float(lad.distance),
-            "chosen": lad.chosen,
-        },
-        "optimum": int(solution.reconfigurations),
+        "random_greedy": tntp.random_greedy_stats(states.state_sets()),
+        "nearest_ik": tntp.nearest_ik_greedy(c.waypoint, states.state, c.q, ctx.home, model),
+        "ladder": tntp.min_distance_ladder(c.waypoint, states.state, c.q, model),
     }
 
 
@@ -233,13 +224,28 @@ def _bridge_segments(b: Bridge, reason: str, frm: tuple[str | None, float], to: 
     return out
 
 
-def _require(b: Bridge, where: str) -> None:
-    if not b.ok:
+def _robust(fn, *args, ctx: Context, k: int, where: str) -> Bridge:
+    """Run a bridge function; if lift-off/landing fail, retry with 1/2, 1/4 and no clearance.
+
+    A lift that leaves the branch or the reachable space (typically at the edge of the workspace)
+    is retried shorter; the clearance actually used is recorded in ``Bridge`` via the caller's
+    reason text. Raises PlanningError naming ``where`` when every attempt fails.
+    """
+    kw = _bridge_kwargs(ctx, k)
+    c0 = kw["clearance"]
+    why = ""
+    for c in (c0, c0 / 2, c0 / 4, 0.0):
+        kw["clearance"] = c
+        b = fn(*args, **kw)
+        if b.ok:
+            return b
         why = b.liftoff_reason or b.landing_reason or b.transfer_reason
-        raise PlanningError(f"{where}: {why}")
+    raise PlanningError(f"{where}: {why}")
 
 
-def build_plan(ctx: Context, seam_plans: list[SeamPlan], progress: Progress | None = None) -> tuple[Plan, list]:
+def build_plan(
+    ctx: Context, seam_plans: list[SeamPlan], progress: Progress | None = None
+) -> tuple[Plan, list]:
     """Tracks of every seam in order, with bridges between them and to/from home.
 
     Returns:
@@ -252,14 +258,17 @@ def build_plan(ctx: Context, seam_plans: list[SeamPlan], progress: Progress | No
         raise PlanningError(f"{ctx.cell.source}: no seam waypoint is reachable; nothing to plan")
 
     def end(sp: SeamPlan, i: int):
-        return sp.states.candidates.q[sp.chosen[i]], T_bw @ sp.states.Ts_world_tcp[i], (sp.seam.name, sp.states.s[i])
+        return (
+            sp.states.candidates.q[sp.chosen[i]],
+            T_bw @ sp.states.Ts_world_tcp[i],
+            (sp.seam.name, sp.states.s[i]),
+        )
 
     segments: list = []
     bridges: list[Bridge] = []
     q0, T0, at0 = end(tracks[0][0], tracks[0][1])
     say("bridges: approach")
-    b = approach(ctx.home, q0, T0, **_bridge_kwargs(ctx, 0))
-    _require(b, f"approach to {at0[0]} s={at0[1]:.4f} m")
+    b = _robust(approach, ctx.home, q0, T0, ctx=ctx, k=0, where=f"approach to {at0[0]} s={at0[1]:.4f} m")
     bridges.append(b)
     segments += _bridge_segments(b, f"approach from home to {at0[0]} s={at0[1]:.4f} m", (None, math.nan), at0)
     for k, (sp, i0, i1) in enumerate(tracks):
@@ -286,12 +295,11 @@ def build_plan(ctx: Context, seam_plans: list[SeamPlan], progress: Progress | No
             else:
                 reason = f"transfer from {at_a[0]} to {at_b[0]}"
             say(f"bridges: {k + 1}/{len(tracks) - 1}")
-            b = bridge(q_a, T_a, q_b, T_b, **_bridge_kwargs(ctx, k + 1))
-            _require(b, reason)
+            b = _robust(bridge, q_a, T_a, q_b, T_b, ctx=ctx, k=k + 1, where=reason)
             bridges.append(b)
             segments += _bridge_segments(b, reason, at_a, at_b)
-    b = retreat(q_a, T_a, ctx.home, **_bridge_kwargs(ctx, len(tracks)))
-    _require(b, f"return to home from {at_a[0]} s={at_a[1]:.4f} m")
+    where = f"return to home from {at_a[0]} s={at_a[1]:.4f} m"
+    b = _robust(retreat, q_a, T_a, ctx.home, ctx=ctx, k=len(tracks), where=where)
     bridges.append(b)
     segments += _bridge_segments(b, "return to home", at_a, (None, math.nan))
     return Plan(tuple(segments), ctx.robot.joint_names, robot=ctx.robot.name), bridges

@@ -44,6 +44,8 @@ DEFAULTS: dict[str, float | int | None] = {
     "process.travel_angle": 0.0,  # [rad]
     "process.standoff": 0.0,  # [m]
     "process.spacing": 0.001,  # [m]
+    "process.path_acc": 0.5,  # [m/s^2] TCP acceleration along the seam (start/stop ramps)
+    "process.path_jerk": 5.0,  # [m/s^3] TCP jerk along the seam
     "planner.eps_cont": 0.1,  # [rad]
     "planner.eps_sing": 0.005,  # manipulability sqrt(det(J J^T)), SI Jacobian
     "planner.seed": 0,
@@ -193,6 +195,8 @@ class ProcessM(_M):
     travel_angle: Fin | None = None
     standoff: NonNeg | None = None
     spacing: Pos | None = None
+    path_acc: Pos | None = None
+    path_jerk: Pos | None = None
 
 
 class ToolSpinM(_M):
@@ -366,6 +370,8 @@ class Process:
         travel_angle: rotation about y_tcp, push positive [rad].
         standoff: TCP backed off along -z_tcp from the seam [m].
         spacing: arc-length spacing of seam waypoints (upper bound) [m].
+        path_acc: TCP acceleration limit along the seam [m/s^2] (start/stop ramps).
+        path_jerk: TCP jerk limit along the seam [m/s^3].
     """
 
     travel_speed: float = 0.01
@@ -373,6 +379,8 @@ class Process:
     travel_angle: float = 0.0
     standoff: float = 0.0
     spacing: float = 0.001
+    path_acc: float = 0.5
+    path_jerk: float = 5.0
 
 
 @dataclass(frozen=True)
@@ -837,6 +845,8 @@ def _convert(m: SpecM, source: Path, rep: _Reporter) -> Cell:
         travel_angle=d("process", "travel_angle", pr.travel_angle, A),
         standoff=d("process", "standoff", pr.standoff, L),
         spacing=d("process", "spacing", pr.spacing, L),
+        path_acc=d("process", "path_acc", pr.path_acc, L),
+        path_jerk=d("process", "path_jerk", pr.path_jerk, L),
     )
     if abs(process.work_angle) >= math.pi / 2 or abs(process.travel_angle) >= math.pi / 2:
         which = "work_angle" if abs(process.work_angle) >= math.pi / 2 else "travel_angle"

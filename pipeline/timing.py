@@ -369,8 +369,14 @@ def time_track(
             if hit.size:
                 r = hit[int(np.argmin(cap[hit]))]
                 slowdowns.append(
-                    Slowdown(seam=seg.seam, s0=s0, s1=s1, v_min=float(cap[r]), joint=int(lim_joint[r]),
-                             limit=_LIMIT_KINDS[int(lim_kind[r])])
+                    Slowdown(
+                        seam=seg.seam,
+                        s0=s0,
+                        s1=s1,
+                        v_min=float(cap[r]),
+                        joint=int(lim_joint[r]),
+                        limit=_LIMIT_KINDS[int(lim_kind[r])],
+                    )
                 )
     return TimedSegment(t, q, qd, qdd, s, sd, duration, n), tuple(slowdowns)
 
@@ -517,17 +523,26 @@ def build_trajectory(
             on_seam[sl] = True
             infos.append(
                 SegmentInfo(
-                    kind="track", t0=k0 / rate, t1=k1 / rate, seam=seg.seam, s0=float(seg.s[0]),
-                    s1=float(seg.s[-1]), i0=seg.i0, i1=seg.i1, label=f"track {seg.seam}[{seg.i0}..{seg.i1}]",
-                    k0=k0, k1=k1,
+                    kind="track",
+                    t0=k0 / rate,
+                    t1=k1 / rate,
+                    seam=seg.seam,
+                    s0=float(seg.s[0]),
+                    s1=float(seg.s[-1]),
+                    i0=seg.i0,
+                    i1=seg.i1,
+                    label=f"track {seg.seam}[{seg.i0}..{seg.i1}]",
+                    k0=k0,
+                    k1=k1,
                 )
             )
         else:
             s[sl] = np.nan
             on_seam[sl] = False
             infos.append(
-                SegmentInfo(kind="bridge", t0=k0 / rate, t1=k1 / rate, label=seg.kind, detail=seg.reason,
-                            k0=k0, k1=k1)
+                SegmentInfo(
+                    kind="bridge", t0=k0 / rate, t1=k1 / rate, label=seg.kind, detail=seg.reason, k0=k0, k1=k1
+                )
             )
         k0 = k1
     # the final sample belongs to the last segment that owns samples
@@ -541,8 +556,17 @@ def build_trajectory(
     s[-1] = end.s[-1] if end.s is not None else np.nan
     t = np.arange(big) / rate
     return Trajectory(
-        t=t, q=q, qd=qd, qdd=qdd, segment=seg_idx, on_seam=on_seam, s=s, segments=tuple(infos),
-        joint_names=plan.joint_names, rate=rate, slowdowns=tuple(slowdowns),
+        t=t,
+        q=q,
+        qd=qd,
+        qdd=qdd,
+        segment=seg_idx,
+        on_seam=on_seam,
+        s=s,
+        segments=tuple(infos),
+        joint_names=plan.joint_names,
+        rate=rate,
+        slowdowns=tuple(slowdowns),
     )
 
 

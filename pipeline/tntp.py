@@ -668,16 +668,28 @@ class CycleTimeModel:
         """N = len(track_dt) + 1."""
         return int(self.track_dt.size) + 1
 
+    def joint_time(self, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
+        """(K,) time [s] to move from q0 (K, D) to q1 (K, D) [rad] at full joint speed: max_j |dq_j| / v_j."""
+        out = np.abs(q1[:, 0] - q0[:, 0]) / self.vmax[0]
+        for j in range(1, self.vmax.size):
+            np.maximum(out, np.abs(q1[:, j] - q0[:, j]) / self.vmax[j], out=out)
+        return out
+
     def track_time(self, step: np.ndarray, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
         """(K,) tracking time [s] of steps ``step`` (K,) from q0 (K, D) to q1 (K, D) [rad]."""
         t = self.track_dt[step]
         if self.joint_limited_tracking:
-            t = np.maximum(t, np.max(np.abs(q1 - q0) / self.vmax, axis=1))
+            t = np.maximum(t, self.joint_time(q0, q1))
         return t
 
     def bridge_time(self, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
         """(P, Q) reconfiguration time estimate [s] from each q0 (P, D) to each q1 (Q, D) [rad]."""
-        return np.max(np.abs(q1[None, :, :] - q0[:, None, :]) / self.vmax, axis=2) + self.bridge_overhead
+        if q0.shape[0] * q1.shape[0] <= 8192:  # small: one broadcast is cheapest
+            return np.max(np.abs(q1[None, :, :] - q0[:, None, :]) / self.vmax, axis=2) + self.bridge_overhead
+        out = np.abs(q1[None, :, 0] - q0[:, None, 0]) / self.vmax[0]
+        for j in range(1, self.vmax.size):
+            np.maximum(out, np.abs(q1[None, :, j] - q0[:, None, j]) / self.vmax[j], out=out)
+        return out + self.bridge_overhead
 
 
 @dataclass(frozen=True, eq=False)
@@ -776,7 +788,7 @@ def evaluate_path(waypoint, state, q, model: CycleTimeModel, candidate) -> Candi
     same = consecutive & (st[m0] == st[m1])
     recon = ~same
     tt = model.track_time(i0[same], qq[m0[same]], qq[m1[same]])
-    bt = np.max(np.abs(qq[m1[recon]] - qq[m0[recon]]) / model.vmax, axis=1) + model.bridge_overhead
+    bt = model.joint_time(qq[m0[recon]], qq[m1[recon]]) + model.bridge_overhead
     dist = float(np.linalg.norm(qq[m1] - qq[m0], axis=1).sum())
     steps = tuple(zip(i0[recon].tolist(), i1[recon].tolist(), strict=True))
     return CandidatePath(
@@ -790,16 +802,6 @@ def evaluate_path(waypoint, state, q, model: CycleTimeModel, candidate) -> Candi
         joint_distance=dist,
         reconfiguration_steps=steps,
     )
-
-
-def _prev_same_run(runs: _Runs, m: int) -> np.ndarray:
-    """(M,) index of the same-run candidate at the previous waypoint, -1 at a run's first waypoint."""
-    o = runs.elem_order
-    prev = np.full(m, -1, dtype=np.int64)
-    if o.size > 1:
-        same = runs.elem_run[o[1:]] == runs.elem_run[o[:-1]]
-        prev[o[1:][same]] = o[:-1][same]
-    return prev
 
 
 def _backtrack(back: np.ndarray, last: int, n: int, wp: np.ndarray) -> np.ndarray:
@@ -840,50 +842,79 @@ def best_by_cost(waypoint, state, q, model: CycleTimeModel) -> CandidatePath:
     if runs.part_first.size == 0:
         return evaluate_path(wp, st, qq, model, np.full(n, -1, dtype=np.int64))
     sol = _solve_runs(runs)
-    layer = sol.run_layer[runs.elem_run]  # (M,) 0 = not on any minimal list
-    useful = np.flatnonzero(layer > 0)
-    u_off = np.searchsorted(wp[useful], np.arange(n + 1), side="left")
-    prev = _prev_same_run(runs, m_all)
-    has_prev = np.flatnonzero(prev >= 0)
-    tcost = np.full(m_all, np.inf)
-    tcost[has_prev] = model.track_time(wp[has_prev] - 1, qq[prev[has_prev]], qq[has_prev])
-    V = np.full(m_all, np.inf)
-    back = np.full(m_all, -1, dtype=np.int64)
+    layer_all = sol.run_layer[runs.elem_run]  # (M,) 0 = not on any minimal list
+    # work on the useful candidates only (local index u); sorted by waypoint like the input
+    U = np.flatnonzero(layer_all > 0)
+    loc = np.full(m_all, -1, dtype=np.int64)
+    loc[U] = np.arange(U.size)
+    uwp, layer, uq = wp[U], layer_all[U], qq[U]
+    u_off = np.searchsorted(uwp, np.arange(n + 2), side="left")
+    r_u = runs.elem_run[U]
+    inner = uwp > runs.first[r_u]
+    prev_all = runs.elem_order[np.where(inner, runs.run_start[r_u] + uwp - runs.first[r_u] - 1, 0)]
+    prev = np.where(inner, loc[prev_all], -1)  # same run: useful as well
+    has_prev = prev >= 0
+    tcost = np.full(U.size, np.inf)
+    tcost[has_prev] = model.track_time(uwp[has_prev] - 1, uq[prev[has_prev]], uq[has_prev])
+    # steps i -> i+1 where some layer-k candidate at i meets a layer-(k+1) candidate at i+1
+    stride = int(layer.max()) + 2
+    keys = np.unique(uwp * stride + layer)
+    tgt = (uwp + 1) * stride + layer + 1
+    hit = np.searchsorted(keys, tgt).clip(max=keys.size - 1)
+    switch_step = np.zeros(n + 1, dtype=bool)
+    switch_step[uwp[keys[hit] == tgt]] = True
+    V = np.full(U.size, np.inf)
+    back = np.full(U.size, -1, dtype=np.int64)
 
-    def switch_in(cur: np.ndarray, nxt: np.ndarray, mask: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
-        tot = V[cur][:, None] + model.bridge_time(qq[cur], qq[nxt])
+    def switch_in(
+        c0: int, c1: int, nxt: np.ndarray, mask: np.ndarray | None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        tot = V[c0:c1, None] + model.bridge_time(uq[c0:c1], uq[nxt])
         if mask is not None:
             tot[~mask] = np.inf
         j = np.argmin(tot, axis=0)
-        return tot[j, np.arange(nxt.size)], cur[j]
+        return tot[j, np.arange(nxt.size)], c0 + j
+
+    overhead = model.bridge_overhead
 
     end_prev = None
     for pp in range(runs.part_first.size):
         p, q_last = int(runs.part_first[pp]), int(runs.part_last[pp])
-        cur = useful[u_off[p] : u_off[p + 1]]
+        c0, c1 = int(u_off[p]), int(u_off[p + 1])
         if end_prev is None:
-            V[cur] = 0.0
+            V[c0:c1] = 0.0
         else:
-            V[cur], back[cur] = switch_in(end_prev, cur, None)
+            V[c0:c1], back[c0:c1] = switch_in(*end_prev, np.arange(c0, c1), None)
         for i in range(p, q_last):
-            nxt = useful[u_off[i + 1] : u_off[i + 2]]
-            ps = prev[nxt]
-            v = np.where(ps >= 0, V[np.maximum(ps, 0)] + tcost[nxt], np.inf)
+            n0, n1 = int(u_off[i + 1]), int(u_off[i + 2])
+            ps = prev[n0:n1]
+            v = V[ps] + tcost[n0:n1]  # ps = -1 only where tcost = inf
             bk = ps.copy()
-            lc, ln = layer[cur], layer[nxt]
-            mask = (lc[:, None] + 1) == ln[None, :]
-            if mask.any():
+            if switch_step[i]:
+                mask = (layer[c0:c1, None] + 1) == layer[None, n0:n1]
                 cols = np.flatnonzero(mask.any(axis=0))
-                vs, bs = switch_in(cur, nxt[cols], mask[:, cols])
-                better = vs < v[cols]
-                v[cols[better]] = vs[better]
-                bk[cols[better]] = bs[better]
-            V[nxt] = v
-            back[nxt] = bk
-            cur = nxt
-        end_prev = cur[np.isfinite(V[cur])]
-    best = int(end_prev[np.argmin(V[end_prev])])
-    cand = _backtrack(back, best, n, wp)
+                # a bridge costs at least the overhead: rows that cannot beat any column's current value
+                # (or are unreachable) are skipped; exact, it only avoids computing hopeless pairs
+                rows = np.flatnonzero((V[c0:c1] + overhead < v[cols].max()) & mask.any(axis=1))
+                if rows.size:
+                    sub = mask[np.ix_(rows, cols)]
+                    tot = V[c0 + rows, None] + model.bridge_time(uq[c0 + rows], uq[n0 + cols])
+                    tot[~sub] = np.inf
+                    j = np.argmin(tot, axis=0)
+                    vs = tot[j, np.arange(cols.size)]
+                    better = vs < v[cols]
+                    v[cols[better]] = vs[better]
+                    bk[cols[better]] = c0 + rows[j[better]]
+            V[n0:n1] = v
+            back[n0:n1] = bk
+            c0, c1 = n0, n1
+        end_prev = (c0, c1)
+    c0, c1 = end_prev
+    best = c0 + int(np.argmin(V[c0:c1]))
+    cand = np.full(n, -1, dtype=np.int64)
+    while best >= 0:
+        cand[uwp[best]] = U[best]
+        best = int(back[best])
     return evaluate_path(wp, st, qq, model, cand)
 
 
@@ -1100,17 +1131,21 @@ def min_distance_ladder(waypoint, state, q, model: CycleTimeModel) -> CandidateP
         return evaluate_path(wp, st, qq, model, cand)
     V = np.full(wp.size, np.inf)
     back = np.full(wp.size, -1, dtype=np.int64)
-    cur = np.arange(offsets[reach[0]], offsets[reach[0] + 1])
-    V[cur] = 0.0
+    qT = np.ascontiguousarray(qq.T)  # (D, M): contiguous per-joint slices
+    c0, c1 = int(offsets[reach[0]]), int(offsets[reach[0] + 1])
+    V[c0:c1] = 0.0
     for i in reach[1:].tolist():
-        nxt = np.arange(offsets[i], offsets[i + 1])
-        d = np.linalg.norm(qq[nxt][None, :, :] - qq[cur][:, None, :], axis=2)
-        tot = V[cur][:, None] + d
-        j = np.argmin(tot, axis=0)
-        V[nxt] = tot[j, np.arange(nxt.size)]
-        back[nxt] = cur[j]
-        cur = nxt
-    best = int(cur[np.argmin(V[cur])])
+        n0, n1 = int(offsets[i]), int(offsets[i + 1])
+        d2 = np.zeros((c1 - c0, n1 - n0))
+        for j in range(qT.shape[0]):
+            diff = qT[j, None, n0:n1] - qT[j, c0:c1, None]
+            d2 += diff * diff
+        tot = V[c0:c1, None] + np.sqrt(d2)
+        k = np.argmin(tot, axis=0)
+        V[n0:n1] = tot[k, np.arange(n1 - n0)]
+        back[n0:n1] = c0 + k
+        c0, c1 = n0, n1
+    best = c0 + int(np.argmin(V[c0:c1]))
     return evaluate_path(wp, st, qq, model, _backtrack(back, best, n, wp))
 
 

@@ -83,8 +83,14 @@ def _ratio_row(name: str, value: np.ndarray, limits: np.ndarray, t: np.ndarray, 
     per = r.max(axis=1) if r.size else np.zeros(0)
     over = (np.abs(value) > limits[None, :] * (1.0 + tol) + LIMIT_TOL).any(axis=1)
     k = int(np.argmax(per)) if per.size else 0
-    return Check(name, float(per[k]) if per.size else 0.0, 1.0, "× limit", int(over.sum()),
-                 float(t[k]) if per.size else 0.0)
+    return Check(
+        name,
+        float(per[k]) if per.size else 0.0,
+        1.0,
+        "× limit",
+        int(over.sum()),
+        float(t[k]) if per.size else 0.0,
+    )
 
 
 def verify_trajectory(
@@ -93,6 +99,8 @@ def verify_trajectory(
     tool,
     world,
     seam_poses: Mapping[str, Callable[[np.ndarray], np.ndarray]] | None = None,
+    *,
+    free_spin: bool = False,
 ) -> Verification:
     """Check a :class:`~pipeline.trajectory.Trajectory` sample by sample.
 
@@ -102,7 +110,8 @@ def verify_trajectory(
         tool: :class:`~pipeline.robot.Tool` (``T_tool0_tcp``).
         world: :class:`~pipeline.collision.CollisionWorld` of the cell.
         seam_poses: per seam name, a function arc length (K,) [m] -> TCP poses (K, 4, 4); without it
-            the seam-deviation checks are skipped (reported as not run).
+            the seam-deviation checks are skipped.
+        free_spin: the torch may spin about z_tcp (``planner.tool_spin``): compare only the torch axis.
 
     Returns:
         The table of checks.
@@ -136,7 +145,11 @@ def verify_trajectory(
             sel = seams == name
             T_ref = seam_poses[str(name)](traj.s[idx[sel]])
             dpos[sel] = np.linalg.norm(T_fk[sel, :3, 3] - T_ref[:, :3, 3], axis=1)
-            dang[sel] = rotation_angle(T_fk[sel, :3, :3], T_ref[:, :3, :3])
+            if free_spin:
+                cos = np.einsum("ij,ij->i", T_fk[sel, :3, 2], T_ref[:, :3, 2])
+                dang[sel] = np.arccos(np.clip(cos, -1.0, 1.0))
+            else:
+                dang[sel] = rotation_angle(T_fk[sel, :3, :3], T_ref[:, :3, :3])
         checks.append(_row("TCP position off the seam", dpos, SEAM_POS_TOL, "m", t[idx]))
         checks.append(_row("TCP orientation off the seam", dang, SEAM_ANG_TOL, "rad", t[idx]))
     return Verification(tuple(checks), len(t), float(t[-1]))

@@ -14,7 +14,7 @@ import sys
 import typer
 
 # Importing the command modules registers their commands on `app`.
-from pipeline.cli import cmd_catalog  # noqa: F401
+from pipeline.cli import cmd_catalog, cmd_plan, cmd_verify  # noqa: F401
 from pipeline.cli.app import app
 from pipeline.errors import SeamplanError
 

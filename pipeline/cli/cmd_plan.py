@@ -1,0 +1,74 @@
+"""``seamplan plan``: plan a spec end to end and write MCAP + plan.json."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+
+from pipeline.cli.app import app
+from pipeline.resources import default_spec
+
+
+def print_summary(s: dict, console: Console) -> None:
+    """Human-readable summary of a plan.json dict."""
+    console.print(f"[bold]{s['name']}[/bold]  robot {s['robot']} + {s['tool']}   {s['waypoints']} waypoints")
+    console.print(
+        f"reconfigurations [bold]{s['reconfigurations']}[/bold] (gaps {s['gaps']}), "
+        f"optimal branch sequences {s['num_optimal']}, cycle time {s['cycle_time']:.2f} s"
+    )
+    console.print(
+        f"welded {s['welded_length'] * 1000:.1f} mm of {s['seam_length'] * 1000:.1f} mm; "
+        f"unreachable {s['unreachable_length'] * 1000:.1f} mm"
+    )
+    for r in s["unreachable"]:
+        why = ", ".join(f"{k} {v}" for k, v in sorted(r["reasons"].items(), key=lambda kv: -kv[1]))
+        console.print(f"  unreachable {r['seam']} s={r['s0'] * 1000:.1f}..{r['s1'] * 1000:.1f} mm: {why}")
+    for sd in s["slowdowns"]:
+        console.print(
+            f"  slowdown {sd['seam']} s={sd['s0'] * 1000:.1f}..{sd['s1'] * 1000:.1f} mm to "
+            f"{sd['v_min'] * 1000:.2f} mm/s (joint {sd['joint'] + 1} {sd['limit']})"
+        )
+    for name, b in s["baselines"].items():
+        if b:
+            rg = b["random_greedy"]
+            console.print(
+                f"  {name}: random-greedy mean {rg['mean']:.2f} (p_optimal {rg['p_optimal']:.3f}), "
+                f"nearest-IK {b['nearest_ik']['reconfigurations']}, ladder {b['ladder']['reconfigurations']}"
+            )
+
+
+@app.command("plan")
+def plan_cmd(
+    spec: Annotated[
+        Path | None,
+        typer.Argument(help="Spec file (YAML). Default: the bundled pipe tee.", show_default=False),
+    ] = None,
+    out: Annotated[
+        Path | None, typer.Option("-o", "--out", help="Output MCAP. Default: outputs/<name>.mcap.")
+    ] = None,
+    candidates: Annotated[
+        Path | None, typer.Option("--candidates", help="Also write every candidate configuration (.npz).")
+    ] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="Print the plan.json summary on stdout.")] = False,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress display.")] = False,
+) -> None:
+    """Plan SPEC: fewest reconfigurations, then shortest cycle time; write OUT.mcap and OUT.plan.json."""
+    from pipeline.job import run_plan
+
+    spec = spec or default_spec()
+    err = Console(stderr=True)
+    if quiet or as_json:
+        result = run_plan(spec, out, candidates=candidates)
+    else:
+        with err.status("planning ...") as status:
+            result = run_plan(spec, out, candidates=candidates, progress=lambda m: status.update(f"{m} ..."))
+    if as_json:
+        typer.echo(json.dumps(result.summary, indent=2))
+        return
+    if not quiet:
+        print_summary(result.summary, Console())
+        Console().print(f"wrote {result.mcap} and {result.plan_json}")

@@ -1,0 +1,401 @@
+"""One cell end to end: spec file → plan → timed trajectory → MCAP + ``plan.json`` (+ candidates .npz).
+
+This is what ``seamplan plan`` and every ``seamplan batch`` worker run. Inputs and the output paths
+are validated before any expensive stage; every file is written atomically (a temp file renamed
+into place), so an interrupted run leaves nothing partial behind.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+import platform
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from pipeline import planner
+from pipeline.atomic import check_writable, write_atomic
+from pipeline.export_mcap import (
+    TfFrames,
+    scene_box,
+    scene_cylinder,
+    scene_line,
+    scene_mesh,
+    scene_sphere,
+    write_mcap,
+)
+from pipeline.plan import Plan
+from pipeline.planner import Context, SeamPlan
+from pipeline.spec import Cell, load_spec
+from pipeline.timing import build_trajectory
+from pipeline.trajectory import Trajectory
+
+Progress = Callable[[str], None]
+TF_RATE = 50.0  # [Hz] /tf publishing rate (joint states go at the controller rate)
+
+
+@dataclass(frozen=True)
+class JobResult:
+    """Everything one ``seamplan plan`` run produced.
+
+    Attributes:
+        cell: the validated spec.
+        context: robot, tool, workpiece, collision world, seams.
+        seam_plans: per-seam planner results, in spec order.
+        plan: track and bridge segments.
+        trajectory: the timed trajectory.
+        summary: the ``plan.json`` content.
+        mcap: path of the MCAP file written.
+        plan_json: path of the ``plan.json`` written.
+    """
+
+    cell: Cell
+    context: Context
+    seam_plans: tuple[SeamPlan, ...]
+    plan: Plan
+    trajectory: Trajectory
+    summary: dict
+    mcap: Path
+    plan_json: Path
+
+
+def default_output(cell: Cell) -> Path:
+    """``outputs/<name>.mcap`` in the current folder."""
+    return Path("outputs") / f"{cell.name}.mcap"
+
+
+def plan_json_path(mcap: Path) -> Path:
+    """``<OUT stem>.plan.json`` next to the MCAP file."""
+    return mcap.with_name(mcap.stem + ".plan.json")
+
+
+def _ranges(sp: SeamPlan) -> list[dict]:
+    st, c = sp.states, sp.states.candidates
+    out = []
+    for i0, i1 in st.unreachable:
+        counts = c.counts[i0 : i1 + 1].sum(axis=0)
+        reasons = {r: int(n) for r, n in zip(c.reasons, counts, strict=True) if n and r != "valid"}
+        out.append(
+            {
+                "seam": sp.seam.name,
+                "s0": float(st.s[i0]),
+                "s1": float(st.s[i1]),
+                "i0": i0,
+                "i1": i1,
+                "reasons": reasons,
+            }
+        )
+    return out
+
+
+def _path_stats(p) -> dict:
+    return {
+        "reconfigurations": int(p.reconfigurations),
+        "estimated_time": float(p.time),
+        "joint_distance": float(p.joint_distance),
+    }
+
+
+def _baselines(sp: SeamPlan) -> dict:
+    if not sp.baselines:
+        return {}
+    rg = sp.baselines["random_greedy"]
+    return {
+        "random_greedy": {
+            "distribution": {str(k): float(v) for k, v in sorted(rg.distribution.items())},
+            "mean": float(rg.mean),
+            "p_optimal": float(rg.p_optimal),
+            "leaves": str(rg.leaves),
+            "unweighted_mean": float(rg.unweighted_mean),
+            "unweighted_p_optimal": float(rg.unweighted_p_optimal),
+        },
+        "nearest_ik": _path_stats(sp.baselines["nearest_ik"]),
+        "ladder": _path_stats(sp.baselines["ladder"]),
+    }
+
+
+def _fin(v: float) -> float | None:
+    return float(v) if math.isfinite(v) else None
+
+
+def build_summary(ctx: Context, seam_plans: list[SeamPlan], traj: Trajectory, timings: dict) -> dict:
+    """The ``plan.json`` content (JSON-ready; ``num_optimal`` as a decimal string)."""
+    seams = []
+    for sp in seam_plans:
+        so, st = sp.solution, sp.states
+        seams.append(
+            {
+                "name": sp.seam.name,
+                "length": float(sp.seam.length),
+                "waypoints": int(st.candidates.n_waypoints),
+                "inserted_waypoints": int(st.inserted),
+                "candidates": int(st.candidates.q.shape[0]),
+                "states": int(st.n_states),
+                "reconfigurations": int(so.reconfigurations),
+                "gaps": int(so.gaps),
+                "num_optimal": str(so.num_optimal),
+                "estimated_time": float(sp.best.time),
+                "unreachable": _ranges(sp),
+                "rejections": st.candidates.reason_totals(),
+                "baselines": _baselines(sp),
+                "timings": {k: round(v, 6) for k, v in sp.timings.items()},
+            }
+        )
+    num_optimal = 1
+    for sp in seam_plans:
+        num_optimal *= sp.solution.num_optimal if sp.solution.parts else 1
+    segments = []
+    for info in traj.segments:
+        d = {"kind": info.kind, "t0": info.t0, "t1": info.t1, "label": info.label}
+        if info.kind == "track":
+            d.update(seam=info.seam, s0=_fin(info.s0), s1=_fin(info.s1), i0=info.i0, i1=info.i1)
+        else:
+            d["reason"] = info.detail
+        segments.append(d)
+    welded = sum(seg.s1 - seg.s0 for seg in traj.segments if seg.kind == "track")
+    return {
+        "name": ctx.cell.name,
+        "spec": str(ctx.cell.source),
+        "robot": ctx.robot.name,
+        "tool": ctx.tool.name,
+        "reconfigurations": sum(int(sp.solution.reconfigurations) for sp in seam_plans),
+        "gaps": sum(int(sp.solution.gaps) for sp in seam_plans),
+        "num_optimal": str(num_optimal),
+        "waypoints": sum(int(sp.states.candidates.n_waypoints) for sp in seam_plans),
+        "seam_length": sum(float(sp.seam.length) for sp in seam_plans),
+        "welded_length": float(welded),
+        "unreachable": [r for sp in seam_plans for r in _ranges(sp)],
+        "unreachable_length": sum(r["s1"] - r["s0"] for sp in seam_plans for r in _ranges(sp)),
+        "cycle_time": float(traj.duration),
+        "segments": segments,
+        "slowdowns": [
+            {
+                "seam": sd.seam,
+                "s0": sd.s0,
+                "s1": sd.s1,
+                "v_min": sd.v_min,
+                "joint": sd.joint,
+                "limit": sd.limit,
+            }
+            for sd in traj.slowdowns
+        ],
+        "baselines": {sp.seam.name: _baselines(sp) for sp in seam_plans},
+        "seams": seams,
+        "timings": {k: round(v, 6) for k, v in timings.items()},
+        "rate": traj.rate,
+        "samples": len(traj),
+    }
+
+
+def _tf(ctx: Context) -> Callable[[np.ndarray], TfFrames]:
+    """FK of every URDF link for /tf (flat tree under ``base_link``; ``world`` = ``base_link``)."""
+    names = [n for n in ctx.robot.link_poses(ctx.robot.home) if n != "base_link"]
+
+    def frames(Q: np.ndarray) -> TfFrames:
+        poses = [ctx.robot.link_poses(q) for q in Q]
+        Ts = np.array([[p[n] for n in names] for p in poses]).reshape(len(Q), len(names), 4, 4)
+        return TfFrames(
+            parents=("base_link",) * len(names),
+            children=tuple(names),
+            Ts_parent_child=Ts,
+            static_parents=("world",),
+            static_children=("base_link",),
+            Ts_static=np.eye(4)[None],
+        )
+
+    return frames
+
+
+def _scene(ctx: Context, seam_plans: list[SeamPlan]) -> list[dict]:
+    out = []
+    wp = ctx.workpiece
+    if not wp.is_empty:
+        out.append(scene_mesh("workpiece", wp.vertices, wp.faces))
+    for sh in ctx.cell.obstacles:
+        if sh.kind == "box":
+            out.append(scene_box(f"obstacle/{sh.name}", sh.size, sh.T_world_shape))
+        elif sh.kind == "sphere":
+            out.append(scene_sphere(f"obstacle/{sh.name}", sh.radius, sh.T_world_shape))
+        elif sh.kind in ("cylinder", "capsule"):
+            out.append(scene_cylinder(f"obstacle/{sh.name}", sh.radius, sh.length, sh.T_world_shape))
+        elif sh.kind == "halfspace":
+            T = np.array(sh.T_world_shape)
+            T[:3, 3] -= 0.0005 * T[:3, 2]
+            out.append(scene_box(f"obstacle/{sh.name}", (2.0, 2.0, 0.001), T, color=(0.4, 0.4, 0.4, 0.3)))
+        elif sh.kind == "mesh":
+            out.append(scene_mesh(f"obstacle/{sh.name}", sh.vertices, sh.faces, T_world=sh.T_world_shape))
+    for sp in seam_plans:
+        out.append(scene_line(f"seam/{sp.seam.name}", sp.seam.points))
+    return out
+
+
+def write_candidates(path: Path, ctx: Context, seam_plans: list[SeamPlan]) -> Path:
+    """The ``--candidates`` .npz: every waypoint's configurations, states and the chosen one.
+
+    Keys: ``T_world_tcp`` (N,4,4), ``T_tool0_tcp`` (4,4), ``T_world_base`` (4,4), ``waypoint`` (M,),
+    ``q`` (M,6) [rad], ``state`` (M,), ``chosen`` (N,) candidate index or -1; plus ``s`` (N,) [m],
+    ``seam`` (N,) seam index, ``seam_names``, ``branch`` (M,), ``reasons`` and ``counts`` (N, R).
+    Waypoints of all seams are concatenated in order; states are offset so labels are unique.
+    """
+    Ts, wps, qs, sts, chosen, s, seam_idx, branch, counts = [], [], [], [], [], [], [], [], []
+    n_off = m_off = st_off = 0
+    for k, sp in enumerate(seam_plans):
+        st, c = sp.states, sp.states.candidates
+        Ts.append(st.Ts_world_tcp)
+        wps.append(c.waypoint + n_off)
+        qs.append(c.q)
+        sts.append(st.state + st_off)
+        chosen.append(np.where(sp.chosen >= 0, sp.chosen + m_off, -1))
+        s.append(st.s)
+        seam_idx.append(np.full(c.n_waypoints, k))
+        branch.append(c.branch)
+        counts.append(c.counts)
+        n_off += c.n_waypoints
+        m_off += c.q.shape[0]
+        st_off += st.n_states
+    reasons = sorted({r for sp in seam_plans for r in sp.states.candidates.reasons})
+    full = []
+    for sp, cnt in zip(seam_plans, counts, strict=True):
+        col = [reasons.index(r) for r in sp.states.candidates.reasons]
+        a = np.zeros((cnt.shape[0], len(reasons)), dtype=np.int64)
+        a[:, col] = cnt
+        full.append(a)
+    arrays = {
+        "T_world_tcp": np.concatenate(Ts),
+        "T_tool0_tcp": np.asarray(ctx.tool.T_tool0_tcp),
+        "T_world_base": np.asarray(ctx.robot.T_world_base),
+        "waypoint": np.concatenate(wps),
+        "q": np.concatenate(qs),
+        "state": np.concatenate(sts),
+        "chosen": np.concatenate(chosen),
+        "s": np.concatenate(s),
+        "seam": np.concatenate(seam_idx),
+        "seam_names": np.array([sp.seam.name for sp in seam_plans]),
+        "branch": np.concatenate(branch),
+        "reasons": np.array(reasons),
+        "counts": np.concatenate(full),
+    }
+
+    def write(f) -> None:
+        buf = io.BytesIO()
+        np.savez_compressed(buf, **arrays)
+        f.write(buf.getvalue())
+
+    return write_atomic(path, write)
+
+
+def write_json(path: Path, data: dict) -> Path:
+    """Write ``data`` as indented JSON, atomically."""
+    text = json.dumps(data, indent=2, sort_keys=False).encode()
+    return write_atomic(path, lambda f: f.write(text + b"\n"))
+
+
+def run_plan(
+    spec: str | Path,
+    out: str | Path | None = None,
+    *,
+    candidates: str | Path | None = None,
+    progress: Progress | None = None,
+) -> JobResult:
+    """Plan one spec end to end and write its files.
+
+    Args:
+        spec: the spec file.
+        out: MCAP path; default ``outputs/<name>.mcap`` (the folder is created).
+        candidates: optional ``.npz`` path for the candidate dump.
+        progress: called with a short stage name as the run advances.
+
+    Raises:
+        SeamplanError: any bad input, planning failure or unwritable output (one-line message).
+    """
+    say = progress or (lambda _m: None)
+    t_all = time.perf_counter()
+    timings: dict[str, float] = {}
+    say("spec")
+    t0 = time.perf_counter()
+    cell = load_spec(spec)
+    timings["spec"] = time.perf_counter() - t0
+    mcap = Path(out) if out is not None else default_output(cell)
+    if out is None:
+        mcap.parent.mkdir(parents=True, exist_ok=True)
+    check_writable(mcap)
+    check_writable(plan_json_path(mcap))
+    if candidates is not None:
+        check_writable(Path(candidates))
+    ctx = planner.load_context(cell, progress=say)
+    timings.update(ctx.timings)
+    seam_plans = []
+    for seam in ctx.seams:
+        say(f"plan seam {seam.name}")
+        sp = planner.plan_seam(ctx, seam)
+        seam_plans.append(sp)
+        for k, v in sp.timings.items():
+            timings[k] = timings.get(k, 0.0) + v
+    say("bridges")
+    t0 = time.perf_counter()
+    plan, _bridges = planner.build_plan(ctx, seam_plans, progress=say)
+    timings["bridges"] = time.perf_counter() - t0
+    say("timing")
+    t0 = time.perf_counter()
+    pr, robot = cell.process, ctx.robot
+    traj = build_trajectory(
+        plan,
+        robot.vel,
+        robot.acc,
+        robot.jerk,
+        travel_speed=pr.travel_speed,
+        path_acc=pr.path_acc,
+        path_jerk=pr.path_jerk,
+        rate=cell.output.rate or robot.controller_rate,
+    )
+    timings["timing"] = time.perf_counter() - t0
+    say("export")
+    t0 = time.perf_counter()
+    summary = build_summary(ctx, seam_plans, traj, timings)
+    from pipeline import __version__
+
+    metadata = {
+        "spec_file": str(cell.source),
+        "spec": Path(cell.source).read_text(),
+        "robot": robot.name,
+        "robot_file": str(robot.path),
+        "tool": ctx.tool.name,
+        "tool_file": str(ctx.tool.path),
+        "seamplan_version": __version__,
+        "python": platform.python_version(),
+        "reconfigurations": str(summary["reconfigurations"]),
+        "num_optimal": summary["num_optimal"],
+    }
+    write_mcap(
+        mcap,
+        traj,
+        urdf=robot.urdf,
+        tf_frames=_tf(ctx),
+        scene=_scene(ctx, seam_plans),
+        metadata=metadata,
+        summary=summary,
+        tf_max_rate=TF_RATE,
+    )
+    if candidates is not None:
+        write_candidates(Path(candidates), ctx, seam_plans)
+    timings["export"] = time.perf_counter() - t0
+    timings["total"] = time.perf_counter() - t_all
+    summary["timings"] = {k: round(v, 6) for k, v in timings.items()}
+    pj = write_json(plan_json_path(mcap), summary)
+    return JobResult(cell, ctx, tuple(seam_plans), plan, traj, summary, mcap, pj)
+
+
+__all__ = [
+    "JobResult",
+    "build_summary",
+    "default_output",
+    "plan_json_path",
+    "run_plan",
+    "write_candidates",
+    "write_json",
+]
