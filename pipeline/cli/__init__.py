@@ -8,15 +8,19 @@ shows it).
 
 from __future__ import annotations
 
+import importlib
 import os
+import pkgutil
 import sys
 
 import typer
 
-# Importing the command modules registers their commands on `app`.
-from pipeline.cli import cmd_catalog, cmd_plan, cmd_verify  # noqa: F401
 from pipeline.cli.app import app
 from pipeline.errors import SeamplanError
+
+# Importing the command modules (every ``cmd_*.py`` here) registers their commands on `app`.
+for _mod in sorted(m.name for m in pkgutil.iter_modules(__path__) if m.name.startswith("cmd_")):
+    importlib.import_module(f"{__name__}.{_mod}")
 
 
 def main() -> None:
