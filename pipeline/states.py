@@ -31,7 +31,6 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
-from scipy.spatial import cKDTree
 
 from pipeline.candidates import Candidates, merge_candidates
 from pipeline.errors import PlanningError
@@ -91,11 +90,72 @@ class Links:
     suspicious: np.ndarray
 
 
+def _consecutive_pairs(group_wp: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """All (g, h) index pairs with group_wp[h] == group_wp[g] + 1; group_wp (G,) sorted."""
+    cnt = np.bincount(group_wp, minlength=n + 1)
+    start = np.concatenate([[0], np.cumsum(cnt)])
+    nxt = cnt[group_wp + 1]
+    g = np.repeat(np.arange(len(group_wp)), nxt)
+    within = np.arange(len(g)) - np.repeat(np.cumsum(nxt) - nxt, nxt)
+    h = start[group_wp[g] + 1] + within
+    return g, h
+
+
+def _candidate_pairs(cands: Candidates, r: float) -> tuple[np.ndarray, np.ndarray]:
+    """Every candidate pair (a, b) at consecutive waypoints with max_j |q_a - q_b| < r (r < π).
+
+    Uses the 2π structure: write q = θ + 2πk with θ wrapped to (−π, π]. Group candidates into
+    *physical* solutions (same waypoint, spin, branch and θ); compare physical solutions at
+    consecutive waypoints by wrapped distance (a few dozen pairs per step); for a pair closer than
+    r the unwrapped difference must equal the wrapped one (r < π), which fixes the shift offset
+    c = k_b − k_a per joint, so each candidate of a has at most one partner of b — found by an
+    exact key lookup. Equivalent to the dense all-pairs test, in O(M log M).
+    """
+    q, wp = cands.q, cands.waypoint
+    theta = np.mod(q + np.pi, 2 * np.pi) - np.pi
+    k = np.rint((q - theta) / (2 * np.pi)).astype(np.int64)
+    # physical solution id: identical (waypoint, spin, branch, θ to 1e-9 rad)
+    ti = np.rint(theta * 1e9).astype(np.int64)
+    grp = (wp * len(cands.spins) + cands.spin) * 8 + cands.branch
+    srt = np.lexsort((*ti.T[::-1], grp))  # by (waypoint, spin, branch, θ)
+    new_group = np.ones(len(srt), dtype=bool)
+    new_group[1:] = (grp[srt][1:] != grp[srt][:-1]) | (ti[srt][1:] != ti[srt][:-1]).any(axis=1)
+    phys = np.empty(len(srt), dtype=np.int64)
+    phys[srt] = np.cumsum(new_group) - 1
+    first = srt[new_group]
+    th_p = theta[first]
+    n_phys = len(first)
+    pa, pb = _consecutive_pairs(wp[first], cands.n_waypoints)
+    raw = th_p[pb] - th_p[pa]
+    delta = np.mod(raw + np.pi, 2 * np.pi) - np.pi
+    keep = np.abs(delta).max(axis=1) < r
+    pa, pb = pa[keep], pb[keep]
+    c = np.rint((delta[keep] - raw[keep]) / (2 * np.pi)).astype(np.int64)  # (L, 6) shift offsets
+    # candidate lookup table keyed by (physical id, shift vector)
+    k0 = int(np.abs(k).max(initial=0) + np.abs(c).max(initial=0)) + 1
+    base = 2 * k0 + 1
+    weights = base ** np.arange(6, dtype=np.int64)
+    ckey = phys * base**6 + (k + k0) @ weights
+    order = np.argsort(ckey, kind="stable")
+    sorted_keys = ckey[order]
+    # expand each kept physical pair over the candidates of its left member
+    by_phys = np.argsort(phys, kind="stable")
+    pstart = np.concatenate([[0], np.cumsum(np.bincount(phys, minlength=n_phys))])
+    n_a = pstart[pa + 1] - pstart[pa]
+    pair_of = np.repeat(np.arange(len(pa)), n_a)
+    within = np.arange(len(pair_of)) - np.repeat(np.cumsum(n_a) - n_a, n_a)
+    a = by_phys[pstart[pa][pair_of] + within]
+    target = pb[pair_of] * base**6 + (k[a] + c[pair_of] + k0) @ weights
+    pos = np.searchsorted(sorted_keys, target)
+    pos = np.minimum(pos, len(sorted_keys) - 1)
+    hit = sorted_keys[pos] == target
+    return a[hit], order[pos[hit]]
+
+
 def link_candidates(cands: Candidates, eps_cont: float, break_factor: float = 3.0) -> Links:
     """Find all connectable pairs (max-norm < eps_cont [rad]) between consecutive waypoints.
 
-    One Chebyshev k-d tree over (q, waypoint·0.999·r) finds the pairs of consecutive waypoints
-    in a single query (the scaled waypoint coordinate keeps waypoints two apart out of range).
+    Also finds the near pairs (< break_factor·eps_cont) used to detect suspicious breaks.
     """
     q, wp = cands.q, cands.waypoint
     m = q.shape[0]
@@ -103,18 +163,12 @@ def link_candidates(cands: Candidates, eps_cont: float, break_factor: float = 3.
     if m == 0:
         return Links(empty, empty, empty, empty)
     r = break_factor * eps_cont
-    pts = np.column_stack([q, wp * (0.999 * r)])
-    pairs = cKDTree(pts).query_pairs(r, p=np.inf, output_type="ndarray")
-    if len(pairs):
-        a, b = pairs[:, 0], pairs[:, 1]
-        swap = wp[a] > wp[b]
-        a, b = np.where(swap, b, a), np.where(swap, a, b)
-        consecutive = wp[b] == wp[a] + 1
-        a, b = a[consecutive], b[consecutive]
-        dist = np.abs(q[a] - q[b]).max(axis=1)
-    else:
-        a = b = empty
-        dist = np.zeros(0)
+    if r >= np.pi:
+        raise PlanningError(
+            f"planner.eps_cont={eps_cont} rad is too large (needs {break_factor}·eps_cont < π)"
+        )
+    a, b = _candidate_pairs(cands, r)
+    dist = np.abs(q[a] - q[b]).max(axis=1) if len(a) else np.zeros(0)
     close = dist < eps_cont
     src, dst = a[close], b[close]
     out_deg = np.bincount(src, minlength=m)

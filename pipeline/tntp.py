@@ -633,6 +633,8 @@ class CycleTimeModel:
       The tracking time of a switch step is not added (the bridge replaces it); steps into, inside and
       out of an unreachable gap cost nothing.
 
+    Subclasses may override :meth:`track_time` and :meth:`bridge_time` (both elementwise over rows).
+
     Attributes:
         track_dt: (N-1,) nominal time of each seam step at travel speed [s], >= 0.
         vmax: (D,) joint speed limits [rad/s], > 0 (D = 6 for a UR arm).
@@ -683,13 +685,8 @@ class CycleTimeModel:
         return t
 
     def bridge_time(self, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
-        """(P, Q) reconfiguration time estimate [s] from each q0 (P, D) to each q1 (Q, D) [rad]."""
-        if q0.shape[0] * q1.shape[0] <= 8192:  # small: one broadcast is cheapest
-            return np.max(np.abs(q1[None, :, :] - q0[:, None, :]) / self.vmax, axis=2) + self.bridge_overhead
-        out = np.abs(q1[None, :, 0] - q0[:, None, 0]) / self.vmax[0]
-        for j in range(1, self.vmax.size):
-            np.maximum(out, np.abs(q1[None, :, j] - q0[:, None, j]) / self.vmax[j], out=out)
-        return out + self.bridge_overhead
+        """(K,) reconfiguration time estimate [s] from q0 (K, D) to q1 (K, D) [rad] (pairwise rows)."""
+        return self.joint_time(q0, q1) + self.bridge_overhead
 
 
 @dataclass(frozen=True, eq=False)
@@ -788,7 +785,7 @@ def evaluate_path(waypoint, state, q, model: CycleTimeModel, candidate) -> Candi
     same = consecutive & (st[m0] == st[m1])
     recon = ~same
     tt = model.track_time(i0[same], qq[m0[same]], qq[m1[same]])
-    bt = model.joint_time(qq[m0[recon]], qq[m1[recon]]) + model.bridge_overhead
+    bt = model.bridge_time(qq[m0[recon]], qq[m1[recon]])
     dist = float(np.linalg.norm(qq[m1] - qq[m0], axis=1).sum())
     steps = tuple(zip(i0[recon].tolist(), i1[recon].tolist(), strict=True))
     return CandidatePath(
@@ -813,14 +810,96 @@ def _backtrack(back: np.ndarray, last: int, n: int, wp: np.ndarray) -> np.ndarra
     return cand
 
 
+_PAIR_CHUNK = 1 << 18  # bridge pairs evaluated per numpy batch (bounds the memory of best_by_cost)
+
+
+def _switch_in(
+    V: np.ndarray,
+    q: np.ndarray,
+    model: CycleTimeModel,
+    rows: np.ndarray,
+    rows_wp: np.ndarray,
+    cols: np.ndarray,
+    cols_src_wp: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Best reconfiguration into each column: min over rows at waypoint cols_src_wp of V[row] + bridge.
+
+    Args:
+        V: (U,) value of every candidate [s].
+        q: (U, D) joint values [rad].
+        model: cost model.
+        rows: (P,) candidate indices sorted by waypoint.
+        rows_wp: (P,) their waypoints.
+        cols: (C,) target candidates.
+        cols_src_wp: (C,) waypoint the bridge into each column starts from.
+
+    Returns:
+        (C,) best value (inf if no row), (C,) arg row (-1 if none; first row on ties).
+    """
+    out = np.full(cols.size, np.inf)
+    arg = np.full(cols.size, -1, dtype=np.int64)
+    ra = np.searchsorted(rows_wp, cols_src_wp, side="left")
+    rb = np.searchsorted(rows_wp, cols_src_wp, side="right")
+    cnt = rb - ra
+    csum = np.cumsum(cnt)
+    start = 0
+    while start < cols.size:
+        base = int(csum[start - 1]) if start else 0
+        end = max(start + 1, int(np.searchsorted(csum, base + _PAIR_CHUNK, side="right")))
+        c = cnt[start:end]
+        nz = np.flatnonzero(c)
+        if nz.size:
+            cz = c[nz]
+            pr = rows[_ranges(ra[start:end][nz], rb[start:end][nz])]
+            pc = np.repeat(cols[start:end][nz], cz)
+            vals = V[pr] + model.bridge_time(q[pr], q[pc])
+            seg = np.cumsum(cz) - cz
+            m = np.minimum.reduceat(vals, seg)
+            hit = np.flatnonzero(vals == np.repeat(m, cz))
+            segid = np.repeat(np.arange(nz.size), cz)[hit]
+            first = hit[np.unique(segid, return_index=True)[1]]
+            out[start + nz] = m
+            arg[start + nz] = pr[first]
+        start = end
+    return out, arg
+
+
+def _segmented_min_scan(x: np.ndarray, seg: np.ndarray, max_len: int) -> np.ndarray:
+    """Index of the running minimum of x inside each contiguous segment (latest index on ties).
+
+    Hillis-Steele doubling: ceil(log2(max_len)) vectorised rounds, exact (no offsets, no rounding).
+
+    Args:
+        x: (K,) values (inf allowed).
+        seg: (K,) non-decreasing segment id of each element.
+        max_len: longest segment.
+
+    Returns:
+        (K,) src with x[src[i]] = min(x[seg start .. i]); the largest such index.
+    """
+    src = np.arange(x.size)
+    d = 1
+    while d < max_len:
+        j = src[:-d]  # candidate from the left window
+        i_src = src[d:]
+        take = (seg[: x.size - d] == seg[d:]) & (x[j] < x[i_src])
+        new = src.copy()
+        new[d:][take] = j[take]
+        src = new
+        d *= 2
+    return src
+
+
 def best_by_cost(waypoint, state, q, model: CycleTimeModel) -> CandidatePath:
     """Among the candidate sequences with the fewest reconfigurations, the one with the smallest cycle time.
 
     Lexicographic (reconfigurations, time) optimum: the DP of :func:`solve_tntp` first keeps only the
     runs that lie on some minimal list (``run_layer`` > 0); every path that stays in a run or switches
     from a layer-k run to a layer-(k+1) run is then minimal, and every minimal sequence is such a path.
-    A Viterbi over those candidates minimises the time of :class:`CycleTimeModel`, choosing where inside
-    each overlap to switch and which candidates to link across gaps. Ties prefer staying in the state.
+    The time of :class:`CycleTimeModel` is then minimised layer by layer: the best bridge into every
+    layer-(k+1) candidate from the layer-k candidates one waypoint earlier (batched over all waypoints),
+    then along each run V(t) = min(S(t), V(t-1) + track(t)), a min-plus prefix scan. This chooses where
+    inside each overlap to switch and which candidates to link across gaps. Ties: the latest switch.
 
     Args:
         waypoint: (M,) int waypoint of each candidate, sorted non-decreasing, in [0, N).
@@ -831,8 +910,10 @@ def best_by_cost(waypoint, state, q, model: CycleTimeModel) -> CandidatePath:
     Returns:
         The :class:`CandidatePath`; its ``reconfigurations`` equals ``solve_tntp``'s.
 
-    Complexity: O(M log M) + per waypoint transition a (P_i x Q_i) bridge matrix between the useful
-    candidates of consecutive layers only (bounded memory, vectorised per transition).
+    Complexity: O(M log M) + O(U log L) + O(bridge pairs) vectorised, with U the candidates on minimal
+    lists, L the longest run and bridge pairs = sum over steps of (layer-k candidates at i) x
+    (layer-(k+1) candidates at i+1); pairs are evaluated in batches of ``_PAIR_CHUNK`` (bounded memory).
+    One Python iteration per layer.
     """
     where = f"{_WHERE}: best_by_cost"
     n = model.num_waypoints
@@ -842,75 +923,66 @@ def best_by_cost(waypoint, state, q, model: CycleTimeModel) -> CandidatePath:
     if runs.part_first.size == 0:
         return evaluate_path(wp, st, qq, model, np.full(n, -1, dtype=np.int64))
     sol = _solve_runs(runs)
-    layer_all = sol.run_layer[runs.elem_run]  # (M,) 0 = not on any minimal list
-    # work on the useful candidates only (local index u); sorted by waypoint like the input
-    U = np.flatnonzero(layer_all > 0)
+    lv = sol._levels
+    layer_all = sol.run_layer[runs.elem_run]  # (M,) 1-based, 0 = not on any minimal list
+    U = np.flatnonzero(layer_all > 0)  # useful candidates (local index u), sorted by waypoint
     loc = np.full(m_all, -1, dtype=np.int64)
     loc[U] = np.arange(U.size)
-    uwp, layer, uq = wp[U], layer_all[U], qq[U]
-    u_off = np.searchsorted(uwp, np.arange(n + 2), side="left")
-    r_u = runs.elem_run[U]
+    uwp, uq, r_u = wp[U], qq[U], runs.elem_run[U]
+    glayer = lv.part_offset[runs.part[r_u]] + layer_all[U] - 1  # global layer of each useful candidate
     inner = uwp > runs.first[r_u]
-    prev_all = runs.elem_order[np.where(inner, runs.run_start[r_u] + uwp - runs.first[r_u] - 1, 0)]
-    prev = np.where(inner, loc[prev_all], -1)  # same run: useful as well
-    has_prev = prev >= 0
-    tcost = np.full(U.size, np.inf)
-    tcost[has_prev] = model.track_time(uwp[has_prev] - 1, uq[prev[has_prev]], uq[has_prev])
-    # steps i -> i+1 where some layer-k candidate at i meets a layer-(k+1) candidate at i+1
-    stride = int(layer.max()) + 2
-    keys = np.unique(uwp * stride + layer)
-    tgt = (uwp + 1) * stride + layer + 1
-    hit = np.searchsorted(keys, tgt).clip(max=keys.size - 1)
-    switch_step = np.zeros(n + 1, dtype=bool)
-    switch_step[uwp[keys[hit] == tgt]] = True
+    prev_m = runs.elem_order[np.where(inner, runs.run_start[r_u] + uwp - runs.first[r_u] - 1, 0)]
+    prev = np.where(inner, loc[prev_m], -1)  # same run: useful as well
+    tcost = np.zeros(U.size)
+    tcost[inner] = model.track_time(uwp[inner] - 1, uq[prev[inner]], uq[inner])
+    scan = np.lexsort((uwp, r_u, glayer))  # by (global layer, run, waypoint)
+    g_sorted = glayer[scan]
+    n_layers = int(lv.part_offset[-1] + lv.part_layers[-1])
+    gb = np.searchsorted(g_sorted, np.arange(n_layers + 1), side="left")
+    first_layer = set(lv.part_offset.tolist())
+    part_of_layer = np.repeat(np.arange(lv.part_offset.size), lv.part_layers)
     V = np.full(U.size, np.inf)
     back = np.full(U.size, -1, dtype=np.int64)
-
-    def switch_in(
-        c0: int, c1: int, nxt: np.ndarray, mask: np.ndarray | None
-    ) -> tuple[np.ndarray, np.ndarray]:
-        tot = V[c0:c1, None] + model.bridge_time(uq[c0:c1], uq[nxt])
-        if mask is not None:
-            tot[~mask] = np.inf
-        j = np.argmin(tot, axis=0)
-        return tot[j, np.arange(nxt.size)], c0 + j
-
-    overhead = model.bridge_overhead
-
-    end_prev = None
-    for pp in range(runs.part_first.size):
-        p, q_last = int(runs.part_first[pp]), int(runs.part_last[pp])
-        c0, c1 = int(u_off[p]), int(u_off[p + 1])
-        if end_prev is None:
-            V[c0:c1] = 0.0
+    prev_rows = prev_rows_wp = None
+    for g in range(n_layers):
+        L = scan[gb[g] : gb[g + 1]]  # this layer, by (run, waypoint)
+        lw = uwp[L]
+        pp = int(part_of_layer[g])
+        if g in first_layer:
+            p = int(runs.part_first[pp])
+            at_p = np.flatnonzero(lw == p)
+            S = np.full(L.size, np.inf)
+            arg = np.full(L.size, -1, dtype=np.int64)
+            if g == 0:
+                S[at_p] = 0.0
+            else:  # across the gap from the previous part's last waypoint
+                q_prev = int(runs.part_last[pp - 1])
+                ends = prev_rows[prev_rows_wp == q_prev]
+                S[at_p], arg[at_p] = _switch_in(
+                    V, uq, model, ends, uwp[ends], L[at_p], np.full(at_p.size, q_prev)
+                )
         else:
-            V[c0:c1], back[c0:c1] = switch_in(*end_prev, np.arange(c0, c1), None)
-        for i in range(p, q_last):
-            n0, n1 = int(u_off[i + 1]), int(u_off[i + 2])
-            ps = prev[n0:n1]
-            v = V[ps] + tcost[n0:n1]  # ps = -1 only where tcost = inf
-            bk = ps.copy()
-            if switch_step[i]:
-                mask = (layer[c0:c1, None] + 1) == layer[None, n0:n1]
-                cols = np.flatnonzero(mask.any(axis=0))
-                # a bridge costs at least the overhead: rows that cannot beat any column's current value
-                # (or are unreachable) are skipped; exact, it only avoids computing hopeless pairs
-                rows = np.flatnonzero((V[c0:c1] + overhead < v[cols].max()) & mask.any(axis=1))
-                if rows.size:
-                    sub = mask[np.ix_(rows, cols)]
-                    tot = V[c0 + rows, None] + model.bridge_time(uq[c0 + rows], uq[n0 + cols])
-                    tot[~sub] = np.inf
-                    j = np.argmin(tot, axis=0)
-                    vs = tot[j, np.arange(cols.size)]
-                    better = vs < v[cols]
-                    v[cols[better]] = vs[better]
-                    bk[cols[better]] = c0 + rows[j[better]]
-            V[n0:n1] = v
-            back[n0:n1] = bk
-            c0, c1 = n0, n1
-        end_prev = (c0, c1)
-    c0, c1 = end_prev
-    best = c0 + int(np.argmin(V[c0:c1]))
+            S, arg = _switch_in(V, uq, model, prev_rows, prev_rows_wp, L, lw - 1)
+        seg_start = np.ones(L.size, dtype=bool)
+        seg_start[1:] = r_u[L[1:]] != r_u[L[:-1]]
+        seg = np.cumsum(seg_start) - 1
+        starts = np.flatnonzero(seg_start)
+        lens = np.diff(np.append(starts, L.size))
+        tr = tcost[L]
+        tr[seg_start] = 0.0
+        cum = np.cumsum(tr)
+        cum = cum - np.repeat(cum[starts], lens)  # tracking time from the run's first candidate here
+        x = S - cum
+        src = _segmented_min_scan(x, seg, int(lens.max()))
+        V[L] = cum + x[src]
+        pos = np.arange(L.size)
+        switched = src == pos
+        back[L] = np.where(switched, arg, np.where(pos > 0, L[np.maximum(pos - 1, 0)], -1))
+        order = np.argsort(lw, kind="stable")
+        prev_rows, prev_rows_wp = L[order], lw[order]
+    q_end = int(runs.part_last[-1])
+    ends = prev_rows[prev_rows_wp == q_end]
+    best = int(ends[np.argmin(V[ends])])
     cand = np.full(n, -1, dtype=np.int64)
     while best >= 0:
         cand[uwp[best]] = U[best]

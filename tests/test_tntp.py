@@ -301,9 +301,10 @@ def candidate_instance(rng, n, k, gaps, step=0.08, overhead=0.7, spread=3.0):
         a = int(rng.integers(0, n))
         b = int(rng.integers(a, n))
         q = rng.uniform(-spread, spread, 6)
+        s_step = step * rng.uniform(0.1, 3.0)  # states track at different joint speeds
         for i in range(a, b + 1):
             rows.append((i, 10 * s + 3, q.copy()))
-            q = q + rng.normal(0.0, step, 6)
+            q = q + rng.normal(0.0, s_step, 6)
     if gaps:
         holes = set(rng.choice(n, size=int(rng.integers(0, max(1, n // 3))), replace=False).tolist())
         rows = [r for r in rows if r[0] not in holes]
@@ -346,14 +347,14 @@ def to_choice(cand):
 def test_best_by_cost_vs_brute_force():
     rng = np.random.default_rng(11)
     checked = 0
-    for trial in range(150):
-        n = int(rng.integers(2, 7))
+    for trial in range(240):
+        n = int(rng.integers(2, 8 if trial % 4 == 0 else 7))
         # slow joint-limited tracking and free bridges make extra switches tempting for the time cost
         step, overhead, spread = [(0.08, 0.7, 3.0), (0.6, 0.0, 0.2), (0.3, 0.1, 1.0)][trial % 3]
         wp, state, q, model = candidate_instance(
-            rng, n, int(rng.integers(1, 5)), gaps=trial % 2 == 1, step=step, overhead=overhead, spread=spread
+            rng, n, int(rng.integers(1, 6)), gaps=trial % 2 == 1, step=step, overhead=overhead, spread=spread
         )
-        if wp.size == 0:
+        if wp.size == 0 or np.prod([max(1, int(np.sum(wp == i))) for i in range(n)]) > 20_000:
             continue
         sets = [set(state[wp == i].tolist()) for i in range(n)]
         sol = solve_tntp(sets)
@@ -379,7 +380,7 @@ def test_best_by_cost_vs_brute_force():
             comp.append(tuple(labs))
         assert tuple(comp) in lists
         checked += 1
-    assert checked > 100
+    assert checked > 180
 
 
 def test_evaluate_path_matches_oracle_and_validates():
