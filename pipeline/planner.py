@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from pipeline import tntp
-from pipeline.bridge import Bridge, approach, bridge, retreat
+from pipeline.bridge import DEFAULT_RESOLUTION, Bridge, approach, bridge, first_invalid_segment, retreat
 from pipeline.candidates import Candidates, compute_candidates, tool_spins
 from pipeline.collision import CollisionWorld
 from pipeline.errors import PlanningError
@@ -210,26 +210,38 @@ def _bridge_kwargs(ctx: Context, k: int) -> dict:
     }
 
 
-def _bridge_segments(b: Bridge, reason: str, frm: tuple[str | None, float], to: tuple[str | None, float]):
-    """BridgeSegments of a Bridge: lift-off and landing as straight joint moves, transfer via points."""
+def _lift_vias(Q: np.ndarray, ctx: Context) -> np.ndarray:
+    """Via points for a lift-off/landing: the straight joint move if it is collision-free, else all samples.
+
+    A 30 mm lift on one branch is nearly straight in joint space; timing a single straight move avoids
+    stopping at every 1 mm sample. The straight move is re-checked densely here.
+    """
+    ends = Q[[0, -1]]
+    if first_invalid_segment(ends, lambda X: ~ctx.world.check(X), DEFAULT_RESOLUTION) is None:
+        return ends
+    return Q
+
+
+def _bridge_segments(b: Bridge, reason: str, frm, to, ctx: Context) -> list[BridgeSegment]:
+    """BridgeSegments of a Bridge: lift-off, transfer (approach/return at the ends), landing."""
     out = []
     common = {"reason": reason, "seam_from": frm[0], "s_from": frm[1], "seam_to": to[0], "s_to": to[1]}
     if len(b.liftoff) >= 2:
-        out.append(BridgeSegment("liftoff", b.liftoff[[0, -1]], **common))
+        out.append(BridgeSegment("liftoff", _lift_vias(b.liftoff, ctx), **common))
     kind = "approach" if not len(b.liftoff) else "return" if not len(b.landing) else "transfer"
     if len(b.transfer) >= 2:
         out.append(BridgeSegment(kind, b.transfer, **common))
     if len(b.landing) >= 2:
-        out.append(BridgeSegment("landing", b.landing[[0, -1]], **common))
+        out.append(BridgeSegment("landing", _lift_vias(b.landing, ctx), **common))
     return out
 
 
-def _robust(fn, *args, ctx: Context, k: int, where: str) -> Bridge:
+def _robust(fn, *args, ctx: Context, k: int, where: str) -> tuple[Bridge, str]:
     """Run a bridge function; if lift-off/landing fail, retry with 1/2, 1/4 and no clearance.
 
     A lift that leaves the branch or the reachable space (typically at the edge of the workspace)
-    is retried shorter; the clearance actually used is recorded in ``Bridge`` via the caller's
-    reason text. Raises PlanningError naming ``where`` when every attempt fails.
+    is retried shorter. Returns the bridge and a note (empty, or which clearance was used and why)
+    for the segment's reason text. Raises PlanningError naming ``where`` when every attempt fails.
     """
     kw = _bridge_kwargs(ctx, k)
     c0 = kw["clearance"]
@@ -238,7 +250,8 @@ def _robust(fn, *args, ctx: Context, k: int, where: str) -> Bridge:
         kw["clearance"] = c
         b = fn(*args, **kw)
         if b.ok:
-            return b
+            note = "" if c == c0 else f" (lift clearance reduced to {c * 1000:.1f} mm: {why})"
+            return b, note
         why = b.liftoff_reason or b.landing_reason or b.transfer_reason
     raise PlanningError(f"{where}: {why}")
 
@@ -268,9 +281,10 @@ def build_plan(
     bridges: list[Bridge] = []
     q0, T0, at0 = end(tracks[0][0], tracks[0][1])
     say("bridges: approach")
-    b = _robust(approach, ctx.home, q0, T0, ctx=ctx, k=0, where=f"approach to {at0[0]} s={at0[1]:.4f} m")
+    where = f"approach from home to {at0[0]} s={at0[1]:.4f} m"
+    b, note = _robust(approach, ctx.home, q0, T0, ctx=ctx, k=0, where=where)
     bridges.append(b)
-    segments += _bridge_segments(b, f"approach from home to {at0[0]} s={at0[1]:.4f} m", (None, math.nan), at0)
+    segments += _bridge_segments(b, where + note, (None, math.nan), at0, ctx)
     for k, (sp, i0, i1) in enumerate(tracks):
         st = sp.states
         segments.append(
@@ -295,13 +309,13 @@ def build_plan(
             else:
                 reason = f"transfer from {at_a[0]} to {at_b[0]}"
             say(f"bridges: {k + 1}/{len(tracks) - 1}")
-            b = _robust(bridge, q_a, T_a, q_b, T_b, ctx=ctx, k=k + 1, where=reason)
+            b, note = _robust(bridge, q_a, T_a, q_b, T_b, ctx=ctx, k=k + 1, where=reason)
             bridges.append(b)
-            segments += _bridge_segments(b, reason, at_a, at_b)
+            segments += _bridge_segments(b, reason + note, at_a, at_b, ctx)
     where = f"return to home from {at_a[0]} s={at_a[1]:.4f} m"
-    b = _robust(retreat, q_a, T_a, ctx.home, ctx=ctx, k=len(tracks), where=where)
+    b, note = _robust(retreat, q_a, T_a, ctx.home, ctx=ctx, k=len(tracks), where=where)
     bridges.append(b)
-    segments += _bridge_segments(b, "return to home", at_a, (None, math.nan))
+    segments += _bridge_segments(b, where + note, at_a, (None, math.nan), ctx)
     return Plan(tuple(segments), ctx.robot.joint_names, robot=ctx.robot.name), bridges
 
 

@@ -101,20 +101,30 @@ def _consecutive_pairs(group_wp: np.ndarray, n: int) -> tuple[np.ndarray, np.nda
     return g, h
 
 
-def _candidate_pairs(cands: Candidates, r: float) -> tuple[np.ndarray, np.ndarray]:
-    """Every candidate pair (a, b) at consecutive waypoints with max_j |q_a - q_b| < r (r < π).
+@dataclass(frozen=True)
+class _Physical:
+    """Candidates grouped into physical solutions: q = θ + 2πk with θ wrapped to (−π, π].
 
-    Uses the 2π structure: write q = θ + 2πk with θ wrapped to (−π, π]. Group candidates into
-    *physical* solutions (same waypoint, spin, branch and θ); compare physical solutions at
-    consecutive waypoints by wrapped distance (a few dozen pairs per step); for a pair closer than
-    r the unwrapped difference must equal the wrapped one (r < π), which fixes the shift offset
-    c = k_b − k_a per joint, so each candidate of a has at most one partner of b — found by an
-    exact key lookup. Equivalent to the dense all-pairs test, in O(M log M).
+    Attributes:
+        phys: physical-solution id of each candidate (M,), ids sorted by waypoint.
+        first: one candidate index per physical solution (P,).
+        theta: wrapped joint values (M, 6) [rad].
+        k: 2π multiples (M, 6).
+        group: (waypoint, spin, branch) key of each candidate (M,).
     """
+
+    phys: np.ndarray
+    first: np.ndarray
+    theta: np.ndarray
+    k: np.ndarray
+    group: np.ndarray
+
+
+def _physical(cands: Candidates) -> _Physical:
+    """Group candidates by (waypoint, spin, branch, θ to 1e-9 rad): the 2π shifts of one solution."""
     q, wp = cands.q, cands.waypoint
     theta = np.mod(q + np.pi, 2 * np.pi) - np.pi
     k = np.rint((q - theta) / (2 * np.pi)).astype(np.int64)
-    # physical solution id: identical (waypoint, spin, branch, θ to 1e-9 rad)
     ti = np.rint(theta * 1e9).astype(np.int64)
     grp = (wp * len(cands.spins) + cands.spin) * 8 + cands.branch
     srt = np.lexsort((*ti.T[::-1], grp))  # by (waypoint, spin, branch, θ)
@@ -122,16 +132,34 @@ def _candidate_pairs(cands: Candidates, r: float) -> tuple[np.ndarray, np.ndarra
     new_group[1:] = (grp[srt][1:] != grp[srt][:-1]) | (ti[srt][1:] != ti[srt][:-1]).any(axis=1)
     phys = np.empty(len(srt), dtype=np.int64)
     phys[srt] = np.cumsum(new_group) - 1
-    first = srt[new_group]
-    th_p = theta[first]
-    n_phys = len(first)
-    pa, pb = _consecutive_pairs(wp[first], cands.n_waypoints)
+    return _Physical(phys, srt[new_group], theta, k, grp)
+
+
+def _wrapped_phys_pairs(
+    cands: Candidates, ph: _Physical
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Physical pairs (pa, pb) at consecutive waypoints, raw θ differences and wrapped ones (L, 6)."""
+    th_p = ph.theta[ph.first]
+    pa, pb = _consecutive_pairs(cands.waypoint[ph.first], cands.n_waypoints)
     raw = th_p[pb] - th_p[pa]
-    delta = np.mod(raw + np.pi, 2 * np.pi) - np.pi
+    return pa, pb, raw, np.mod(raw + np.pi, 2 * np.pi) - np.pi
+
+
+def _candidate_pairs(cands: Candidates, ph: _Physical, r: float) -> tuple[np.ndarray, np.ndarray]:
+    """Every candidate pair (a, b) at consecutive waypoints with max_j |q_a - q_b| < r (r < π).
+
+    Physical solutions at consecutive waypoints are compared by wrapped distance (a few dozen pairs
+    per step); for a pair closer than r the unwrapped difference must equal the wrapped one (r < π),
+    which fixes the shift offset c = k_b − k_a per joint, so each candidate of a has at most one
+    partner of b — found by an exact key lookup. Equivalent to the dense all-pairs test, in
+    O(M log M).
+    """
+    pa, pb, raw, delta = _wrapped_phys_pairs(cands, ph)
     keep = np.abs(delta).max(axis=1) < r
     pa, pb = pa[keep], pb[keep]
     c = np.rint((delta[keep] - raw[keep]) / (2 * np.pi)).astype(np.int64)  # (L, 6) shift offsets
     # candidate lookup table keyed by (physical id, shift vector)
+    k, phys = ph.k, ph.phys
     k0 = int(np.abs(k).max(initial=0) + np.abs(c).max(initial=0)) + 1
     base = 2 * k0 + 1
     weights = base ** np.arange(6, dtype=np.int64)
@@ -140,7 +168,7 @@ def _candidate_pairs(cands: Candidates, r: float) -> tuple[np.ndarray, np.ndarra
     sorted_keys = ckey[order]
     # expand each kept physical pair over the candidates of its left member
     by_phys = np.argsort(phys, kind="stable")
-    pstart = np.concatenate([[0], np.cumsum(np.bincount(phys, minlength=n_phys))])
+    pstart = np.concatenate([[0], np.cumsum(np.bincount(phys, minlength=len(ph.first)))])
     n_a = pstart[pa + 1] - pstart[pa]
     pair_of = np.repeat(np.arange(len(pa)), n_a)
     within = np.arange(len(pair_of)) - np.repeat(np.cumsum(n_a) - n_a, n_a)
@@ -152,10 +180,17 @@ def _candidate_pairs(cands: Candidates, r: float) -> tuple[np.ndarray, np.ndarra
     return a[hit], order[pos[hit]]
 
 
+ARM_AND_WRIST2 = np.array([0, 1, 2, 4])
+"""Joints that stay slow near a wrist singularity (wrist 1 and wrist 3 may swing fast there)."""
+
+
 def link_candidates(cands: Candidates, eps_cont: float, break_factor: float = 3.0) -> Links:
     """Find all connectable pairs (max-norm < eps_cont [rad]) between consecutive waypoints.
 
-    Also finds the near pairs (< break_factor·eps_cont) used to detect suspicious breaks.
+    Also flags *suspicious breaks*: a physical solution with a dead-end candidate at i and one of the
+    same branch and spin with a newborn candidate at i+1, whose shoulder, elbow and wrist-2 joints
+    are within break_factor·eps_cont (wrapped) — the signature of a fast but continuous motion, e.g.
+    wrist 1/3 swinging near a wrist singularity.
     """
     q, wp = cands.q, cands.waypoint
     m = q.shape[0]
@@ -167,17 +202,39 @@ def link_candidates(cands: Candidates, eps_cont: float, break_factor: float = 3.
         raise PlanningError(
             f"planner.eps_cont={eps_cont} rad is too large (needs {break_factor}·eps_cont < π)"
         )
-    a, b = _candidate_pairs(cands, r)
-    dist = np.abs(q[a] - q[b]).max(axis=1) if len(a) else np.zeros(0)
-    close = dist < eps_cont
+    ph = _physical(cands)
+    a, b = _candidate_pairs(cands, ph, r)
+    close = np.abs(q[a] - q[b]).max(axis=1) < eps_cont if len(a) else np.zeros(0, dtype=bool)
     src, dst = a[close], b[close]
     out_deg = np.bincount(src, minlength=m)
     in_deg = np.bincount(dst, minlength=m)
     multi = (out_deg[src] > 1) | (in_deg[dst] > 1)
     ambiguous = np.unique(wp[src[multi]])
-    # suspicious breaks: a dead end at i and a birth at i+1, same branch, within break_factor*eps
-    near = ~close & (cands.branch[a] == cands.branch[b]) & (out_deg[a] == 0) & (in_deg[b] == 0)
-    suspicious = np.unique(wp[a[near]])
+    n_phys = len(ph.first)
+    dead = np.zeros(n_phys, dtype=bool)
+    dead[ph.phys[(out_deg == 0) & (wp < cands.n_waypoints - 1)]] = True
+    born = np.zeros(n_phys, dtype=bool)
+    born[ph.phys[(in_deg == 0) & (wp > 0)]] = True
+    pa, pb, _, delta = _wrapped_phys_pairs(cands, ph)
+    same = (ph.group[ph.first[pa]] % (8 * len(cands.spins))) == (
+        ph.group[ph.first[pb]] % (8 * len(cands.spins))
+    )
+    near = same & dead[pa] & born[pb] & (np.abs(delta[:, ARM_AND_WRIST2]).max(axis=1) < r)
+    # unwrapped check on the candidates themselves: slow joints within r, swinging joints within π
+    # (a 2π twin entering as another leaves a ±2π limit differs by almost 4π: a real end, not a swing)
+    bound = np.full(6, np.pi)
+    bound[ARM_AND_WRIST2] = r
+    by_phys = np.argsort(ph.phys, kind="stable")
+    pstart = np.concatenate([[0], np.cumsum(np.bincount(ph.phys, minlength=n_phys))])
+    flagged = []
+    for x, y in zip(pa[near], pb[near], strict=True):
+        ca = by_phys[pstart[x] : pstart[x + 1]]
+        cb = by_phys[pstart[y] : pstart[y + 1]]
+        ca, cb = ca[out_deg[ca] == 0], cb[in_deg[cb] == 0]
+        d = np.abs(q[ca][:, None, :] - q[cb][None, :, :])
+        if (d < bound).all(axis=2).any():
+            flagged.append(wp[ca[0]])
+    suspicious = np.unique(np.array(flagged, dtype=np.int64))
     return Links(src, dst, ambiguous, suspicious)
 
 

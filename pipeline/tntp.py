@@ -93,9 +93,9 @@ def _build_runs(
 ) -> _Runs:
     """Runs from flat (waypoint, state) pairs. O(K log K) (one sort of K integer keys).
 
-    ``counts`` (N,), elements per waypoint, may be passed when known (only valid without duplicates).
+    ``counts`` (N,), elements per waypoint, may be passed when known; recomputed if duplicates are dropped.
     """
-    if counts is None or dedupe:
+    if counts is None:
         counts = np.bincount(waypoint, minlength=n) if waypoint.size else np.zeros(n, np.int64)
     counts = counts.astype(np.int64, copy=False)
     reach = np.concatenate(([0], (counts > 0).astype(np.int8), [0]))
@@ -139,6 +139,7 @@ def _build_runs(
                 "each (waypoint, state) pair must be unique (one candidate per state per waypoint)"
             )
         ks = ks[np.concatenate(([True], ~dup))]
+        counts = np.bincount((ks % (n + 1)).astype(np.int64), minlength=n).astype(np.int64)
     brk = np.flatnonzero(np.diff(ks) != 1) + 1
     starts = np.concatenate(([0], brk))
     ends = np.concatenate((brk, [ks.size])) - 1
@@ -454,8 +455,9 @@ class Solution:
     def iter_optimal_runs(self) -> Iterator[tuple[tuple[int, ...], ...]]:
         """Lazily yield every optimal list as a tuple (one entry per part) of tuples of run ids.
 
-        Exactly ``num_optimal`` items, all distinct. Memory O(number of layers); time per item
-        O(list length) amortised. Nothing is yielded when no waypoint is reachable.
+        Exactly ``num_optimal`` items, all distinct, in a fixed order (the first one is ``chosen_runs``).
+        Memory O(R) once (the layer tables as lists) plus O(list length); time O(list length) per item
+        amortised. Nothing is yielded when no waypoint is reachable.
         """
         if not self.parts:
             return
@@ -649,8 +651,8 @@ class CycleTimeModel:
 
     def __post_init__(self) -> None:
         w = f"{_WHERE}: CycleTimeModel"
-        dt = np.asarray(self.track_dt, dtype=float)
-        v = np.asarray(self.vmax, dtype=float)
+        dt = np.array(self.track_dt, dtype=float)  # copies: the caller keeps a writable array
+        v = np.array(self.vmax, dtype=float)
         if dt.ndim != 1 or not np.all(np.isfinite(dt)) or np.any(dt < 0):
             raise PlanningError(
                 f"{w}.track_dt must be a 1-D array of finite times >= 0 [s], got shape {dt.shape}"
@@ -1039,25 +1041,36 @@ def _greedy_dp(runs: _Runs, mode: str) -> np.ndarray:
     """
     pf, pl = runs.part_first, runs.part_last
     a, b, part = runs.first, runs.last, runs.part
-    inner = b[b < pl[part]]
-    cmax = int(np.unique(inner).size) + int(pf.size) + 1
     if mode == "float":
-        zero, one = 0.0, 1.0
-        vec = np.zeros(cmax + 1)
+        zero, one, dt = 0.0, 1.0, float
     elif mode == "exact":
-        zero, one = Fraction(0), Fraction(1)
-        vec = np.array([zero] * (cmax + 1), dtype=object)
+        zero, one, dt = Fraction(0), Fraction(1), object
     else:
-        zero, one = 0, 1
-        vec = np.zeros(cmax + 1, dtype=object)
+        zero, one, dt = 0, 1, object
+        # leaves <= B = product of n_t over the waypoints where a pick happens; intermediate values are
+        # <= n_max * (number of picks) * B: int64 when that fits, Python ints otherwise
+        picks = np.unique(np.concatenate((b[b < pl[part]] + 1, pf)))
+        n_pick = runs.states_per_waypoint[picks]
+        bound = float(np.log2(n_pick).sum()) + np.log2(picks.size) + np.log2(n_pick.max())
+        if bound < 62:
+            dt = np.int64
+    # vectors over counts 0..len-1, as long as needed so far (the count grows by <= 1 per pick waypoint)
+
+    def zeros(k: int) -> np.ndarray:
+        return np.array([zero] * k, dtype=object) if mode == "exact" else np.zeros(k, dtype=dt)
+
+    def add(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        if x.size < y.size:
+            x, y = y, x
+        z = x.copy()
+        z[: y.size] += y
+        return z
 
     def shift(x: np.ndarray) -> np.ndarray:
-        y = vec.copy()
-        y[1:] = x[:-1]
-        return y
+        return np.concatenate((zeros(1), x))
 
     nt = runs.states_per_waypoint.tolist()
-    E = vec.copy()
+    E = zeros(1)
     E[0] = one
     run_bounds = np.searchsorted(part, np.arange(pf.size + 1), side="left")
     for pp in range(pf.size):
@@ -1070,7 +1083,7 @@ def _greedy_dp(runs: _Runs, mode: str) -> np.ndarray:
             ends.setdefault(br + 1, []).append(r)
         inflow = E if pp == 0 else shift(E)
         times = sorted(set(starts) | {t for t in ends if t <= ql} | {p})
-        C = vec.copy()
+        C = zeros(1)
         snap: dict[int, np.ndarray] = {}
         for t in times:
             if t == p:
@@ -1081,16 +1094,18 @@ def _greedy_dp(runs: _Runs, mode: str) -> np.ndarray:
                 if enders:
                     S = C * len(enders)
                     for r in enders:
-                        S = S - snap.pop(r)
+                        sn = snap.pop(r)
+                        S[: sn.size] -= sn
                     S = shift(S)
             for r in starts.get(t, ()):
                 snap[r] = C
             if S is not None:
-                C = C + (S if mode == "leaves" else S / nt[t])
-        E = vec.copy()
+                C = add(C, S if mode == "leaves" else S / nt[t])
+        E = zeros(C.size)
         for r in ends.get(ql + 1, ()):
-            E = E + (C - snap.pop(r))
-    _ = zero
+            E += C
+            sn = snap.pop(r)
+            E[: sn.size] -= sn
     return E
 
 

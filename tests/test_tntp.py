@@ -603,3 +603,38 @@ def test_best_by_cost_scales_without_pairs_blowup():
     g = evaluate_path(wp, state, q, model, greedy)
     assert g.reconfigurations == sol.reconfigurations
     assert best.time <= g.time + 1e-9
+
+
+def test_random_greedy_leaves_beyond_int64_closed_form():
+    """Touching blocks, block j offering c_j states that all end with the block: every greedy run picks
+    one state per block, so leaves = prod c_j, each with exactly k - 1 reconfigurations (the optimum)."""
+    cs = [3, 5, 7, 4, 6, 2] * 7
+    sets, lab = [], 0
+    for c in cs:
+        block = set(range(lab, lab + c))
+        lab += c
+        sets += [block, set(block)]
+    k = len(cs)
+    stats = random_greedy_stats(sets)
+    assert math.prod(cs) > 2**64
+    assert stats.leaves == math.prod(cs)
+    assert dict(stats.leaf_distribution) == {k - 1: math.prod(cs)}
+    assert stats.optimum == k - 1
+    assert stats.p_optimal == pytest.approx(1.0)
+    assert stats.unweighted_p_optimal == 1
+
+
+def test_duplicate_labels_in_lists_count_once():
+    sets = [[1, 1, 2], [2, 2], [3]]
+    clean = [{1, 2}, {2}, {3}]
+    a, b = solve_tntp(sets), solve_tntp(clean)
+    assert (a.reconfigurations, a.num_optimal, a.sequence) == (b.reconfigurations, b.num_optimal, b.sequence)
+    ra, rb = random_greedy_stats(sets, exact=True), random_greedy_stats(clean, exact=True)
+    assert dict(ra.distribution) == dict(rb.distribution) == {1: Fraction(1, 2), 2: Fraction(1, 2)}
+
+
+def test_public_names_resolve():
+    import pipeline.tntp as mod
+
+    for name in mod.__all__:
+        assert getattr(mod, name) is not None

@@ -1,0 +1,566 @@
+"""The paper's Table II for one part: our plan against random-greedy, nearest-IK and the ladder.
+
+Every method is judged on the same seam candidates (``pipeline.planner.plan_seam``) with the same
+metrics, computed here from its candidate sequence (one configuration per reachable waypoint):
+
+* **reconfigurations**: state switches + unreachable gaps crossed (``CandidatePath``).
+* **estimated time** [s]: the planner's :class:`~pipeline.tntp.CycleTimeModel` (tracking at travel
+  speed, slowed where a joint would exceed its speed; each reconfiguration = joint move at full speed
+  + ``planner.LIFT_TIME``). The real ruckig cycle time of our plan is what ``seamplan plan`` reports;
+  baselines are never timed with ruckig (they have no bridges), so the comparison uses the estimate.
+* **motion model** of a sequence: consecutive chosen configurations are joined by straight lines in
+  joint space. A *tracking step* joins two consecutive waypoints on the same state; every other step
+  (a switch, or across an unreachable gap) is a *reconfiguration move*. Approach from and return to
+  home are not included (they are the same kind of motion for every method).
+* **TCP path** [m]: tracking steps contribute the chord between the TCP positions (FK) of their two
+  configurations (waypoints are ~1 mm apart; the chord sum is the seam polyline). Reconfiguration moves
+  are sampled densely (max joint step ``max_step`` rad) and FK'd (``robot.fk_tcp_batch``); their
+  polyline length is added. **Efficiency T** = tracking TCP length / total TCP length, in (0, 1]
+  (this is an estimate of the real bridges: those also lift off along -z_tcp and avoid obstacles).
+* **joint path** [rad]: sum of the joint-space L2 lengths of the steps (straight moves: exact).
+  **Efficiency J** = tracking joint length / total joint length. ``joint_length_5`` is the same total
+  over the first five joints (the paper's middle number; the last wrist joint spins freely for a
+  round torch).
+* **bounding boxes**: axis-aligned box (min, max) [m] in the world frame of (a) every TCP sample and
+  (b) every URDF link origin plus the TCP over the same joint samples (the paper's "workcell
+  admitting this motion"; link geometry not included).
+
+Random-greedy (paper §V-B) has no single path: its exact distribution of reconfiguration counts, mean
+and chance of optimal come from :func:`pipeline.tntp.random_greedy_stats` (exact fractions), both
+weighted by probability and unweighted over the leaves of the choice tree (the paper's statistics);
+one seeded sample of the policy (:func:`random_greedy_path`) is also measured like the other methods.
+
+JSON (:meth:`Comparison.to_dict`): ``{name, spec, robot, tool, max_step, seams: [{seam, length,
+waypoints, candidates, states, optimum, num_optimal, unreachable, methods: {ours, nearest_ik, ladder,
+random_greedy_sample: {reconfigurations, switches, gaps, estimated_time, track_time, bridge_time,
+seam_tracked_length, tcp_tracking_length, tcp_length, efficiency_t, joint_tracking_length, joint_length, joint_length_5,
+efficiency_j, tcp_bbox, robot_bbox, reconfiguration_s[, seed]}}, random_greedy: {optimum,
+distribution, distribution_exact, mean, mean_exact, p_optimal, p_optimal_exact, leaves,
+leaf_distribution, leaves_optimal, unweighted_mean, unweighted_p_optimal, unweighted_p_optimal_exact}}]}``;
+a box is ``{min: [x,y,z], max: [x,y,z], size: [dx,dy,dz], volume}`` [m, m^3]; huge integers (leaf
+counts) and exact fractions are strings.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from fractions import Fraction
+from pathlib import Path
+
+import numpy as np
+
+from pipeline import tntp
+from pipeline.errors import PlanningError
+
+METHODS = ("ours", "nearest_ik", "ladder", "random_greedy_sample")
+"""Method keys, in table order."""
+
+METHOD_TITLES = {
+    "ours": "ours (min reconfigurations, then time)",
+    "nearest_ik": "nearest-IK greedy (MoveIt-like)",
+    "ladder": "min joint distance (Descartes-like)",
+    "random_greedy_sample": "random-greedy, one sample",
+}
+
+DEFAULT_MAX_STEP = 0.02
+"""Largest joint step [rad] between samples of a reconfiguration move."""
+
+Progress = Callable[[str], None]
+
+
+def _ro(a: np.ndarray) -> np.ndarray:
+    a = np.array(a, dtype=float)
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True)
+class PathMetrics:
+    """Table II metrics of one candidate sequence (see the module docstring for definitions).
+
+    Attributes:
+        method: method key (one of :data:`METHODS`).
+        reconfigurations: switches + gaps.
+        switches: state switches between consecutive waypoints.
+        gaps: unreachable gaps crossed.
+        estimated_time: cycle-time estimate [s] (CycleTimeModel: track_time + bridge_time).
+        track_time: tracking part of the estimate [s].
+        bridge_time: reconfiguration part of the estimate [s].
+        seam_tracked_length: seam arc length covered by tracking steps [m].
+        tcp_tracking_length: TCP path length while tracking [m] (differs from the seam length by the
+            stand-off and torch angles).
+        tcp_length: total TCP path length (tracking + reconfiguration moves) [m].
+        efficiency_t: tcp_tracking_length / tcp_length in (0, 1], None if the TCP does not move.
+        joint_tracking_length: joint-space L2 length while tracking [rad].
+        joint_length: total joint-space L2 length [rad].
+        joint_length_5: total joint-space L2 length of the first five joints [rad].
+        efficiency_j: joint_tracking_length / joint_length in (0, 1], None if nothing moves.
+        tcp_bbox: (2, 3) min and max of the TCP samples, world frame [m].
+        robot_bbox: (2, 3) min and max of all link origins and the TCP, world frame [m].
+        reconfiguration_s: arc length [m] of each reconfiguration (mid-point of its step).
+        seed: seed of a sampled path (random-greedy), else None.
+    """
+
+    method: str
+    reconfigurations: int
+    switches: int
+    gaps: int
+    estimated_time: float
+    track_time: float
+    bridge_time: float
+    seam_tracked_length: float
+    tcp_tracking_length: float
+    tcp_length: float
+    efficiency_t: float | None
+    joint_tracking_length: float
+    joint_length: float
+    joint_length_5: float
+    efficiency_j: float | None
+    tcp_bbox: np.ndarray
+    robot_bbox: np.ndarray
+    reconfiguration_s: tuple[float, ...]
+    seed: int | None = None
+
+    def __post_init__(self) -> None:
+        for k in ("tcp_bbox", "robot_bbox"):
+            a = _ro(getattr(self, k))
+            if a.shape != (2, 3):
+                raise ValueError(f"PathMetrics.{k} must be (2, 3), got {a.shape}")
+            object.__setattr__(self, k, a)
+
+    def to_dict(self) -> dict:
+        """JSON-ready dict (keys as in the module docstring)."""
+        d = {
+            "reconfigurations": self.reconfigurations,
+            "switches": self.switches,
+            "gaps": self.gaps,
+            "estimated_time": self.estimated_time,
+            "track_time": self.track_time,
+            "bridge_time": self.bridge_time,
+            "seam_tracked_length": self.seam_tracked_length,
+            "tcp_tracking_length": self.tcp_tracking_length,
+            "tcp_length": self.tcp_length,
+            "efficiency_t": self.efficiency_t,
+            "joint_tracking_length": self.joint_tracking_length,
+            "joint_length": self.joint_length,
+            "joint_length_5": self.joint_length_5,
+            "efficiency_j": self.efficiency_j,
+            "tcp_bbox": box_dict(self.tcp_bbox),
+            "robot_bbox": box_dict(self.robot_bbox),
+            "reconfiguration_s": list(self.reconfiguration_s),
+        }
+        if self.seed is not None:
+            d["seed"] = self.seed
+        return d
+
+
+@dataclass(frozen=True)
+class RandomGreedySummary:
+    """Exact random-greedy statistics (paper Table II "Mean" and "Distribution of Reconf.").
+
+    Attributes:
+        optimum: minimum reconfigurations (solve_tntp).
+        distribution: reconfigurations -> probability (exact Fractions, summing to 1).
+        mean: expected reconfigurations (exact).
+        p_optimal: probability of the optimum (exact).
+        leaves: number of distinct greedy runs (leaves of the choice tree).
+        leaf_distribution: reconfigurations -> number of leaves.
+        leaves_optimal: leaves with the optimal count.
+        unweighted_mean: mean over leaves, each counted once (the paper's "Mean").
+        unweighted_p_optimal: leaves_optimal / leaves (the paper's "chance of optimal").
+    """
+
+    optimum: int
+    distribution: dict[int, Fraction]
+    mean: Fraction
+    p_optimal: Fraction
+    leaves: int
+    leaf_distribution: dict[int, int]
+    leaves_optimal: int
+    unweighted_mean: Fraction
+    unweighted_p_optimal: Fraction
+
+    @classmethod
+    def from_stats(cls, st: tntp.RandomGreedyStats) -> RandomGreedySummary:
+        """Convert exact :class:`~pipeline.tntp.RandomGreedyStats` (``exact=True``)."""
+        return cls(
+            optimum=int(st.optimum),
+            distribution={int(k): Fraction(v) for k, v in sorted(st.distribution.items())},
+            mean=Fraction(st.mean),
+            p_optimal=Fraction(st.p_optimal),
+            leaves=int(st.leaves),
+            leaf_distribution={int(k): int(v) for k, v in sorted(st.leaf_distribution.items())},
+            leaves_optimal=int(st.leaves_optimal),
+            unweighted_mean=Fraction(st.unweighted_mean),
+            unweighted_p_optimal=Fraction(st.unweighted_p_optimal),
+        )
+
+    def to_dict(self) -> dict:
+        """JSON-ready dict: floats plus exact fractions and big integers as strings."""
+        return {
+            "optimum": self.optimum,
+            "distribution": {str(k): float(v) for k, v in self.distribution.items()},
+            "distribution_exact": {str(k): str(v) for k, v in self.distribution.items()},
+            "mean": float(self.mean),
+            "mean_exact": str(self.mean),
+            "p_optimal": float(self.p_optimal),
+            "p_optimal_exact": str(self.p_optimal),
+            "leaves": str(self.leaves),
+            "leaf_distribution": {str(k): str(v) for k, v in self.leaf_distribution.items()},
+            "leaves_optimal": str(self.leaves_optimal),
+            "unweighted_mean": float(self.unweighted_mean),
+            "unweighted_p_optimal": float(self.unweighted_p_optimal),
+            "unweighted_p_optimal_exact": str(self.unweighted_p_optimal),
+        }
+
+
+@dataclass(frozen=True)
+class SeamComparison:
+    """Table II of one seam.
+
+    Attributes:
+        seam: seam name.
+        length: seam arc length [m].
+        waypoints: waypoints N (after resampling).
+        candidates: candidate configurations M.
+        states: continuity states.
+        optimum: minimum reconfigurations (solve_tntp).
+        num_optimal: exact number of optimal run lists.
+        unreachable: (s0, s1) [m] of each unreachable waypoint range.
+        methods: method key -> metrics, in :data:`METHODS` order (empty if nothing is reachable).
+        random_greedy: exact random-greedy statistics (None if nothing is reachable).
+    """
+
+    seam: str
+    length: float
+    waypoints: int
+    candidates: int
+    states: int
+    optimum: int
+    num_optimal: int
+    unreachable: tuple[tuple[float, float], ...]
+    methods: dict[str, PathMetrics]
+    random_greedy: RandomGreedySummary | None
+
+    def to_dict(self) -> dict:
+        """JSON-ready dict."""
+        return {
+            "seam": self.seam,
+            "length": self.length,
+            "waypoints": self.waypoints,
+            "candidates": self.candidates,
+            "states": self.states,
+            "optimum": self.optimum,
+            "num_optimal": str(self.num_optimal),
+            "unreachable": [list(r) for r in self.unreachable],
+            "methods": {k: m.to_dict() for k, m in self.methods.items()},
+            "random_greedy": None if self.random_greedy is None else self.random_greedy.to_dict(),
+        }
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """Table II of every seam of a cell.
+
+    Attributes:
+        name: cell name.
+        spec: spec file.
+        robot: robot name.
+        tool: tool name.
+        max_step: joint sampling step of reconfiguration moves [rad].
+        seams: one comparison per seam, in spec order.
+    """
+
+    name: str
+    spec: str
+    robot: str
+    tool: str
+    max_step: float
+    seams: tuple[SeamComparison, ...]
+
+    def to_dict(self) -> dict:
+        """JSON-ready dict (schema in the module docstring)."""
+        return {
+            "name": self.name,
+            "spec": self.spec,
+            "robot": self.robot,
+            "tool": self.tool,
+            "max_step": self.max_step,
+            "seams": [s.to_dict() for s in self.seams],
+        }
+
+
+def box_dict(box: np.ndarray) -> dict:
+    """``{min, max, size, volume}`` of a (2, 3) box [m] (volume [m^3])."""
+    b = np.asarray(box, dtype=float)
+    size = b[1] - b[0]
+    return {
+        "min": b[0].tolist(),
+        "max": b[1].tolist(),
+        "size": size.tolist(),
+        "volume": float(np.prod(size)),
+    }
+
+
+# ----------------------------------------------------------------------------------------------
+# metrics
+
+
+def cycle_time_model(ctx, states) -> tntp.CycleTimeModel:
+    """The planner's cycle-time model for a seam's (refined) waypoints (same as ``plan_seam``)."""
+    from pipeline.planner import LIFT_TIME
+
+    return tntp.CycleTimeModel(
+        track_dt=np.diff(states.s) / ctx.cell.process.travel_speed,
+        vmax=ctx.robot.vel,
+        bridge_overhead=LIFT_TIME,
+    )
+
+
+def straight_moves(q0: np.ndarray, q1: np.ndarray, max_step: float) -> tuple[np.ndarray, np.ndarray]:
+    """Dense samples of straight joint-space moves q0[k] -> q1[k], both ends included.
+
+    Args:
+        q0: (K, D) start configurations [rad].
+        q1: (K, D) end configurations [rad].
+        max_step: largest joint step between samples [rad], > 0.
+
+    Returns:
+        Q (S, D) all samples [rad] concatenated move after move, and move (S,) the move of each sample.
+    """
+    q0 = np.atleast_2d(np.asarray(q0, dtype=float))
+    q1 = np.atleast_2d(np.asarray(q1, dtype=float))
+    if q1.shape != q0.shape:
+        raise PlanningError(f"pipeline/compare.py: q0 {q0.shape} and q1 {q1.shape} must have equal shapes")
+    if not max_step > 0:
+        raise PlanningError(f"pipeline/compare.py: max_step must be > 0 [rad], got {max_step}")
+    if q0.shape[0] == 0:
+        return np.zeros((0, q0.shape[1])), np.zeros(0, dtype=np.int64)
+    n = np.maximum(np.ceil(np.abs(q1 - q0).max(axis=1) / max_step).astype(np.int64), 1) + 1  # (K,)
+    move = np.repeat(np.arange(q0.shape[0]), n)
+    starts = np.cumsum(n) - n
+    u = (np.arange(move.size) - starts[move]) / (n[move] - 1)  # 0..1 within each move
+    Q = q0[move] + u[:, None] * (q1[move] - q0[move])
+    return Q, move
+
+
+def _bbox(P: np.ndarray) -> np.ndarray:
+    if P.shape[0] == 0:
+        return np.full((2, 3), np.nan)
+    return np.stack([P.min(axis=0), P.max(axis=0)])
+
+
+def path_metrics(
+    method: str,
+    states,
+    path: tntp.CandidatePath,
+    robot,
+    tool,
+    *,
+    max_step: float = DEFAULT_MAX_STEP,
+    seed: int | None = None,
+) -> PathMetrics:
+    """Measure one candidate sequence (definitions in the module docstring).
+
+    Args:
+        method: method key.
+        states: the seam's :class:`~pipeline.states.States` (candidates, states, arc length).
+        path: the method's :class:`~pipeline.tntp.CandidatePath` on these candidates.
+        robot: :class:`~pipeline.robot.Robot` (FK).
+        tool: :class:`~pipeline.robot.Tool` (TCP).
+        max_step: joint sampling step of reconfiguration moves [rad].
+        seed: recorded for sampled paths.
+
+    Returns:
+        The :class:`PathMetrics`.
+    """
+    c, s = states.candidates, states.s
+    ch = np.asarray(path.candidate)
+    idx = np.flatnonzero(ch >= 0)  # reachable waypoints
+    m = ch[idx]
+    Qw = c.q[m]  # (R, 6) chosen configuration per reachable waypoint
+    i0, i1 = idx[:-1], idx[1:]
+    track = (i1 == i0 + 1) & (states.state[m[:-1]] == states.state[m[1:]])  # (R-1,)
+    recon = ~track
+    P = robot.fk_tcp_batch(Qw, tool)[:, :3, 3] if Qw.shape[0] else np.zeros((0, 3))
+    dP = np.linalg.norm(np.diff(P, axis=0), axis=1)
+    dQ = np.diff(Qw, axis=0)
+    dq = np.linalg.norm(dQ, axis=1)
+    dq5 = np.linalg.norm(dQ[:, :5], axis=1)
+    Qr, move = straight_moves(Qw[:-1][recon], Qw[1:][recon], max_step)
+    if Qr.shape[0]:
+        Pr = robot.fk_tcp_batch(Qr, tool)[:, :3, 3]
+        seg = np.linalg.norm(np.diff(Pr, axis=0), axis=1)
+        recon_tcp = float(seg[move[1:] == move[:-1]].sum())
+    else:
+        Pr = np.zeros((0, 3))
+        recon_tcp = 0.0
+    tcp_track = float(dP[track].sum())
+    tcp_total = tcp_track + recon_tcp
+    j_track = float(dq[track].sum())
+    j_total = float(dq.sum())
+    Qall = np.concatenate([Qw, Qr]) if Qr.shape[0] else Qw
+    origins = [P, Pr]
+    for q in Qall:  # pinocchio FK of every link: one call per configuration (~40 us)
+        origins.append(np.array([T[:3, 3] for T in robot.link_poses(q).values()]))
+    recon_s = tuple(float(0.5 * (s[a] + s[b])) for a, b in path.reconfiguration_steps)
+    return PathMetrics(
+        method=method,
+        reconfigurations=int(path.reconfigurations),
+        switches=int(path.switches),
+        gaps=int(path.gaps),
+        estimated_time=float(path.time),
+        track_time=float(path.track_time),
+        bridge_time=float(path.bridge_time),
+        seam_tracked_length=float((s[i1] - s[i0])[track].sum()),
+        tcp_tracking_length=tcp_track,
+        tcp_length=tcp_total,
+        efficiency_t=tcp_track / tcp_total if tcp_total > 0 else None,
+        joint_tracking_length=j_track,
+        joint_length=j_total,
+        joint_length_5=float(dq5.sum()),
+        efficiency_j=j_track / j_total if j_total > 0 else None,
+        tcp_bbox=_bbox(np.concatenate([P, Pr])),
+        robot_bbox=_bbox(np.concatenate(origins)),
+        reconfiguration_s=recon_s,
+        seed=seed,
+    )
+
+
+def random_greedy_path(states, model: tntp.CycleTimeModel, seed: int) -> tntp.CandidatePath:
+    """One seeded run of the random-greedy policy (paper §V-B) on a seam's candidates.
+
+    Policy (as :func:`pipeline.tntp.random_greedy_stats`): at the first waypoint of each reachable part
+    pick a state uniformly at random among those present; keep it while it continues; when it is
+    absent at the next waypoint pick uniformly at random among the states there.
+
+    Args:
+        states: the seam's :class:`~pipeline.states.States`.
+        model: cycle-time model (for the reported time).
+        seed: seed of ``numpy.random.default_rng``.
+
+    Returns:
+        The :class:`~pipeline.tntp.CandidatePath` (via :func:`pipeline.tntp.evaluate_path`).
+    """
+    c = states.candidates
+    rng = np.random.default_rng(seed)
+    n = c.n_waypoints
+    starts = np.searchsorted(c.waypoint, np.arange(n + 1))
+    st = states.state
+    cand = np.full(n, -1, dtype=np.int64)
+    cur = None
+    for i in range(n):  # one step per waypoint; jumps pick among that waypoint's states
+        a, b = int(starts[i]), int(starts[i + 1])
+        if a == b:
+            cur = None
+            continue
+        hit = np.flatnonzero(st[a:b] == cur) if cur is not None else np.zeros(0, dtype=np.int64)
+        k = a + int(hit[0]) if hit.size else a + int(rng.integers(b - a))
+        cand[i] = k
+        cur = int(st[k])
+    return tntp.evaluate_path(c.waypoint, st, c.q, model, cand)
+
+
+def compare_seam(ctx, seam_plan, *, seed: int | None = None, max_step: float = DEFAULT_MAX_STEP) -> SeamComparison:
+    """Table II of one planned seam.
+
+    Args:
+        ctx: :class:`~pipeline.planner.Context`.
+        seam_plan: :class:`~pipeline.planner.SeamPlan` (``plan_seam`` result).
+        seed: seed of the random-greedy sample; default the spec's ``planner.seed``.
+        max_step: joint sampling step of reconfiguration moves [rad].
+
+    Returns:
+        The :class:`SeamComparison`.
+    """
+    sp = seam_plan
+    st, c = sp.states, sp.states.candidates
+    seed = ctx.cell.planner.seed if seed is None else int(seed)
+    unreachable = tuple((float(st.s[a]), float(st.s[b])) for a, b in st.unreachable)
+    common = {
+        "seam": sp.seam.name,
+        "length": float(sp.seam.length),
+        "waypoints": int(c.n_waypoints),
+        "candidates": int(c.q.shape[0]),
+        "states": int(st.n_states),
+        "optimum": int(sp.solution.reconfigurations),
+        "num_optimal": int(sp.solution.num_optimal),
+        "unreachable": unreachable,
+    }
+    if not sp.solution.parts:
+        return SeamComparison(**common, methods={}, random_greedy=None)
+    model = cycle_time_model(ctx, st)
+    paths = {
+        "ours": sp.best,
+        "nearest_ik": sp.baselines["nearest_ik"],
+        "ladder": sp.baselines["ladder"],
+        "random_greedy_sample": random_greedy_path(st, model, seed),
+    }
+    methods = {
+        k: path_metrics(
+            k, st, p, ctx.robot, ctx.tool, max_step=max_step, seed=seed if k == "random_greedy_sample" else None
+        )
+        for k, p in paths.items()
+    }
+    rg = RandomGreedySummary.from_stats(tntp.random_greedy_stats(st.state_sets(), exact=True))
+    return SeamComparison(**common, methods=methods, random_greedy=rg)
+
+
+def compare_spec(
+    spec: str | Path,
+    *,
+    seed: int | None = None,
+    max_step: float = DEFAULT_MAX_STEP,
+    progress: Progress | None = None,
+) -> Comparison:
+    """Load a spec, plan every seam (no bridges, no timing) and compare the methods on each.
+
+    Args:
+        spec: spec file [path].
+        seed: seed of the random-greedy sample; default the spec's ``planner.seed``.
+        max_step: joint sampling step of reconfiguration moves [rad].
+        progress: called with a short stage name.
+
+    Raises:
+        SeamplanError: bad spec, robot or planning failure (one-line message).
+    """
+    from pipeline import planner
+    from pipeline.spec import load_spec
+
+    say = progress or (lambda _m: None)
+    say("spec")
+    cell = load_spec(spec)
+    ctx = planner.load_context(cell, progress=say)
+    seams = []
+    for seam in ctx.seams:
+        say(f"plan seam {seam.name}")
+        sp = planner.plan_seam(ctx, seam)
+        say(f"compare seam {seam.name}")
+        seams.append(compare_seam(ctx, sp, seed=seed, max_step=max_step))
+    return Comparison(
+        name=cell.name,
+        spec=str(cell.source),
+        robot=ctx.robot.name,
+        tool=ctx.tool.name,
+        max_step=float(max_step),
+        seams=tuple(seams),
+    )
+
+
+__all__ = [
+    "DEFAULT_MAX_STEP",
+    "METHODS",
+    "METHOD_TITLES",
+    "Comparison",
+    "PathMetrics",
+    "RandomGreedySummary",
+    "SeamComparison",
+    "box_dict",
+    "compare_seam",
+    "compare_spec",
+    "cycle_time_model",
+    "path_metrics",
+    "random_greedy_path",
+    "straight_moves",
+]
