@@ -46,6 +46,8 @@ DEFAULTS: dict[str, float | int | None] = {
     "process.spacing": 0.001,  # [m]
     "process.path_acc": 0.5,  # [m/s^2] TCP acceleration along the seam (start/stop ramps)
     "process.path_jerk": 5.0,  # [m/s^3] TCP jerk along the seam
+    "process.path_tolerance": 5e-4,  # [m] allowed TCP position deviation from the seam while welding
+    "process.angle_tolerance": 0.5 * math.pi / 180,  # [rad] allowed torch-axis/orientation deviation
     "planner.eps_cont": 0.1,  # [rad]
     "planner.eps_sing": 0.005,  # manipulability sqrt(det(J J^T)), SI Jacobian
     "planner.seed": 0,
@@ -197,6 +199,8 @@ class ProcessM(_M):
     spacing: Pos | None = None
     path_acc: Pos | None = None
     path_jerk: Pos | None = None
+    path_tolerance: Pos | None = None
+    angle_tolerance: Pos | None = None
 
 
 class ToolSpinM(_M):
@@ -372,6 +376,8 @@ class Process:
         spacing: arc-length spacing of seam waypoints (upper bound) [m].
         path_acc: TCP acceleration limit along the seam [m/s^2] (start/stop ramps).
         path_jerk: TCP jerk limit along the seam [m/s^3].
+        path_tolerance: allowed TCP position deviation from the seam while welding [m] (verify).
+        angle_tolerance: allowed TCP orientation deviation while welding [rad] (verify).
     """
 
     travel_speed: float = 0.01
@@ -381,6 +387,8 @@ class Process:
     spacing: float = 0.001
     path_acc: float = 0.5
     path_jerk: float = 5.0
+    path_tolerance: float = 5e-4
+    angle_tolerance: float = 0.5 * math.pi / 180
 
 
 @dataclass(frozen=True)
@@ -847,6 +855,8 @@ def _convert(m: SpecM, source: Path, rep: _Reporter) -> Cell:
         spacing=d("process", "spacing", pr.spacing, L),
         path_acc=d("process", "path_acc", pr.path_acc, L),
         path_jerk=d("process", "path_jerk", pr.path_jerk, L),
+        path_tolerance=d("process", "path_tolerance", pr.path_tolerance, L),
+        angle_tolerance=d("process", "angle_tolerance", pr.angle_tolerance, A),
     )
     if abs(process.work_angle) >= math.pi / 2 or abs(process.travel_angle) >= math.pi / 2:
         which = "work_angle" if abs(process.work_angle) >= math.pi / 2 else "travel_angle"

@@ -1028,25 +1028,26 @@ class RandomGreedyStats:
     unweighted_p_optimal: Fraction
 
 
-def _greedy_dp(runs: _Runs, mode: str) -> np.ndarray:
+def _greedy_dp(runs: _Runs, mode: str) -> tuple[np.ndarray, int]:
     """Distribution (over reconfiguration counts) of the random-greedy policy at the seam's end.
 
-    mode: "float" (probabilities), "exact" (Fractions) or "leaves" (number of leaves, Python ints).
+    mode: "float" (probabilities), "exact" (integers over the returned common denominator D, the
+    product of n_t over the pick waypoints; no Fraction arithmetic inside) or "leaves" (number of
+    leaves; D = 1).
 
     Let J_t be the per-state mass that jumps into waypoint t (by a random pick) as a vector over counts,
     C_t = sum_{t' <= t} J_t'. The mass in run r when it ends is D_r = C_last(r) - C_first(r)-1; at
     t = last(r) + 1 it is stuck and S_t = sum of D_r over runs ending at t - 1 is spread: J_t = shift(S_t)
     / n_t. C only changes at such t, so one snapshot of C per alive run suffices.
-    Complexity: O(R) Python steps + O(E * Cmax) vector work (E = jump waypoints, Cmax = count bound).
+    Complexity: O(R) Python steps + O(E * Cmax) vector work (E = pick waypoints, Cmax = max count).
+
+    Returns:
+        (E (Cmax+1,), D): E[c] / D = probability (or number of leaves) of c reconfigurations.
     """
     pf, pl = runs.part_first, runs.part_last
     a, b, part = runs.first, runs.last, runs.part
-    if mode == "float":
-        zero, one, dt = 0.0, 1.0, float
-    elif mode == "exact":
-        zero, one, dt = Fraction(0), Fraction(1), object
-    else:
-        zero, one, dt = 0, 1, object
+    dt: type = float if mode == "float" else object
+    if mode == "leaves":
         # leaves <= B = product of n_t over the waypoints where a pick happens; intermediate values are
         # <= n_max * (number of picks) * B: int64 when that fits, Python ints otherwise
         picks = np.unique(np.concatenate((b[b < pl[part]] + 1, pf)))
@@ -1054,10 +1055,10 @@ def _greedy_dp(runs: _Runs, mode: str) -> np.ndarray:
         bound = float(np.log2(n_pick).sum()) + np.log2(picks.size) + np.log2(n_pick.max())
         if bound < 62:
             dt = np.int64
-    # vectors over counts 0..len-1, as long as needed so far (the count grows by <= 1 per pick waypoint)
+    scaled = mode == "exact"  # all masses are integers over the running denominator D
 
     def zeros(k: int) -> np.ndarray:
-        return np.array([zero] * k, dtype=object) if mode == "exact" else np.zeros(k, dtype=dt)
+        return np.zeros(k, dtype=dt)
 
     def add(x: np.ndarray, y: np.ndarray) -> np.ndarray:
         if x.size < y.size:
@@ -1070,8 +1071,9 @@ def _greedy_dp(runs: _Runs, mode: str) -> np.ndarray:
         return np.concatenate((zeros(1), x))
 
     nt = runs.states_per_waypoint.tolist()
+    D = 1
     E = zeros(1)
-    E[0] = one
+    E[0] = 1
     run_bounds = np.searchsorted(part, np.arange(pf.size + 1), side="left")
     for pp in range(pf.size):
         p, ql = int(pf[pp]), int(pl[pp])
@@ -1084,7 +1086,12 @@ def _greedy_dp(runs: _Runs, mode: str) -> np.ndarray:
         inflow = E if pp == 0 else shift(E)
         times = sorted(set(starts) | {t for t in ends if t <= ql} | {p})
         C = zeros(1)
-        snap: dict[int, np.ndarray] = {}
+        snap: dict[int, tuple[np.ndarray, int]] = {}
+
+        def mass(snap: dict, r: int, D: int) -> np.ndarray:
+            sn, d_sn = snap.pop(r)  # C when run r started, over its denominator then
+            return sn if d_sn == D else sn * (D // d_sn)
+
         for t in times:
             if t == p:
                 S = inflow
@@ -1094,19 +1101,25 @@ def _greedy_dp(runs: _Runs, mode: str) -> np.ndarray:
                 if enders:
                     S = C * len(enders)
                     for r in enders:
-                        sn = snap.pop(r)
+                        sn = mass(snap, r, D)
                         S[: sn.size] -= sn
                     S = shift(S)
             for r in starts.get(t, ()):
-                snap[r] = C
+                snap[r] = (C, D)
             if S is not None:
-                C = add(C, S if mode == "leaves" else S / nt[t])
+                if mode == "float":
+                    C = add(C, S / nt[t])
+                elif scaled:  # J = S / n_t: over D * n_t it is S itself, and C gets multiplied by n_t
+                    C = add(C * nt[t], S)
+                    D *= nt[t]
+                else:
+                    C = add(C, S)
         E = zeros(C.size)
         for r in ends.get(ql + 1, ()):
             E += C
-            sn = snap.pop(r)
+            sn = mass(snap, r, D)
             E[: sn.size] -= sn
-    return E
+    return E, D
 
 
 def random_greedy_stats(state_sets: Sequence, *, exact: bool = False) -> RandomGreedyStats:
@@ -1114,7 +1127,9 @@ def random_greedy_stats(state_sets: Sequence, *, exact: bool = False) -> RandomG
 
     Args:
         state_sets: as for :func:`solve_tntp`.
-        exact: probabilities as :class:`fractions.Fraction` (slow on big inputs) instead of float.
+        exact: probabilities as :class:`fractions.Fraction` instead of float. Computed with integers over
+            a common denominator (product of n_t over pick waypoints), which grows with the seam: about
+            15x slower than float (1,000 waypoints x 256 candidates: ~9 s vs ~0.6 s).
 
     Returns:
         The :class:`RandomGreedyStats`.
@@ -1128,9 +1143,12 @@ def random_greedy_stats(state_sets: Sequence, *, exact: bool = False) -> RandomG
     if runs.part_first.size == 0:
         raise PlanningError(f"{where}: no waypoint is reachable; nothing to compare")
     opt = _solve_runs(runs).reconfigurations
-    probs = _greedy_dp(runs, "exact" if exact else "float")
-    leaves = _greedy_dp(runs, "leaves")
-    dist = {c: (p if exact else float(p)) for c, p in enumerate(probs.tolist()) if p != 0}
+    probs, denom = _greedy_dp(runs, "exact" if exact else "float")
+    leaves, _ = _greedy_dp(runs, "leaves")
+    if exact:
+        dist = {c: Fraction(int(p), denom) for c, p in enumerate(probs.tolist()) if p != 0}
+    else:
+        dist = {c: float(p) for c, p in enumerate(probs.tolist()) if p != 0}
     ldist = {c: int(v) for c, v in enumerate(leaves.tolist()) if v != 0}
     n_leaves = sum(ldist.values())
     mean = sum(c * p for c, p in dist.items())

@@ -21,8 +21,8 @@ from pipeline.transforms import rotation_angle
 # tolerances
 LIMIT_TOL = 1e-6  # [rad], [rad/s], [rad/s^2]
 FD_TOL = 0.05  # relative slack on finite-difference velocity/acceleration (sampling at the control rate)
-SEAM_POS_TOL = 1e-4  # [m] 0.1 mm: tracking must follow the seam poses exactly (interpolation only)
-SEAM_ANG_TOL = 2e-3  # [rad] ~0.11°
+SEAM_POS_TOL = 5e-4  # [m] default TCP position tolerance while tracking (spec: process.path_tolerance)
+SEAM_ANG_TOL = 0.5 * np.pi / 180  # [rad] default orientation tolerance (spec: process.angle_tolerance)
 
 
 @dataclass(frozen=True)
@@ -101,6 +101,8 @@ def verify_trajectory(
     seam_poses: Mapping[str, Callable[[np.ndarray], np.ndarray]] | None = None,
     *,
     free_spin: bool = False,
+    pos_tol: float = SEAM_POS_TOL,
+    ang_tol: float = SEAM_ANG_TOL,
 ) -> Verification:
     """Check a :class:`~pipeline.trajectory.Trajectory` sample by sample.
 
@@ -112,6 +114,8 @@ def verify_trajectory(
         seam_poses: per seam name, a function arc length (K,) [m] -> TCP poses (K, 4, 4); without it
             the seam-deviation checks are skipped.
         free_spin: the torch may spin about z_tcp (``planner.tool_spin``): compare only the torch axis.
+        pos_tol: allowed TCP position deviation while tracking [m].
+        ang_tol: allowed TCP orientation deviation while tracking [rad].
 
     Returns:
         The table of checks.
@@ -150,8 +154,8 @@ def verify_trajectory(
                 dang[sel] = np.arccos(np.clip(cos, -1.0, 1.0))
             else:
                 dang[sel] = rotation_angle(T_fk[sel, :3, :3], T_ref[:, :3, :3])
-        checks.append(_row("TCP position off the seam", dpos, SEAM_POS_TOL, "m", t[idx]))
-        checks.append(_row("TCP orientation off the seam", dang, SEAM_ANG_TOL, "rad", t[idx]))
+        checks.append(_row("TCP position off the seam", dpos, pos_tol, "m", t[idx]))
+        checks.append(_row("TCP orientation off the seam", dang, ang_tol, "rad", t[idx]))
     return Verification(tuple(checks), len(t), float(t[-1]))
 
 

@@ -26,7 +26,12 @@ for _mod in sorted(m.name for m in pkgutil.iter_modules(__path__) if m.name.star
 def main() -> None:
     """Console-script entry point: run the app, turn project errors into one-line messages."""
     try:
-        app(standalone_mode=False)
+        # Non-standalone typer *returns* the exit code of `typer.Exit(n)` and of Ctrl-C (130).
+        rc = app(standalone_mode=False)
+        if isinstance(rc, int) and rc:
+            if rc == 130:
+                print("seamplan: interrupted", file=sys.stderr)
+            sys.exit(rc)
     except SeamplanError as err:
         if os.environ.get("SEAMPLAN_DEBUG"):
             raise

@@ -1,0 +1,189 @@
+"""Every bundled workpiece: plan, then verify independently; plan.json agrees with the exported states.
+
+Also: determinism, the default `seamplan plan` from an empty folder, and interrupted runs leave nothing.
+"""
+
+import json
+import re
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from pipeline.export_mcap import read_mcap
+from pipeline.job import run_plan
+from pipeline.planner import load_context
+from pipeline.resources import list_workpieces, workpieces_dir
+from pipeline.spec import load_spec
+from pipeline.tntp import solve_tntp
+from pipeline.verify import verify_trajectory
+
+WORKPIECES = list_workpieces()
+
+
+def test_there_are_bundled_workpieces():
+    assert {"tee", "lateral", "offset_tee", "sphere_ring", "rib_fillet", "paper_path"} <= set(WORKPIECES)
+
+
+@pytest.fixture(scope="module", params=WORKPIECES)
+def planned(request, tmp_path_factory):
+    out = tmp_path_factory.mktemp(request.param) / f"{request.param}.mcap"
+    npz = out.with_suffix(".npz")
+    result = run_plan(workpieces_dir() / f"{request.param}.yaml", out, candidates=npz)
+    return request.param, result, out, npz
+
+
+def test_plan_then_verify_has_zero_violations(planned):
+    name, result, out, _ = planned
+    loaded = read_mcap(out)
+    ctx = load_context(load_spec(workpieces_dir() / f"{name}.yaml"))
+    res = verify_trajectory(
+        loaded.trajectory, ctx.robot, ctx.tool, ctx.world, {s.name: s.poses_at for s in ctx.seams}
+    )
+    bad = [c for c in res.checks if not c.ok]
+    assert res.ok, f"{name}: {bad}"
+    assert any(c.name.startswith("TCP position") for c in res.checks)
+
+
+def test_plan_json_matches_solve_tntp_on_exported_states(planned):
+    name, result, out, npz = planned
+    summary = json.loads(out.with_name(out.stem + ".plan.json").read_text())
+    d = np.load(npz)
+    total = 0
+    for k, seam in enumerate(d["seam_names"]):
+        wp_idx = np.flatnonzero(d["seam"] == k)  # global waypoint indices of this seam
+        sel = np.isin(d["waypoint"], wp_idx)
+        sets = [[] for _ in wp_idx]
+        for w, st in zip(d["waypoint"][sel] - wp_idx[0], d["state"][sel], strict=True):
+            sets[w].append(int(st))
+        sol = solve_tntp(sets)
+        per_seam = next(s for s in summary["seams"] if s["name"] == seam)
+        assert per_seam["reconfigurations"] == sol.reconfigurations
+        assert per_seam["num_optimal"] == str(sol.num_optimal)
+        # the chosen candidates realise that minimum: count state changes + gaps along the choice
+        ch = d["chosen"][wp_idx]
+        reach = ch >= 0
+        st = d["state"][ch[reach]]
+        idx = np.flatnonzero(reach)
+        switches = int(np.sum((st[1:] != st[:-1]) & (np.diff(idx) == 1)))
+        gaps = int(np.sum(np.diff(idx) > 1))
+        assert switches + gaps == sol.reconfigurations
+        total += sol.reconfigurations
+    assert summary["reconfigurations"] == total
+    # rejection counts: every waypoint's 8 physical branches (x spins) land in exactly one bucket
+    rows = d["counts"].sum(axis=1)
+    assert np.all(rows == rows[0]) and rows[0] % 8 == 0
+    assert summary["waypoints"] == len(d["chosen"])
+    # exported shapes
+    n, m = len(d["chosen"]), len(d["waypoint"])
+    assert d["T_world_tcp"].shape == (n, 4, 4) and d["q"].shape == (m, 6) and d["state"].shape == (m,)
+    assert d["T_tool0_tcp"].shape == (4, 4) and d["T_world_base"].shape == (4, 4)
+
+
+def test_tracks_weld_at_travel_speed_and_segments_are_ordered(planned):
+    name, result, out, _ = planned
+    s = result.summary
+    t_prev = 0.0
+    for seg in s["segments"]:
+        assert seg["t0"] == pytest.approx(t_prev) and seg["t1"] >= seg["t0"]
+        t_prev = seg["t1"]
+        assert seg["kind"] in ("track", "bridge")
+        if seg["kind"] == "track":
+            assert {"s0", "s1", "i0", "i1", "seam"} <= set(seg)
+    assert s["cycle_time"] == pytest.approx(t_prev)
+    assert s["welded_length"] + s["unreachable_length"] <= s["seam_length"] + 1e-9
+
+
+def test_same_spec_and_seed_give_identical_trajectory(tmp_path):
+    spec = workpieces_dir() / "tee.yaml"
+    a = run_plan(spec, tmp_path / "a.mcap")
+    b = run_plan(spec, tmp_path / "b.mcap")
+    ta, tb = read_mcap(tmp_path / "a.mcap").trajectory, read_mcap(tmp_path / "b.mcap").trajectory
+    for k in ("t", "q", "qd", "qdd"):
+        assert np.array_equal(getattr(ta, k), getattr(tb, k))
+    assert a.summary["num_optimal"] == b.summary["num_optimal"]
+
+
+def test_default_plan_from_an_empty_folder(tmp_path):
+    out = subprocess.run(
+        [sys.executable, "-m", "pipeline", "plan", "--quiet"], cwd=tmp_path, capture_output=True, text=True
+    )
+    assert out.returncode == 0, out.stderr
+    assert (tmp_path / "outputs" / "tee.mcap").is_file()
+    summary = json.loads((tmp_path / "outputs" / "tee.plan.json").read_text())
+    assert {
+        "reconfigurations",
+        "gaps",
+        "num_optimal",
+        "waypoints",
+        "unreachable",
+        "segments",
+        "cycle_time",
+        "baselines",
+        "timings",
+    } <= set(summary)
+    assert isinstance(summary["num_optimal"], str) and int(summary["num_optimal"]) >= 1
+    v = subprocess.run(
+        [sys.executable, "-m", "pipeline", "verify", "outputs/tee.mcap"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+    )
+    assert v.returncode == 0, v.stdout + v.stderr
+
+
+@pytest.mark.parametrize(("sig", "delay"), [(signal.SIGINT, 1.5), (signal.SIGKILL, 3.0)])
+def test_interrupted_plan_leaves_no_output_and_no_temp_file(tmp_path, sig, delay):
+    """The tee at 0.03 mm spacing (~6,400 waypoints) plans for ~7 s: interrupt it mid-way."""
+    spec = tmp_path / "fine.yaml"
+    text = (workpieces_dir() / "tee.yaml").read_text()
+    spec.write_text(re.sub(r"spacing: [0-9.]+", "spacing: 0.03", text))
+    assert "spacing: 0.03" in spec.read_text()
+    out = tmp_path / "o" / "fine.mcap"
+    out.parent.mkdir()
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "pipeline", "plan", str(spec), "-o", str(out), "--quiet"],
+        cwd=tmp_path,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
+    time.sleep(delay)
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode != 0, "the plan finished before the signal arrived"
+    assert list(out.parent.iterdir()) == []
+    if sig == signal.SIGINT:
+        assert proc.returncode == 130 and b"Traceback" not in err
+
+
+def test_verify_catches_a_tampered_trajectory(tmp_path):
+    """Shift one joint by 50 mrad mid-track (positions only, qd left as planned): verify must exit 5."""
+    from dataclasses import replace
+
+    from pipeline.export_mcap import write_mcap
+
+    out = tmp_path / "tee.mcap"
+    run_plan(workpieces_dir() / "tee.yaml", out)
+    loaded = read_mcap(out)
+    tr = loaded.trajectory
+    track = next(seg for seg in tr.segments if seg.kind == "track")
+    q = tr.q.copy()
+    k = (track.k0 + track.k1) // 2
+    q[k:, 1] += 0.05  # a step: TCP off the seam and a huge finite-difference velocity at k
+    bad = tmp_path / "bad.mcap"
+    write_mcap(bad, replace(tr, q=q), urdf=loaded.urdf, metadata=loaded.metadata, summary=loaded.summary)
+    v = subprocess.run(
+        [sys.executable, "-m", "pipeline", "verify", str(bad), "--json"], capture_output=True, text=True
+    )
+    assert v.returncode == 5, v.stdout + v.stderr
+    checks = {c["name"]: c for c in json.loads(v.stdout)["checks"]}
+    assert not checks["TCP position off the seam"]["ok"]
+    assert not checks["velocity by finite differences"]["ok"]
+    assert checks["joint velocity"]["ok"]  # the file's own qd column was left as planned
+    good = subprocess.run(
+        [sys.executable, "-m", "pipeline", "verify", str(out)], capture_output=True, text=True
+    )
+    assert good.returncode == 0
