@@ -18,11 +18,11 @@ the :class:`~pipeline.errors.SeamplanError` message, or ``Type: message`` for an
 stale outputs of that part are removed so OUTDIR matches the summary), ``cancelled`` (the batch was
 interrupted before the part finished). A failing part never stops the batch.
 
-Content hash (``sha256:<hex>``): the spec file bytes, every workpiece mesh file (``Solid.file``), the
-vertices/faces of every obstacle mesh (the loaded :class:`~pipeline.spec.Cell` keeps no obstacle mesh
-path, so the loaded geometry is hashed), the robot's ``robot.yaml`` and the URDF files next to it, the
-tool yaml, and the seamplan version. Code changes under an unchanged version are not seen: use
-``force=True`` (``--force``) to re-plan everything.
+Content hash (``sha256:<hex>``): the spec file bytes, every workpiece mesh file (``Solid.file``), every
+obstacle mesh (the loaded :class:`~pipeline.spec.Cell` keeps no obstacle mesh path: its loaded
+vertices/faces are hashed, plus the file bytes found from the spec's ``obstacles[i].mesh.file``),
+the robot's ``robot.yaml`` and the URDF files next to it, the tool yaml, and the seamplan version.
+Code changes under an unchanged version are not seen: use ``force=True`` (``--force``) to re-plan.
 
 Backends: a local :class:`concurrent.futures.ProcessPoolExecutor` (spawn context, ``jobs`` workers,
 default ``os.cpu_count()``; workers die with the batch process, even on SIGKILL); ``scheduler="tcp://host:port"``
@@ -78,6 +78,8 @@ COLUMNS = (
 )
 STATUSES = ("ok", "skipped", "failed", "cancelled")
 LOCAL_CLUSTER = "local-cluster"
+#: Seconds to wait for a ``--scheduler tcp://...`` connection.
+CONNECT_TIMEOUT = 15.0
 
 _PLAN_LOCK = threading.Lock()  # one plan at a time per process (OMPL seeds a process-global RNG)
 _GLOB_CHARS = set("*?[")
@@ -299,6 +301,20 @@ def _robot_files(cell) -> list[Path]:
     return files
 
 
+def _obstacle_mesh_files(source: Path) -> list[Path]:
+    """Obstacle mesh files named in a (valid) spec, resolved as spec.py does (relative to the spec)."""
+    import yaml
+
+    data = yaml.safe_load(source.read_text(encoding="utf-8")) or {}
+    out = []
+    for o in data.get("obstacles") or []:
+        mesh = o.get("mesh") if isinstance(o, dict) else None
+        if isinstance(mesh, dict) and isinstance(mesh.get("file"), str):
+            p = Path(mesh["file"]).expanduser()
+            out.append((p if p.is_absolute() else source.parent / p).resolve())
+    return out
+
+
 def content_hash(spec: str | os.PathLike) -> str:
     """``sha256:<hex>`` over everything a plan of ``spec`` depends on (see the module docstring).
 
@@ -324,6 +340,8 @@ def content_hash(spec: str | os.PathLike) -> str:
     for o in cell.obstacles:
         if o.kind == "mesh":
             add(f"obstacle:{o.name}", o.vertices.tobytes() + o.faces.tobytes())
+    for f in _obstacle_mesh_files(Path(cell.source)):
+        add(f"obstacle-file:{f.name}", f.read_bytes())
     for f in _robot_files(cell):
         add(f"model:{f.name}", f.read_bytes())
     return "sha256:" + h.hexdigest()
@@ -531,7 +549,7 @@ def _dask_client(scheduler: str, jobs: int):
             f"{LOCAL_CLUSTER})"
         )
     try:
-        return Client(scheduler, timeout=15), None
+        return Client(scheduler, timeout=CONNECT_TIMEOUT), None
     except (OSError, TimeoutError, ValueError) as err:
         raise BatchError(
             f"--scheduler {scheduler}: cannot connect to a Dask scheduler ({one_line(err)})"

@@ -33,8 +33,9 @@ one seeded sample of the policy (:func:`random_greedy_path`) is also measured li
 JSON (:meth:`Comparison.to_dict`): ``{name, spec, robot, tool, max_step, seams: [{seam, length,
 waypoints, candidates, states, optimum, num_optimal, unreachable, methods: {ours, nearest_ik, ladder,
 random_greedy_sample: {reconfigurations, switches, gaps, estimated_time, track_time, bridge_time,
-seam_tracked_length, tcp_tracking_length, tcp_length, efficiency_t, joint_tracking_length, joint_length, joint_length_5,
-efficiency_j, tcp_bbox, robot_bbox, reconfiguration_s[, seed]}}, random_greedy: {optimum,
+seam_tracked_length, tcp_tracking_length, tcp_length, efficiency_t, joint_tracking_length,
+joint_length, joint_length_5, efficiency_j, tcp_bbox, robot_bbox, reconfiguration_s[, seed]}},
+random_greedy: {optimum,
 distribution, distribution_exact, mean, mean_exact, p_optimal, p_optimal_exact, leaves,
 leaf_distribution, leaves_optimal, unweighted_mean, unweighted_p_optimal, unweighted_p_optimal_exact}}]}``;
 a box is ``{min: [x,y,z], max: [x,y,z], size: [dx,dy,dz], volume}`` [m, m^3]; huge integers (leaf
@@ -462,7 +463,9 @@ def random_greedy_path(states, model: tntp.CycleTimeModel, seed: int) -> tntp.Ca
     return tntp.evaluate_path(c.waypoint, st, c.q, model, cand)
 
 
-def compare_seam(ctx, seam_plan, *, seed: int | None = None, max_step: float = DEFAULT_MAX_STEP) -> SeamComparison:
+def compare_seam(
+    ctx, seam_plan, *, seed: int | None = None, max_step: float = DEFAULT_MAX_STEP
+) -> SeamComparison:
     """Table II of one planned seam.
 
     Args:
@@ -499,7 +502,13 @@ def compare_seam(ctx, seam_plan, *, seed: int | None = None, max_step: float = D
     }
     methods = {
         k: path_metrics(
-            k, st, p, ctx.robot, ctx.tool, max_step=max_step, seed=seed if k == "random_greedy_sample" else None
+            k,
+            st,
+            p,
+            ctx.robot,
+            ctx.tool,
+            max_step=max_step,
+            seed=seed if k == "random_greedy_sample" else None,
         )
         for k, p in paths.items()
     }

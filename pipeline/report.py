@@ -19,9 +19,11 @@ is reported as a warning) and writes, into ``out_dir`` (created if missing):
   differences) and the seam speed ds/dt (speed of the torch's aim point along the seam), with the
   travel speed; the lower panel zooms into the tracks. The TCP sits at the stand-off from the seam,
   so on a curved seam its speed differs from ds/dt (faster on the outside of a bend).
-* ``scene.png``: 3D view of the part mesh (decimated to at most ``MAX_FACES`` triangles), the seams,
+* ``scene.png``: 3D view of the part mesh (decimated to at most ``MAX_FACES`` triangles), box /
+  sphere / cylinder obstacles as wireframes (floors and mesh obstacles are not drawn), the seams,
   the TCP path coloured by segment kind and the robot as a stick figure (origins of the URDF links in
-  model order, then the TCP) at the start of every segment; the right panel zooms onto the seams (the part clipped to that box with manifold3d).
+  model order, then the TCP) at the start of every segment; the right panel zooms onto the seams
+  (the part clipped to that box with manifold3d).
 * ``index.html``: facts of the plan and every picture (relative links).
 
 Figures are drawn with matplotlib's object API (``matplotlib.figure.Figure``, Agg canvas, no pyplot,
@@ -79,10 +81,13 @@ class ReportResult:
     warnings: tuple[str, ...]
 
 
-def _figure(w: float, h: float):
+def _figure(w: float, h: float, **margins):
+    """A Figure with fixed margins (fractions; a layout engine would cost ~0.5 s per figure)."""
     from matplotlib.figure import Figure
 
-    return Figure(figsize=(w, h), dpi=DPI, layout="constrained")
+    fig = Figure(figsize=(w, h), dpi=DPI)
+    fig.subplots_adjust(**({"left": 0.07, "right": 0.98, "bottom": 0.08, "top": 0.94} | margins))
+    return fig
 
 
 def _png_bytes(fig) -> bytes:
@@ -220,8 +225,9 @@ def state_chart_figure(seam_plan, *, title: str = ""):
     colors = _branch_colors()
 
     h_main = float(np.clip(0.22 * n_lanes + 1.2, 3.0, 9.0))
-    fig = _figure(13.0, h_main + 2.4)
-    gs = fig.add_gridspec(2, 1, height_ratios=[h_main, 2.0])
+    h = h_main + 2.4
+    fig = _figure(13.0, h, left=0.06, right=0.77, bottom=0.55 / h, top=1 - 0.35 / h)
+    gs = fig.add_gridspec(2, 1, height_ratios=[h_main, 2.0], hspace=0.55 / h_main + 0.05)
     ax = fig.add_subplot(gs[0])
     ax2 = fig.add_subplot(gs[1], sharex=ax)
     left = s_mm[bars.first] - half[bars.first]
@@ -236,8 +242,16 @@ def state_chart_figure(seam_plan, *, title: str = ""):
         linewidth=0.5,
     )
     for f in np.flatnonzero(bars.copies > 1).tolist():
-        ax.text(left[f] + 0.5 * width[f], bars.lane[f], f"×{bars.copies[f]}", ha="center", va="center",
-                fontsize=6, color="white", clip_on=True)
+        ax.text(
+            left[f] + 0.5 * width[f],
+            bars.lane[f],
+            f"×{bars.copies[f]}",
+            ha="center",
+            va="center",
+            fontsize=6,
+            color="white",
+            clip_on=True,
+        )
     used = sorted(set(bars.branch.tolist()))
     centers, labels = [], []
     for b in used:
@@ -255,14 +269,30 @@ def state_chart_figure(seam_plan, *, title: str = ""):
     (path_line,) = ax.plot(s_mm, y, color="black", lw=1.8, zorder=5)
     for a, b in st.unreachable:
         for axx in (ax, ax2):
-            axx.axvspan(s_mm[a] - half[a], s_mm[b] + half_after[b], facecolor="none", edgecolor="#777777",
-                        hatch="//", lw=0, zorder=0)
+            axx.axvspan(
+                s_mm[a] - half[a],
+                s_mm[b] + half_after[b],
+                facecolor="none",
+                edgecolor="#777777",
+                hatch="//",
+                lw=0,
+                zorder=0,
+            )
     for k, (a, b) in enumerate(sp.best.reconfiguration_steps, start=1):
         x = 0.5 * (s_mm[a] + s_mm[b])
         for axx in (ax, ax2):
             axx.axvline(x, color="#c53030", ls="--", lw=1.2, zorder=6)
-        ax.text(x, n_lanes - 0.4, f"R{k} s={x:.1f}", color="#c53030", va="top", ha="center", fontsize=8,
-                zorder=7, bbox={"facecolor": "white", "edgecolor": "#c53030", "pad": 1.5})
+        ax.text(
+            x,
+            n_lanes - 0.4,
+            f"R{k} s={x:.1f}",
+            color="#c53030",
+            va="top",
+            ha="center",
+            fontsize=8,
+            zorder=7,
+            bbox={"facecolor": "white", "edgecolor": "#c53030", "pad": 1.5},
+        )
     ax.set_ylim(-0.8, n_lanes + 0.2)
     ax.set_ylabel("continuity states, grouped by IK branch")
     handles = [Patch(color=colors[b], label=f"b{b} {BRANCH_NAMES[b]}") for b in used]
@@ -305,8 +335,9 @@ def state_chart_figure(seam_plan, *, title: str = ""):
 def _shade_segments(ax, traj) -> None:
     for info in traj.segments:
         if info.t1 > info.t0:
-            ax.axvspan(info.t0, info.t1, color=TRACK_SHADE if info.kind == "track" else BRIDGE_SHADE, lw=0,
-                       zorder=0)
+            ax.axvspan(
+                info.t0, info.t1, color=TRACK_SHADE if info.kind == "track" else BRIDGE_SHADE, lw=0, zorder=0
+            )
 
 
 def joints_figure(traj, robot):
@@ -322,7 +353,8 @@ def joints_figure(traj, robot):
     from matplotlib.patches import Patch
 
     d = traj.n_dof
-    fig = _figure(13.0, 1.7 * d + 0.8)
+    h = 1.7 * d + 0.8
+    fig = _figure(13.0, h, left=0.08, right=0.98, bottom=0.5 / h, top=1 - 0.35 / h, wspace=0.25, hspace=0.15)
     axes = fig.subplots(d, 2, sharex=True, squeeze=False)
     t = traj.t
     q, qd = np.degrees(traj.q), np.degrees(traj.qd)
@@ -384,7 +416,7 @@ def tcp_speed_figure(traj, robot, tool, travel_speed: float):
     v = tcp_speed(traj, robot, tool) * 1000.0
     vs = seam_speed(traj) * 1000.0
     vt = travel_speed * 1000.0
-    fig = _figure(13.0, 6.0)
+    fig = _figure(13.0, 6.0, left=0.06, bottom=0.09, top=0.94, hspace=0.25)
     a, b = fig.subplots(2, 1, sharex=True)
     for ax in (a, b):
         _shade_segments(ax, traj)
@@ -431,6 +463,55 @@ def _decimate(tri: np.ndarray) -> np.ndarray:
     return tri[:: math.ceil(tri.shape[0] / MAX_FACES)] if tri.shape[0] > MAX_FACES else tri
 
 
+def _obstacle_lines(sh) -> list[np.ndarray]:
+    """Wireframe polylines (K, 3) [m] of a box, sphere, cylinder or capsule obstacle (else none)."""
+    T = np.asarray(sh.T_world_shape)
+    local: list[np.ndarray] = []
+    u = np.linspace(0.0, 2.0 * np.pi, 33)
+    if sh.kind == "box":
+        h = 0.5 * np.asarray(sh.size)
+        c = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]) * h
+        for a, b in (
+            (0, 1),
+            (2, 3),
+            (4, 5),
+            (6, 7),
+            (0, 2),
+            (1, 3),
+            (4, 6),
+            (5, 7),
+            (0, 4),
+            (1, 5),
+            (2, 6),
+            (3, 7),
+        ):
+            local.append(c[[a, b]])
+    elif sh.kind == "sphere":
+        r = sh.radius
+        for lat in np.linspace(-0.75, 0.75, 5) * (np.pi / 2):
+            local.append(
+                np.column_stack(
+                    [
+                        r * np.cos(lat) * np.cos(u),
+                        r * np.cos(lat) * np.sin(u),
+                        np.full_like(u, r * np.sin(lat)),
+                    ]
+                )
+            )
+        v = np.linspace(-np.pi / 2, np.pi / 2, 17)
+        for lon in np.linspace(0.0, np.pi, 4, endpoint=False):
+            local.append(
+                np.column_stack([r * np.cos(v) * np.cos(lon), r * np.cos(v) * np.sin(lon), r * np.sin(v)])
+            )
+    elif sh.kind in ("cylinder", "capsule"):
+        r, hl = sh.radius, 0.5 * sh.length
+        for z in (-hl, hl):
+            local.append(np.column_stack([r * np.cos(u), r * np.sin(u), np.full_like(u, z)]))
+        for a in np.linspace(0.0, 2.0 * np.pi, 8, endpoint=False):
+            local.append(np.array([[r * np.cos(a), r * np.sin(a), -hl], [r * np.cos(a), r * np.sin(a), hl]]))
+    return [line @ T[:3, :3].T + T[:3, 3] for line in local]
+
+
 def _draw_scene(ax, ctx, traj, P: np.ndarray, sticks: list[np.ndarray], tri: np.ndarray, clip: bool) -> None:
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
@@ -438,6 +519,9 @@ def _draw_scene(ax, ctx, traj, P: np.ndarray, sticks: list[np.ndarray], tri: np.
         ax.add_collection3d(
             Poly3DCollection(tri, facecolor="#a0aec0", edgecolor="none", alpha=0.35, linewidths=0)
         )
+    for sh in ctx.cell.obstacles:
+        for line in _obstacle_lines(sh):
+            ax.plot(line[:, 0], line[:, 1], line[:, 2], color="#718096", lw=0.6, alpha=0.7, axlim_clip=clip)
     for seam in ctx.seams:
         p = seam.points
         ax.plot(p[:, 0], p[:, 1], p[:, 2], color="#c53030", lw=2.0, axlim_clip=clip)
@@ -447,8 +531,17 @@ def _draw_scene(ax, ctx, traj, P: np.ndarray, sticks: list[np.ndarray], tri: np.
             col = TRACK_COLOR if info.kind == "track" else BRIDGE_COLOR
             ax.plot(P[k0:k1, 0], P[k0:k1, 1], P[k0:k1, 2], color=col, lw=1.2, axlim_clip=clip)
     for pts in sticks:
-        ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], color="#4a5568", lw=1.5, marker="o", ms=2.5, alpha=0.6,
-                axlim_clip=clip)
+        ax.plot(
+            pts[:, 0],
+            pts[:, 1],
+            pts[:, 2],
+            color="#4a5568",
+            lw=1.5,
+            marker="o",
+            ms=2.5,
+            alpha=0.6,
+            axlim_clip=clip,
+        )
 
 
 def _set_box(ax, lo: np.ndarray, hi: np.ndarray) -> None:
@@ -463,7 +556,7 @@ def _set_box(ax, lo: np.ndarray, hi: np.ndarray) -> None:
 
 
 def scene_figure(ctx, traj):
-    """3D view: part, seams, TCP path by segment kind, robot stick figure at each segment start.
+    """3D view: part, obstacles, seams, TCP path by segment kind, robot stick figure at each segment start.
 
     Args:
         ctx: :class:`~pipeline.planner.Context` (robot, tool, workpiece, seams).
@@ -482,7 +575,7 @@ def scene_figure(ctx, traj):
     near = np.concatenate([s.points for s in ctx.seams] + [P[on]])
     pad = max(0.25 * float((near.max(0) - near.min(0)).max()), 0.02)
     lo, hi = near.min(0) - pad, near.max(0) + pad
-    fig = _figure(14.0, 7.0)
+    fig = _figure(14.0, 7.0, left=0.0, right=0.97, bottom=0.02, top=0.95, wspace=0.05)
     a = fig.add_subplot(1, 2, 1, projection="3d")
     b = fig.add_subplot(1, 2, 2, projection="3d")
     full = _decimate(wp.vertices[wp.faces]) if not wp.is_empty else np.zeros((0, 3, 3))
@@ -497,7 +590,7 @@ def scene_figure(ctx, traj):
     _set_box(a, allp.min(0) - margin, allp.max(0) + margin)
     _set_box(b, lo, hi)
     a.set_title("cell: robot at each segment start", fontsize=10)
-    b.set_title("part close-up", fontsize=10)
+    b.set_title("seam close-up", fontsize=10)
     a.legend(
         handles=[
             Line2D([], [], color="#c53030", lw=2, label="seam"),
@@ -567,11 +660,12 @@ def _html(title: str, facts: list[tuple[str, str]], sections: list[tuple[str, st
     rows = "\n".join(f"<tr><th>{e(k)}</th><td>{e(v)}</td></tr>" for k, v in facts)
     warn = "".join(f'<p class="warn">warning: {e(w)}</p>\n' for w in warnings)
     secs = "\n".join(
-        f'<section><h2>{e(h)}</h2><p>{e(cap)}</p><a href="{e(f)}"><img src="{e(f)}" alt="{e(h)}"></a></section>'
+        f"<section><h2>{e(h)}</h2><p>{e(cap)}</p>"
+        f'<a href="{e(f)}"><img src="{e(f)}" alt="{e(h)}"></a></section>'
         for h, f, cap in sections
     )
     return (
-        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n"
+        '<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8">\n'
         f"<title>{e(title)}</title>\n<style>body{{font-family:sans-serif;max-width:1400px;margin:auto;padding:1em}}"
         "img{max-width:100%;border:1px solid #ddd}th{text-align:left;padding-right:1em}"
         ".warn{color:#b00}</style>\n</head><body>\n"
@@ -676,7 +770,10 @@ def make_report(
     facts = [
         ("file", str(mcap)),
         ("spec", str(cell.source)),
-        ("robot", f"{loaded.metadata.get('robot', ctx.robot.name)} + {loaded.metadata.get('tool', ctx.tool.name)}"),
+        (
+            "robot",
+            f"{loaded.metadata.get('robot', ctx.robot.name)} + {loaded.metadata.get('tool', ctx.tool.name)}",
+        ),
         ("duration", f"{traj.duration:.2f} s ({len(traj)} samples at {traj.rate:g} Hz)"),
         ("reconfigurations", str(s.get("reconfigurations", loaded.metadata.get("reconfigurations", "?")))),
         ("optimal branch sequences", str(s.get("num_optimal", loaded.metadata.get("num_optimal", "?")))),
@@ -684,8 +781,12 @@ def make_report(
     ]
     if "welded_length" in s and "seam_length" in s:
         facts.append(("welded", f"{s['welded_length'] * 1000:.1f} of {s['seam_length'] * 1000:.1f} mm"))
-    page = _html(f"seamplan report: {s.get('name', mcap.stem)}", facts, [(h, f, c) for h, f, c, _ in rendered],
-                 warnings)
+    page = _html(
+        f"seamplan report: {s.get('name', mcap.stem)}",
+        facts,
+        [(h, f, c) for h, f, c, _ in rendered],
+        warnings,
+    )
     index = write_atomic(out / "index.html", lambda fh: fh.write(page.encode()))
     return ReportResult(out_dir=out, index=index, images=tuple(images), warnings=tuple(warnings))
 

@@ -29,8 +29,6 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 
 from pipeline.candidates import Candidates, merge_candidates
 from pipeline.errors import PlanningError
@@ -239,17 +237,27 @@ def link_candidates(cands: Candidates, eps_cont: float, break_factor: float = 3.
 
 
 def label_states(cands: Candidates, links: Links) -> tuple[np.ndarray, int]:
-    """State label per candidate (M,) from unambiguous links: connected chains = states."""
+    """State label per candidate (M,) from unambiguous links: every chain of links is one state.
+
+    Requires a matching (each candidate has at most one predecessor and one successor), which
+    holds once rule 3 is satisfied. Chains are labelled by pointer jumping on the predecessor
+    array (O(M log L) for chains of length L) and numbered by first appearance.
+    """
     m = cands.q.shape[0]
     if m == 0:
         return np.zeros(0, dtype=np.int64), 0
-    g = coo_matrix((np.ones(len(links.src)), (links.src, links.dst)), shape=(m, m))
-    _, comp = connected_components(g, directed=True, connection="weak")
-    # renumber components by first appearance (candidates are ordered by waypoint)
-    _, first = np.unique(comp, return_index=True)
-    rank = np.empty(len(first), dtype=np.int64)
-    rank[np.argsort(first, kind="stable")] = np.arange(len(first))
-    return rank[comp], len(first)
+    if len(np.unique(links.src)) != len(links.src) or len(np.unique(links.dst)) != len(links.dst):
+        raise ValueError("label_states: links are not a matching (unresolved rule-3 ambiguity)")
+    root = np.arange(m)
+    root[links.dst] = links.src
+    while True:
+        nxt = root[root]
+        if np.array_equal(nxt, root):
+            break
+        root = nxt
+    # candidates are ordered by waypoint, so chain heads appear in order of first appearance
+    heads, label = np.unique(root, return_inverse=True)
+    return label.astype(np.int64), len(heads)
 
 
 def _runs(mask: np.ndarray) -> tuple[tuple[int, int], ...]:

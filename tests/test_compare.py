@@ -94,7 +94,9 @@ def test_efficiencies_in_unit_interval_and_lengths_consistent(planned):
         assert m.estimated_time == pytest.approx(m.track_time + m.bridge_time)
     # joint length = tntp's own sum of L2 steps
     assert sc.methods["ours"].joint_length == pytest.approx(sp.best.joint_distance, rel=1e-12)
-    assert sc.methods["ladder"].joint_length == pytest.approx(sp.baselines["ladder"].joint_distance, rel=1e-12)
+    assert sc.methods["ladder"].joint_length == pytest.approx(
+        sp.baselines["ladder"].joint_distance, rel=1e-12
+    )
     # the ladder minimises total joint distance over all candidate paths
     assert sc.methods["ladder"].joint_length <= min(m.joint_length for m in sc.methods.values()) + 1e-9
 
@@ -169,7 +171,9 @@ def test_single_run_has_efficiency_one(planned):
 def test_cli_json_has_documented_keys(planned):
     _ctx, _sp, sc = planned
     r = subprocess.run(
-        [sys.executable, "-m", "pipeline", "compare", str(TEE), "--json"], capture_output=True, text=True,
+        [sys.executable, "-m", "pipeline", "compare", str(TEE), "--json"],
+        capture_output=True,
+        text=True,
         timeout=120,
     )
     assert r.returncode == 0, r.stderr
@@ -178,8 +182,19 @@ def test_cli_json_has_documented_keys(planned):
     s = d["seams"][0]
     assert {"seam", "length", "waypoints", "optimum", "num_optimal", "methods", "random_greedy"} <= set(s)
     assert set(s["methods"]) == set(METHODS)
-    keys = {"reconfigurations", "estimated_time", "tcp_tracking_length", "tcp_length", "efficiency_t",
-            "joint_tracking_length", "joint_length", "joint_length_5", "efficiency_j", "tcp_bbox", "robot_bbox"}
+    keys = {
+        "reconfigurations",
+        "estimated_time",
+        "tcp_tracking_length",
+        "tcp_length",
+        "efficiency_t",
+        "joint_tracking_length",
+        "joint_length",
+        "joint_length_5",
+        "efficiency_j",
+        "tcp_bbox",
+        "robot_bbox",
+    }
     for m in s["methods"].values():
         assert keys <= set(m)
         assert {"min", "max", "size", "volume"} <= set(m["tcp_bbox"])
@@ -198,8 +213,12 @@ def test_cli_text_table():
 
 def test_cli_missing_spec_is_one_line_exit_2(tmp_path):
     missing = tmp_path / "nope.yaml"
-    r = subprocess.run([sys.executable, "-m", "pipeline", "compare", str(missing)], capture_output=True,
-                       text=True, timeout=60)
+    r = subprocess.run(
+        [sys.executable, "-m", "pipeline", "compare", str(missing)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert r.returncode == 2
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and str(missing) in lines[0]

@@ -45,10 +45,11 @@ def main() -> None:
     except typer.Abort:
         print("seamplan: aborted", file=sys.stderr)
         sys.exit(130)
-    except Exception as e:  # click usage errors etc.
+    except Exception as e:  # usage errors: typer vendors its own click, so accept both classes
         import click
+        from typer._click.exceptions import ClickException as TyperClickException
 
-        if isinstance(e, click.exceptions.ClickException):
+        if isinstance(e, click.exceptions.ClickException | TyperClickException):
             e.show()
             sys.exit(e.exit_code)
         raise

@@ -89,7 +89,12 @@ def print_comparison(comp, console: Console) -> None:
             pf = max(float(p), 0.0)
             mark = " ← optimum" if k == rg.optimum else ""
             bar = "█" * max(int(round(30 * pf / pmax)), 1 if pf > 0 else 0)
-            h.add_row(str(k), f"{pf:.4f}" if pf >= 1e-4 else f"{pf:.2e}", f"{rg.leaf_distribution.get(k, 0):.3g}", bar + mark)
+            h.add_row(
+                str(k),
+                f"{pf:.4f}" if pf >= 1e-4 else f"{pf:.2e}",
+                f"{rg.leaf_distribution.get(k, 0):.3g}",
+                bar + mark,
+            )
         console.print(h)
 
 

@@ -69,8 +69,13 @@ def inspect_mcap(path: str | Path) -> dict:
                         channel.message_encoding,
                     )
                 topics = [
-                    {"topic": t, "schema": s, "schema_encoding": se, "message_encoding": me,
-                     "messages": counts[t]}
+                    {
+                        "topic": t,
+                        "schema": s,
+                        "schema_encoding": se,
+                        "message_encoding": me,
+                        "messages": counts[t],
+                    }
                     for t, (s, se, me) in sorted(chans.items())
                 ]
                 attachments = []
@@ -88,7 +93,9 @@ def inspect_mcap(path: str | Path) -> dict:
                             "messages": int(cmc.get(cid, 0)),
                         }
                     )
-                attachments = [{"name": a.name, "bytes": int(a.data_size)} for a in summary.attachment_indexes]
+                attachments = [
+                    {"name": a.name, "bytes": int(a.data_size)} for a in summary.attachment_indexes
+                ]
     except Exception as err:
         raise ExportError(f"{p}: not a readable MCAP file ({one_line(err)})") from None
     rec = summ.get("reconfigurations", meta.get("reconfigurations"))
@@ -148,9 +155,7 @@ def print_inspection(d: dict, console: Console) -> None:
         t.add_column(escape(col))
     for k, s in enumerate(d["segments"]):
         track = s["kind"] == "track"
-        srange = (
-            f"{s['s0'] * 1000:.1f}..{s['s1'] * 1000:.1f}" if track and s["s0"] is not None else ""
-        )
+        srange = f"{s['s0'] * 1000:.1f}..{s['s1'] * 1000:.1f}" if track and s["s0"] is not None else ""
         t.add_row(
             str(k),
             s["kind"],
@@ -167,8 +172,12 @@ def print_inspection(d: dict, console: Console) -> None:
     for col in ("topic", "schema", "encoding", "messages"):
         t.add_column(col, justify="right" if col == "messages" else "left")
     for tp in d["topics"]:
-        t.add_row(tp["topic"], tp["schema"], f"{tp['message_encoding']} / {tp['schema_encoding']}",
-                  str(tp["messages"]))
+        t.add_row(
+            tp["topic"],
+            tp["schema"],
+            f"{tp['message_encoding']} / {tp['schema_encoding']}",
+            str(tp["messages"]),
+        )
     console.print(t)
     for name, keys in d["metadata"].items():
         console.print(f"metadata [bold]{escape(name)}[/bold]: {escape(', '.join(keys))}")

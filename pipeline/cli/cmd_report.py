@@ -45,4 +45,6 @@ def report_cmd(
     for w in res.warnings:
         err.print(f"[yellow]warning:[/yellow] {w}")
     if not quiet:
-        Console().print(f"wrote {res.index} and {len(res.images)} pictures: " + ", ".join(p.name for p in res.images))
+        Console().print(
+            f"wrote {res.index} and {len(res.images)} pictures: " + ", ".join(p.name for p in res.images)
+        )

@@ -1,0 +1,145 @@
+"""Benchmarks for the planner stages and the `seamplan plan` command (prints medians; no asserts).
+
+Targets:
+- issue 4: candidate generation for the tee demo <= 30 us per physical branch checked (IK + limits +
+  manipulability + collision); states + DP + second cost for 1,000 waypoints x 256 candidates <= 100 ms.
+- issue 5: `seamplan plan` on the tee demo, wall clock including interpreter start and imports <= 1.5 s;
+  a 1,000-waypoint seam <= 2 s; peak RSS <= 600 MB for 5,000 waypoints. Per-stage breakdown printed.
+
+Run: python benchmarks/bench_planner.py
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import resource
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from pipeline import planner, tntp
+from pipeline.candidates import Candidates
+from pipeline.resources import workpieces_dir
+from pipeline.spec import load_spec
+from pipeline.states import assign_states
+
+REPEAT = 7
+
+
+def median_ms(fn, repeat=REPEAT) -> float:
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return 1e3 * statistics.median(times)
+
+
+def bench_candidates() -> None:
+    cell = load_spec(workpieces_dir() / "tee.yaml")
+    ctx = planner.load_context(cell)
+    seam = ctx.seams[0]
+    compute = planner._candidates_fn(ctx)
+    c = compute(seam.T_world_tcp)
+    branches = int(c.counts.sum())
+    ms = median_ms(lambda: compute(seam.T_world_tcp))
+    print(
+        f"candidates (tee, {seam.T_world_tcp.shape[0]} waypoints, {branches} physical branches, "
+        f"{c.q.shape[0]} configurations): {ms:.1f} ms = {1e3 * ms / branches:.1f} us per branch"
+    )
+    ms = median_ms(lambda: planner.plan_seam(ctx, seam), 5)
+    print(f"plan_seam (tee: candidates, states, DP, second cost, baselines): {ms:.1f} ms")
+
+
+def synthetic(n: int, per: int, seed: int = 0):
+    """n waypoints x `per` candidates on smooth, well-separated branches (1 rad apart on joint 1)."""
+    rng = np.random.default_rng(seed)
+    s = np.linspace(0.0, 1.0, n)
+    offs = np.arange(per) * 1.0
+    slopes = rng.uniform(-1, 1, size=(per, 6))
+
+    def compute(Ts):
+        sv = Ts[:, 0, 3]
+        q = offs[None, :, None] * np.eye(6)[0] + slopes[None] * sv[:, None, None]  # (K, per, 6)
+        k = len(sv)
+        return Candidates(
+            q=q.reshape(-1, 6),
+            waypoint=np.repeat(np.arange(k), per),
+            branch=np.tile(np.arange(per) % 8, k),
+            spin=np.zeros(k * per, dtype=np.int64),
+            manipulability=np.ones(k * per),
+            n_waypoints=k,
+            spins=(0.0,),
+            reasons=("valid",),
+            counts=np.full((k, 1), per),
+        )
+
+    def poses_at(sv):
+        T = np.repeat(np.eye(4)[None], len(sv), axis=0)
+        T[:, 0, 3] = sv
+        return T
+
+    return s, poses_at(s), compute, poses_at
+
+
+def bench_states_dp() -> None:
+    s, Ts, compute, poses_at = synthetic(1000, 256)
+    cands = compute(Ts)
+    model = tntp.CycleTimeModel(track_dt=np.full(999, 0.1), vmax=np.full(6, np.pi), bridge_overhead=1.0)
+
+    def run():
+        st = assign_states(s, Ts, lambda T: cands if T is Ts else compute(T), poses_at, eps_cont=0.1)
+        tntp.solve_tntp(st.state_sets())
+        tntp.best_by_cost(st.candidates.waypoint, st.state, st.candidates.q, model)
+
+    print(f"states + DP + second cost, 1,000 waypoints x 256 candidates: {median_ms(run):.1f} ms")
+
+
+def cli_wall(spec: Path, repeat: int = 5) -> tuple[float, dict, float]:
+    """Median wall time [s] of `seamplan plan SPEC` in a fresh interpreter, its timings, peak RSS [MB]."""
+    walls, rss = [], 0.0
+    with tempfile.TemporaryDirectory() as d:
+        out = Path(d) / "x.mcap"
+        for _ in range(repeat):
+            t0 = time.perf_counter()
+            subprocess.run(
+                [sys.executable, "-m", "pipeline", "plan", str(spec), "-o", str(out), "-q"], check=True
+            )
+            walls.append(time.perf_counter() - t0)
+        rss = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+        timings = json.loads(out.with_name("x.plan.json").read_text())
+    return statistics.median(walls), timings, rss
+
+
+def bench_cli() -> None:
+    tee = workpieces_dir() / "tee.yaml"
+    wall, summary, _ = cli_wall(tee)
+    print(f"seamplan plan tee ({summary['waypoints']} waypoints): {wall:.2f} s wall incl. interpreter start")
+    print("  stages [s]: " + ", ".join(f"{k} {v:.3f}" for k, v in summary["timings"].items()))
+    t0 = time.perf_counter()
+    subprocess.run([sys.executable, "-c", "import pipeline.cli, pipeline.job"], check=True)
+    print(f"  interpreter + imports alone: {time.perf_counter() - t0:.2f} s")
+    text = tee.read_text()
+    with tempfile.TemporaryDirectory() as d:
+        for n_target in (1000, 5000):
+            spec = Path(d) / f"tee_{n_target}.yaml"
+            spacing = 192.0 / n_target  # the tee's saddle is ~192 mm long
+            spec.write_text(re.sub(r"spacing: [0-9.]+", f"spacing: {spacing:.4f}", text))
+            wall, summary, rss = cli_wall(spec, repeat=3 if n_target == 1000 else 1)
+            print(
+                f"seamplan plan tee at {spacing:.3f} mm ({summary['waypoints']} waypoints): "
+                f"{wall:.2f} s wall, "
+                f"peak RSS of the runs so far {rss:.0f} MB"
+            )
+
+
+if __name__ == "__main__":
+    bench_candidates()
+    bench_states_dp()
+    bench_cli()
