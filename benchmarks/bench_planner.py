@@ -57,27 +57,42 @@ def bench_candidates() -> None:
     print(f"plan_seam (tee: candidates, states, DP, second cost, baselines): {ms:.1f} ms")
 
 
-def synthetic(n: int, per: int, seed: int = 0):
-    """n waypoints x `per` candidates on smooth, well-separated branches (1 rad apart on joint 1)."""
+def synthetic(n: int, seed: int = 0):
+    """n waypoints with UR-like candidate sets: 8 physical branches, each with its 32 2π shifts.
+
+    Branch k moves smoothly (random slopes) and stays >= 0.5 rad from the others on joint 1; joints 1-5
+    have ±2π limits and the elbow-like joint 3 is kept inside ±π, so every branch has 2^5 = 32 shifted
+    twins: 256 candidates per waypoint, like the UR5's ~227.
+    """
+    from pipeline.ik import expand_shifts
+
     rng = np.random.default_rng(seed)
     s = np.linspace(0.0, 1.0, n)
-    offs = np.arange(per) * 1.0
-    slopes = rng.uniform(-1, 1, size=(per, 6))
+    offs = -2.0 + 0.5 * np.arange(8)
+    slopes = rng.uniform(-0.5, 0.5, size=(8, 6))
+    slopes[:, 0] = 0.3
+    lower = np.array([-2, -2, -1, -2, -2, -2]) * np.pi
+    upper = -lower
 
     def compute(Ts):
         sv = Ts[:, 0, 3]
-        q = offs[None, :, None] * np.eye(6)[0] + slopes[None] * sv[:, None, None]  # (K, per, 6)
         k = len(sv)
+        phys = np.zeros((k, 8, 6))
+        phys[:, :, 0] = offs[None, :]
+        phys += slopes[None] * sv[:, None, None]
+        phys[:, :, 1:] += 0.2  # keep away from the ±π wrap of the physical values
+        qx, parent = expand_shifts(phys.reshape(-1, 6), lower, upper)
+        wp = parent // 8
         return Candidates(
-            q=q.reshape(-1, 6),
-            waypoint=np.repeat(np.arange(k), per),
-            branch=np.tile(np.arange(per) % 8, k),
-            spin=np.zeros(k * per, dtype=np.int64),
-            manipulability=np.ones(k * per),
+            q=qx,
+            waypoint=wp,
+            branch=parent % 8,
+            spin=np.zeros(len(qx), dtype=np.int64),
+            manipulability=np.ones(len(qx)),
             n_waypoints=k,
             spins=(0.0,),
             reasons=("valid",),
-            counts=np.full((k, 1), per),
+            counts=np.full((k, 1), 8),
         )
 
     def poses_at(sv):
@@ -89,8 +104,9 @@ def synthetic(n: int, per: int, seed: int = 0):
 
 
 def bench_states_dp() -> None:
-    s, Ts, compute, poses_at = synthetic(1000, 256)
+    s, Ts, compute, poses_at = synthetic(1000)
     cands = compute(Ts)
+    per = cands.q.shape[0] / 1000
     model = tntp.CycleTimeModel(track_dt=np.full(999, 0.1), vmax=np.full(6, np.pi), bridge_overhead=1.0)
 
     def run():
@@ -98,7 +114,7 @@ def bench_states_dp() -> None:
         tntp.solve_tntp(st.state_sets())
         tntp.best_by_cost(st.candidates.waypoint, st.state, st.candidates.q, model)
 
-    print(f"states + DP + second cost, 1,000 waypoints x 256 candidates: {median_ms(run):.1f} ms")
+    print(f"states + DP + second cost, 1,000 waypoints x {per:.0f} candidates: {median_ms(run):.1f} ms")
 
 
 def cli_wall(spec: Path, repeat: int = 5) -> tuple[float, dict, float]:

@@ -248,7 +248,7 @@ def discover_specs(source: str | os.PathLike, *, recursive: bool = False) -> lis
             f"{s}: no such folder or file, and not a glob (valid: a folder, a glob, or a spec file)"
         )
     out: dict[str, Path] = {}
-    for q in found:
+    for q in sorted(found):  # of two names for one file, the first in sort order is kept
         out.setdefault(os.path.realpath(q), Path(os.path.abspath(q)))
     return sorted(out.values())
 

@@ -66,9 +66,11 @@ class States:
             a.setflags(write=False)
 
     def state_sets(self) -> list[np.ndarray]:
-        """Per waypoint, the state labels present (list of N int arrays): the input of solve_tntp."""
+        """Per waypoint, the state labels present (list of N sorted int arrays): the input of solve_tntp."""
         c = self.candidates
-        return [np.unique(self.state[c.slice_of(i)]) for i in range(c.n_waypoints)]
+        key = np.unique(c.waypoint * (self.n_states + 1) + self.state)
+        wp, st = np.divmod(key, self.n_states + 1)
+        return np.split(st, np.searchsorted(wp, np.arange(1, c.n_waypoints)))
 
 
 @dataclass(frozen=True)
@@ -88,20 +90,28 @@ class Links:
     suspicious: np.ndarray
 
 
-def _consecutive_pairs(group_wp: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
-    """All (g, h) index pairs with group_wp[h] == group_wp[g] + 1; group_wp (G,) sorted."""
+def _consecutive_pairs(group_wp: np.ndarray, n: int, lo: int = 0, hi: int | None = None):
+    """All (g, h) with group_wp[h] == group_wp[g] + 1, for g in lo..hi-1; group_wp (G,) sorted."""
     cnt = np.bincount(group_wp, minlength=n + 1)
     start = np.concatenate([[0], np.cumsum(cnt)])
-    nxt = cnt[group_wp + 1]
-    g = np.repeat(np.arange(len(group_wp)), nxt)
+    gs = np.arange(lo, len(group_wp) if hi is None else hi)
+    nxt = cnt[group_wp[gs] + 1]
+    g = np.repeat(gs, nxt)
     within = np.arange(len(g)) - np.repeat(np.cumsum(nxt) - nxt, nxt)
     h = start[group_wp[g] + 1] + within
     return g, h
 
 
+ARM_AND_WRIST2 = np.array([0, 1, 2, 4])
+"""Joints that stay slow near a wrist singularity (wrist 1 and wrist 3 may swing fast there)."""
+
+PAIR_CHUNK = 1 << 19
+"""Physical pairs examined per vectorised block (bounds memory when many solutions share a waypoint)."""
+
+
 @dataclass(frozen=True)
 class _Physical:
-    """Candidates grouped into physical solutions: q = θ + 2πk with θ wrapped to (−π, π].
+    """Candidates grouped into physical solutions: q = θ + 2πk with θ wrapped to [−π, π].
 
     Attributes:
         phys: physical-solution id of each candidate (M,), ids sorted by waypoint.
@@ -119,28 +129,69 @@ class _Physical:
 
 
 def _physical(cands: Candidates) -> _Physical:
-    """Group candidates by (waypoint, spin, branch, θ to 1e-9 rad): the 2π shifts of one solution."""
+    """Group candidates by (waypoint, spin, branch, θ to 1e-9 rad): the 2π shifts of one solution.
+
+    θ = q − 2πk with k = round(q / 2π), so θ ∈ [−π, π].
+    """
     q, wp = cands.q, cands.waypoint
-    theta = np.mod(q + np.pi, 2 * np.pi) - np.pi
-    k = np.rint((q - theta) / (2 * np.pi)).astype(np.int64)
+    kf = np.rint(q * (0.5 / np.pi))
+    theta = q - (2 * np.pi) * kf  # in [-π, π]
+    k = kf.astype(np.int64)
     ti = np.rint(theta * 1e9).astype(np.int64)
     grp = (wp * len(cands.spins) + cands.spin) * 8 + cands.branch
-    srt = np.lexsort((*ti.T[::-1], grp))  # by (waypoint, spin, branch, θ)
+    # sort by (group, hash of θ); the grouping is then verified exactly (fallback: full lexsort)
+    with np.errstate(over="ignore"):
+        h = ti @ np.array(
+            [
+                0x9E3779B97F4A7C15,
+                0xBF58476D1CE4E5B9,
+                0x94D049BB133111EB,
+                0x2545F4914F6CDD1D,
+                0x27D4EB2F165667C5,
+                0x165667B19E3779F9,
+            ],
+            dtype=np.uint64,
+        ).view(np.int64)
+    srt = np.lexsort((h, grp))
     new_group = np.ones(len(srt), dtype=bool)
-    new_group[1:] = (grp[srt][1:] != grp[srt][:-1]) | (ti[srt][1:] != ti[srt][:-1]).any(axis=1)
+    new_group[1:] = (grp[srt][1:] != grp[srt][:-1]) | (h[srt][1:] != h[srt][:-1])
+    head = np.cumsum(new_group) - 1
+    if np.any(ti[srt] != ti[srt][np.flatnonzero(new_group)[head]]):  # a hash collision: exact sort
+        srt = np.lexsort((*ti.T[::-1], grp))
+        new_group[1:] = (grp[srt][1:] != grp[srt][:-1]) | (ti[srt][1:] != ti[srt][:-1]).any(axis=1)
     phys = np.empty(len(srt), dtype=np.int64)
     phys[srt] = np.cumsum(new_group) - 1
     return _Physical(phys, srt[new_group], theta, k, grp)
 
 
 def _wrapped_phys_pairs(
-    cands: Candidates, ph: _Physical
+    cands: Candidates, ph: _Physical, r: float
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Physical pairs (pa, pb) at consecutive waypoints, raw θ differences and wrapped ones (L, 6)."""
+    """Physical pairs (pa, pb) at consecutive waypoints whose joints 1, 2, 3, 5 are within r (wrapped).
+
+    Returns the pairs, their raw θ differences and the wrapped ones (L, 6). The pairs are generated
+    in blocks of about ``PAIR_CHUNK`` so memory stays bounded even with many tool-spin angles.
+    """
     th_p = ph.theta[ph.first]
-    pa, pb = _consecutive_pairs(cands.waypoint[ph.first], cands.n_waypoints)
-    raw = th_p[pb] - th_p[pa]
-    return pa, pb, raw, np.mod(raw + np.pi, 2 * np.pi) - np.pi
+    wp_p = cands.waypoint[ph.first]
+    per = np.bincount(wp_p, minlength=cands.n_waypoints + 1)
+    out_pairs = per[wp_p + 1]  # pairs each physical solution starts
+    bounds = np.searchsorted(
+        np.cumsum(out_pairs), np.arange(PAIR_CHUNK, out_pairs.sum() + PAIR_CHUNK, PAIR_CHUNK)
+    )
+    parts = []
+    lo = 0
+    for hi in np.unique(np.minimum(bounds + 1, len(wp_p))):
+        pa, pb = _consecutive_pairs(wp_p, cands.n_waypoints, lo, int(hi))
+        raw = th_p[pb] - th_p[pa]
+        delta = np.mod(raw + np.pi, 2 * np.pi) - np.pi
+        keep = np.abs(delta[:, ARM_AND_WRIST2]).max(axis=1) < r
+        parts.append((pa[keep], pb[keep], raw[keep], delta[keep]))
+        lo = int(hi)
+    if not parts:
+        e = np.zeros(0, dtype=np.int64)
+        return e, e, np.zeros((0, 6)), np.zeros((0, 6))
+    return tuple(np.concatenate(x) for x in zip(*parts, strict=True))  # type: ignore[return-value]
 
 
 def _candidate_pairs(cands: Candidates, ph: _Physical, r: float) -> tuple[np.ndarray, np.ndarray]:
@@ -152,7 +203,7 @@ def _candidate_pairs(cands: Candidates, ph: _Physical, r: float) -> tuple[np.nda
     partner of b — found by an exact key lookup. Equivalent to the dense all-pairs test, in
     O(M log M).
     """
-    pa, pb, raw, delta = _wrapped_phys_pairs(cands, ph)
+    pa, pb, raw, delta = _wrapped_phys_pairs(cands, ph, r)
     keep = np.abs(delta).max(axis=1) < r
     pa, pb = pa[keep], pb[keep]
     c = np.rint((delta[keep] - raw[keep]) / (2 * np.pi)).astype(np.int64)  # (L, 6) shift offsets
@@ -176,10 +227,6 @@ def _candidate_pairs(cands: Candidates, ph: _Physical, r: float) -> tuple[np.nda
     pos = np.minimum(pos, len(sorted_keys) - 1)
     hit = sorted_keys[pos] == target
     return a[hit], order[pos[hit]]
-
-
-ARM_AND_WRIST2 = np.array([0, 1, 2, 4])
-"""Joints that stay slow near a wrist singularity (wrist 1 and wrist 3 may swing fast there)."""
 
 
 def link_candidates(cands: Candidates, eps_cont: float, break_factor: float = 3.0) -> Links:
@@ -213,7 +260,7 @@ def link_candidates(cands: Candidates, eps_cont: float, break_factor: float = 3.
     dead[ph.phys[(out_deg == 0) & (wp < cands.n_waypoints - 1)]] = True
     born = np.zeros(n_phys, dtype=bool)
     born[ph.phys[(in_deg == 0) & (wp > 0)]] = True
-    pa, pb, _, delta = _wrapped_phys_pairs(cands, ph)
+    pa, pb, _, delta = _wrapped_phys_pairs(cands, ph, r)
     same = (ph.group[ph.first[pa]] % (8 * len(cands.spins))) == (
         ph.group[ph.first[pb]] % (8 * len(cands.spins))
     )

@@ -88,12 +88,25 @@ def test_link_candidates_matches_dense_bruteforce():
         wp = np.repeat(np.arange(n), counts)
         q = rng.uniform(-0.3, 0.3, size=(len(wp), 6))
         m = len(wp)
-        c = Candidates(q, wp, rng.integers(0, 8, m), np.zeros(m, int), np.ones(m), n, (0.0,),
-                       ("valid",), counts[:, None].astype(np.int64))
+        c = Candidates(
+            q,
+            wp,
+            rng.integers(0, 8, m),
+            np.zeros(m, int),
+            np.ones(m),
+            n,
+            (0.0,),
+            ("valid",),
+            counts[:, None].astype(np.int64),
+        )
         links = link_candidates(c, 0.25)
         got = set(zip(links.src.tolist(), links.dst.tolist(), strict=True))
-        want = {(a, b) for a in range(len(wp)) for b in range(len(wp))
-                if wp[b] == wp[a] + 1 and np.abs(q[a] - q[b]).max() < 0.25}
+        want = {
+            (a, b)
+            for a in range(len(wp))
+            for b in range(len(wp))
+            if wp[b] == wp[a] + 1 and np.abs(q[a] - q[b]).max() < 0.25
+        }
         assert got == want
 
 
@@ -155,7 +168,7 @@ def test_branch_dying_and_new_one_born_counts_states_and_unreachable():
     assert st.n_states == 4
     assert st.unreachable == ()
     st2 = run([line(0.0, 0.3)], 101, alive=[lambda s: (s < 0.2) | (s > 0.7)])
-    (i0, i1), = st2.unreachable
+    ((i0, i1),) = st2.unreachable
     assert st2.s[i0] > 0.2 - 0.011 and st2.s[i1] < 0.7 + 0.011 and st2.n_states == 2
 
 
@@ -170,6 +183,7 @@ def test_resampling_invariance_random_branches(seed):
     # so both samplings see the same sequence of branch sets
     lo = rng.integers(0, 5, k) * 0.1 + 0.005
     hi = rng.integers(6, 11, k) * 0.1 - 0.005
+
     # joint 0 keeps the branches >= 0.5 rad apart (they never cross); joint 1 moves at random speeds,
     # some fast enough to exceed eps per step at the coarse spacing
     def curve(o, sl):
@@ -195,3 +209,35 @@ def test_label_states_chains_are_states():
     assert n == 2
     assert np.all(state[c.branch == 0] == state[c.branch == 0][0])
     assert state[0] == 0  # numbered by first appearance
+
+
+def test_link_candidates_is_independent_of_the_pair_block_size(monkeypatch):
+    import pipeline.states as states_mod
+
+    rng = np.random.default_rng(4)
+    n = 12
+    counts = rng.integers(0, 7, size=n)
+    wp = np.repeat(np.arange(n), counts)
+    m = len(wp)
+    q = rng.uniform(-0.4, 0.4, size=(m, 6)) + rng.integers(-1, 2, size=(m, 6)) * 2 * np.pi
+    c = Candidates(
+        q,
+        wp,
+        rng.integers(0, 8, m),
+        np.zeros(m, int),
+        np.ones(m),
+        n,
+        (0.0,),
+        ("valid",),
+        counts[:, None].astype(np.int64),
+    )
+    ref = link_candidates(c, 0.25)
+    monkeypatch.setattr(states_mod, "PAIR_CHUNK", 5)
+    small = link_candidates(c, 0.25)
+    assert set(zip(ref.src.tolist(), ref.dst.tolist(), strict=True)) == set(
+        zip(small.src.tolist(), small.dst.tolist(), strict=True)
+    )
+    want = {
+        (a, b) for a in range(m) for b in range(m) if wp[b] == wp[a] + 1 and np.abs(q[a] - q[b]).max() < 0.25
+    }
+    assert set(zip(small.src.tolist(), small.dst.tolist(), strict=True)) == want
