@@ -20,6 +20,7 @@ import numpy as np
 
 from pipeline import planner
 from pipeline.atomic import check_writable, write_atomic
+from pipeline.errors import ExportError
 from pipeline.export_mcap import (
     TfFrames,
     scene_box,
@@ -33,7 +34,7 @@ from pipeline.plan import Plan
 from pipeline.planner import Context, SeamPlan
 from pipeline.spec import Cell, load_spec
 from pipeline.timing import build_trajectory
-from pipeline.trajectory import Trajectory
+from pipeline.trajectory import SegmentInfo, Trajectory
 
 Progress = Callable[[str], None]
 TF_RATE = 50.0  # [Hz] /tf publishing rate (joint states go at the controller rate)
@@ -47,7 +48,7 @@ class JobResult:
         cell: the validated spec.
         context: robot, tool, workpiece, collision world, seams.
         seam_plans: per-seam planner results, in spec order.
-        plan: track and bridge segments.
+        plan: track and bridge segments (None when nothing is reachable).
         trajectory: the timed trajectory.
         summary: the ``plan.json`` content.
         mcap: path of the MCAP file written.
@@ -57,7 +58,7 @@ class JobResult:
     cell: Cell
     context: Context
     seam_plans: tuple[SeamPlan, ...]
-    plan: Plan
+    plan: Plan | None
     trajectory: Trajectory
     summary: dict
     mcap: Path
@@ -67,6 +68,16 @@ class JobResult:
 def default_output(cell: Cell) -> Path:
     """``outputs/<name>.mcap`` in the current folder."""
     return Path("outputs") / f"{cell.name}.mcap"
+
+
+def ensure_dir(folder: Path) -> None:
+    """Create an output folder (and parents) if missing; ExportError if that is impossible."""
+    if folder.is_dir():
+        return
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise ExportError(f"{folder}: cannot create the output folder ({err.strerror or err})") from None
 
 
 def plan_json_path(mcap: Path) -> Path:
@@ -146,9 +157,8 @@ def build_summary(ctx: Context, seam_plans: list[SeamPlan], traj: Trajectory, ti
                 "timings": {k: round(v, 6) for k, v in sp.timings.items()},
             }
         )
-    num_optimal = 1
-    for sp in seam_plans:
-        num_optimal *= sp.solution.num_optimal if sp.solution.parts else 1
+    reachable = [sp.solution.num_optimal for sp in seam_plans if sp.solution.parts]
+    num_optimal = math.prod(reachable) if reachable else 0  # seams are independent: counts multiply
     segments = []
     for info in traj.segments:
         d = {"kind": info.kind, "t0": info.t0, "t1": info.t1, "label": info.label}
@@ -295,6 +305,31 @@ def write_json(path: Path, data: dict) -> Path:
     return write_atomic(path, lambda f: f.write(text + b"\n"))
 
 
+NOTHING_REACHABLE_EXIT = 7
+"""Exit code of ``seamplan plan`` when every seam waypoint is unreachable (files are still written)."""
+
+
+def hold_trajectory(q: np.ndarray, joint_names, rate: float) -> Trajectory:
+    """A one-sample trajectory that holds ``q`` (6,) [rad]: the plan when nothing can be welded."""
+    info = SegmentInfo(
+        kind="bridge", t0=0.0, t1=0.0, label="hold at home", detail="nothing reachable", k0=0, k1=1
+    )
+    q = np.asarray(q, dtype=float)[None]
+    z = np.zeros_like(q)
+    return Trajectory(
+        t=np.zeros(1),
+        q=q,
+        qd=z,
+        qdd=z,
+        segment=np.zeros(1, dtype=np.int64),
+        on_seam=np.zeros(1, dtype=bool),
+        s=np.full(1, np.nan),
+        segments=(info,),
+        joint_names=joint_names,
+        rate=rate,
+    )
+
+
 def run_plan(
     spec: str | Path,
     out: str | Path | None = None,
@@ -321,8 +356,7 @@ def run_plan(
     cell = load_spec(spec)
     timings["spec"] = time.perf_counter() - t0
     mcap = Path(out) if out is not None else default_output(cell)
-    if out is None:
-        mcap.parent.mkdir(parents=True, exist_ok=True)
+    ensure_dir(mcap.parent)
     check_writable(mcap)
     check_writable(plan_json_path(mcap))
     if candidates is not None:
@@ -336,23 +370,29 @@ def run_plan(
         seam_plans.append(sp)
         for k, v in sp.timings.items():
             timings[k] = timings.get(k, 0.0) + v
-    say("bridges")
-    t0 = time.perf_counter()
-    plan, _bridges = planner.build_plan(ctx, seam_plans, progress=say)
-    timings["bridges"] = time.perf_counter() - t0
-    say("timing")
-    t0 = time.perf_counter()
     pr, robot = cell.process, ctx.robot
-    traj = build_trajectory(
-        plan,
-        robot.vel,
-        robot.acc,
-        robot.jerk,
-        travel_speed=pr.travel_speed,
-        path_acc=pr.path_acc,
-        path_jerk=pr.path_jerk,
-        rate=cell.output.rate or robot.controller_rate,
-    )
+    rate = cell.output.rate or robot.controller_rate
+    if any(sp.runs() for sp in seam_plans):
+        say("bridges")
+        t0 = time.perf_counter()
+        plan, _bridges = planner.build_plan(ctx, seam_plans, progress=say)
+        timings["bridges"] = time.perf_counter() - t0
+        say("timing")
+        t0 = time.perf_counter()
+        traj = build_trajectory(
+            plan,
+            robot.vel,
+            robot.acc,
+            robot.jerk,
+            travel_speed=pr.travel_speed,
+            path_acc=pr.path_acc,
+            path_jerk=pr.path_jerk,
+            rate=rate,
+        )
+    else:  # nothing reachable: the files still say why (plan.json "unreachable"); the robot stays home
+        t0 = time.perf_counter()
+        plan = None
+        traj = hold_trajectory(ctx.home, robot.joint_names, rate)
     timings["timing"] = time.perf_counter() - t0
     say("export")
     t0 = time.perf_counter()
@@ -391,6 +431,7 @@ def run_plan(
 
 
 __all__ = [
+    "NOTHING_REACHABLE_EXIT",
     "JobResult",
     "build_summary",
     "default_output",

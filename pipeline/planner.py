@@ -248,7 +248,10 @@ def _robust(fn, *args, ctx: Context, k: int, where: str) -> tuple[Bridge, str]:
     why = ""
     for c in (c0, c0 / 2, c0 / 4, 0.0):
         kw["clearance"] = c
-        b = fn(*args, **kw)
+        try:
+            b = fn(*args, **kw)
+        except PlanningError as err:  # no transfer path within the budget: say where
+            raise PlanningError(f"{where}: {err}") from None
         if b.ok:
             note = "" if c == c0 else f" (lift clearance reduced to {c * 1000:.1f} mm: {why})"
             return b, note

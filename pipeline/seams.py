@@ -487,6 +487,7 @@ class _PathCurve:
             self.pos = CubicSpline(t, P, bc_type="not-a-knot")
         self.rot = Slerp(t, Rotation.from_matrix(Ts[:, :3, :3]))
         self.samples = spec.samples
+        self.key = spec.key
         n_dense = 64 * (len(P) - 1)
         td = np.linspace(0.0, 1.0, n_dense + 1)
         if spec.samples:
@@ -498,11 +499,13 @@ class _PathCurve:
         self.t_dense, self.s_dense, self.L = td, sd, float(sd[-1])
         self.T_of_s = PchipInterpolator(sd, td)
 
-    def sample_s(self, spacing: float) -> np.ndarray:
+    def sample_s(self, spacing: float, source=None) -> np.ndarray:
         if self.samples:
+            _check_count(source, f"{self.key}.samples", self.samples, self.L, spacing)
             idx = np.searchsorted(self.t_dense, np.linspace(0.0, 1.0, self.samples))
             return self.s_dense[idx]
         n = max(1, math.ceil(self.L / spacing - 1e-9))
+        _check_count(source, "process.spacing", n + 1, self.L, spacing)
         return np.linspace(0.0, self.L, n + 1)
 
     def evaluate(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -647,11 +650,29 @@ def _geometric_seams(cell: Cell, wp: Workpiece, spec: SeamSpec) -> list[Seam]:
     seams = []
     for k, cv in enumerate(keyed):
         n = max(1, math.ceil(cv.L / spacing - 1e-9))
+        _check_count(cell.source, "process.spacing", n + 1, cv.L, spacing)
         s = np.linspace(0.0, cv.L, n + 1)
         T, P, N = cv.evaluate(s)
         name = spec.name if len(keyed) == 1 else f"{spec.name}#{k + 1}"
         seams.append(Seam(name, s, T, P, N, cv.closed, spec.kind, spec.name, cv))
     return seams
+
+
+MAX_WAYPOINTS = 100_000
+"""Most waypoints one seam may have: planning keeps ~60 kB per waypoint (hundreds of IK candidates)."""
+BYTES_PER_WAYPOINT = 60e3
+
+
+def _check_count(source, key: str, n: int, length: float, spacing: float) -> None:
+    """Refuse a seam sampling that would exhaust memory, before anything is allocated."""
+    if n <= MAX_WAYPOINTS:
+        return
+    need = n * BYTES_PER_WAYPOINT / 1e9
+    raise SpecError(
+        f"{source}: {key}: {n:,} waypoints on a {length * 1000:.1f} mm seam would need about {need:,.0f} GB "
+        f"to plan (limit {MAX_WAYPOINTS:,} per seam; valid: process.spacing >= "
+        f"{length / MAX_WAYPOINTS * 1000:.4f} mm, samples <= {MAX_WAYPOINTS:,})"
+    )
 
 
 def extract_seams(cell: Cell, workpiece: Workpiece) -> list[Seam]:
@@ -671,7 +692,7 @@ def extract_seams(cell: Cell, workpiece: Workpiece) -> list[Seam]:
     for spec in cell.seams:
         if spec.kind == "waypoints":
             cv = _PathCurve(spec)
-            s = cv.sample_s(cell.process.spacing)
+            s = cv.sample_s(cell.process.spacing, cell.source)
             T, P, N = cv.evaluate(s)
             out.append(Seam(spec.name, s, T, P, N, False, "waypoints", spec.name, cv))
         else:

@@ -939,7 +939,10 @@ def load_spec(path: str | Path) -> Cell:
             value, unknown name, missing file, implausible size (wrong units). One line each.
         MeshError: a mesh file that cannot be read, is empty or (workpiece solids) not watertight.
     """
-    source = Path(path).expanduser().resolve()
+    try:
+        source = Path(path).expanduser().resolve()
+    except (RuntimeError, OSError) as e:  # e.g. a symlink loop
+        raise SpecError(f"{path}: cannot resolve the spec path ({e})") from None
     rep = _Reporter(source, None)
     try:
         text = source.read_text(encoding="utf-8")

@@ -1,16 +1,17 @@
-# Offset tee: the 30 mm branch is 20 mm off the 60 mm main pipe's axis (an asymmetric saddle: one side
-# rises higher on the main pipe than the other), on a table 450 mm in front of the UR5.
-# Measured (UR5 + torch22, spacing 1 mm): 0 reconfigurations, 0 gaps, the whole saddle (201.1 mm) in
-# one arm configuration, 0 mm unreachable; see the summary of `seamplan plan` for the rest.
+# Offset tee: the 30 mm branch is 20 mm off the 60 mm main pipe's axis (an asymmetric saddle: it climbs
+# higher up the main pipe on one side than on the other), in the same cell as tee.yaml (table, UR5
+# mounted 325 mm in front of the cell wall), 465 mm in front of the robot.
+# Without the wall one arm configuration welds the whole saddle; the wall forces one switch on the side
+# facing the robot, as for the tee. Measured (UR5 + torch22, spacing 1 mm): see the numbers below.
 name: offset_tee
 units: {length: mm, angle: deg}
 robot: ur5
 tool: torch22
 workpiece:
-  pose: {xyz: [450, 0, 0], rpy: [0, 0, 0]}
+  pose: {xyz: [465, 0, 0], rpy: [0, 0, 0]}
   solids:
-    - {name: main,   cylinder: {radius: 60, length: 500, center: [0, 0, 120], axis: [1, 0, 0]}}
-    - {name: branch, cylinder: {radius: 30, length: 150, center: [0, -20, 195], axis: [0, 0, 1]}}
+    - {name: main,   cylinder: {radius: 60, length: 500, center: [0, 0, 70], axis: [1, 0, 0]}}
+    - {name: branch, cylinder: {radius: 30, length: 150, center: [0, -20, 145], axis: [0, 0, 1]}}
 seams:
   - {name: saddle, intersection: [main, branch]}
 process:
@@ -19,5 +20,8 @@ process:
   travel_angle: 10
   standoff: 15
   spacing: 1
+planner:
+  home: [0, -100, 60, -50, -90, 0]   # torch parked ~250 mm above the pipe
 obstacles:
-  - {name: table, floor: {z: 0}}
+  - {name: table, floor: {z: 0}}                                          # the pipe lies on 10 mm blocks
+  - {name: wall, box: {size: [50, 1600, 1200], center: [-350, 0, 600]}}   # cell wall behind the robot

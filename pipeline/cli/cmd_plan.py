@@ -57,7 +57,7 @@ def plan_cmd(
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress display.")] = False,
 ) -> None:
     """Plan SPEC: fewest reconfigurations, then shortest cycle time; write OUT.mcap and OUT.plan.json."""
-    from pipeline.job import run_plan
+    from pipeline.job import NOTHING_REACHABLE_EXIT, run_plan
 
     spec = spec or default_spec()
     err = Console(stderr=True)
@@ -68,7 +68,9 @@ def plan_cmd(
             result = run_plan(spec, out, candidates=candidates, progress=lambda m: status.update(f"{m} ..."))
     if as_json:
         typer.echo(json.dumps(result.summary, indent=2))
-        return
-    if not quiet:
+    elif not quiet:
         print_summary(result.summary, Console())
         Console().print(f"wrote {result.mcap} and {result.plan_json}")
+    if result.plan is None:
+        err.print(f"seamplan: nothing to weld: every seam waypoint is unreachable (see {result.plan_json})")
+        raise typer.Exit(NOTHING_REACHABLE_EXIT)

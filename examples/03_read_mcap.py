@@ -1,0 +1,32 @@
+"""Read a trajectory file back: with seamplan's reader, and with the independent `mcap` + `rosbags` stack.
+
+Run: python examples/03_read_mcap.py FILE.mcap   (e.g. outputs/tee.mcap from `seamplan plan`)
+"""
+
+import sys
+
+from mcap.reader import make_reader
+from rosbags.typesys import Stores, get_typestore
+
+from pipeline.export_mcap import read_mcap
+
+path = sys.argv[1]
+loaded = read_mcap(path)
+traj = loaded.trajectory
+print(
+    f"{path}: {len(traj)} samples at {traj.rate:g} Hz, {traj.duration:.2f} s, "
+    f"joints {', '.join(traj.joint_names)}"
+)
+print(f"reconfigurations (plan summary): {loaded.summary['reconfigurations']}")
+
+# Independent decoding of the ROS 2 messages (what a ROS tool would see), no seamplan code involved:
+typestore = get_typestore(Stores.ROS2_HUMBLE)
+with open(path, "rb") as f:
+    reader = make_reader(f)
+    for schema, channel, message in reader.iter_messages(topics=["/joint_trajectory"]):
+        msg = typestore.deserialize_cdr(message.data, schema.name)
+        last = msg.points[-1]
+        print(
+            f"/joint_trajectory: {len(msg.points)} points, last at {last.time_from_start.sec}.{last.time_from_start.nanosec:09d} s,"
+            f" q = {[round(v, 4) for v in last.positions]}"
+        )
