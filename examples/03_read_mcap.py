@@ -23,10 +23,9 @@ print(f"reconfigurations (plan summary): {loaded.summary['reconfigurations']}")
 typestore = get_typestore(Stores.ROS2_HUMBLE)
 with open(path, "rb") as f:
     reader = make_reader(f)
-    for schema, channel, message in reader.iter_messages(topics=["/joint_trajectory"]):
+    for schema, _channel, message in reader.iter_messages(topics=["/joint_trajectory"]):
         msg = typestore.deserialize_cdr(message.data, schema.name)
         last = msg.points[-1]
-        print(
-            f"/joint_trajectory: {len(msg.points)} points, last at {last.time_from_start.sec}.{last.time_from_start.nanosec:09d} s,"
-            f" q = {[round(v, 4) for v in last.positions]}"
-        )
+        t_end = last.time_from_start.sec + 1e-9 * last.time_from_start.nanosec
+        q_end = [round(float(v), 4) for v in last.positions]
+        print(f"/joint_trajectory: {len(msg.points)} points, last at {t_end:.3f} s, q = {q_end}")
