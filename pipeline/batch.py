@@ -32,10 +32,12 @@ output folders at the same paths, e.g. a shared file system; ``jobs`` is ignored
 processes, one thread each, loopback, no dashboard). The same task function, :func:`plan_part`, runs on
 every backend; within one process it plans one part at a time (OMPL's RNG is process-global).
 
+One batch at a time per OUTDIR: the folder itself is ``flock``-ed (no lock file; released on any death).
+
 Exit codes of ``seamplan batch``: 0 every part ok or skipped; :data:`EXIT_PART_FAILED` (6) at least one
 part failed (the others are complete); 2 bad batch input (nothing matched, name clash, bad
 ``--scheduler``/``--jobs``, scheduler unreachable); 4 OUTDIR not usable (a file, under a file, not
-writable); 130 interrupted.
+writable, in use by another batch); 130 interrupted (summary written, unfinished parts ``cancelled``).
 """
 
 from __future__ import annotations
@@ -489,6 +491,15 @@ Task = Callable[[Part, "int | None"], PartResult]
 OnRow = Callable[[PartResult], None]
 
 
+def _terminate_workers(ex) -> None:
+    """SIGTERM the pool's worker processes (the executor has no public way; 3.11 keeps ``_processes``)."""
+    for proc in list((getattr(ex, "_processes", None) or {}).values()):
+        try:
+            proc.terminate()
+        except (OSError, AttributeError):
+            pass
+
+
 def _run_pool(parts: list[Part], jobs: int, on_row: OnRow, task: Task) -> None:
     import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -510,7 +521,8 @@ def _run_pool(parts: list[Part], jobs: int, on_row: OnRow, task: Task) -> None:
                     crashed.append(p)
                 except Exception as err:  # noqa: BLE001
                     on_row(_failed(p, one_line(err)))
-        except BaseException:
+        except BaseException:  # Ctrl-C: stop now (outputs are atomic), do not wait for running plans
+            _terminate_workers(ex)
             ex.shutdown(wait=True, cancel_futures=True)
             raise
     # a worker died (segfault, OOM kill): every unfinished part got BrokenProcessPool; re-run each
@@ -560,9 +572,9 @@ def _run_dask(parts: list[Part], scheduler: str, jobs: int, on_row: OnRow, task:
     from distributed import as_completed
 
     client, cluster = _dask_client(scheduler, jobs)
-    me = os.getpid()
+    me = os.getpid() if cluster is not None else None  # remote workers do not die with us
     try:
-        token = f"{me}-{time.time_ns()}"
+        token = f"{os.getpid()}-{time.time_ns()}"
         futs = {
             client.submit(task, p, me, key=f"seamplan-batch-{p.name}-{token}", pure=False): p for p in parts
         }
@@ -684,11 +696,9 @@ def run_batch(
 
     Raises:
         BatchError: nothing matched, a part-name clash, bad ``jobs``/``scheduler``, scheduler unreachable.
-        ExportError: OUTDIR unusable, or the summary could not be written.
+        ExportError: OUTDIR unusable or in use by another batch, or the summary could not be written.
         KeyboardInterrupt: after writing the summary (unfinished parts ``cancelled``).
     """
-    from pipeline import __version__
-
     t_all = time.perf_counter()
     if jobs is None:
         jobs = os.cpu_count() or 1
@@ -704,6 +714,40 @@ def run_batch(
     specs = discover_specs(source, recursive=recursive)
     out = prepare_out_dir(out_dir)
     parts = name_parts(specs, out)
+    lock = lock_out_dir(out)
+    try:
+        return _run_locked(parts, out, source, jobs, scheduler, force, on_start, on_row, task, t_all)
+    finally:
+        os.close(lock)
+
+
+def lock_out_dir(out: Path) -> int:
+    """Take an exclusive ``flock`` on the OUTDIR folder itself (no lock file); returns the fd to close.
+
+    The kernel drops it when the process dies (SIGKILL included). File systems without ``flock`` on
+    directories are used unlocked.
+
+    Raises:
+        ExportError: another seamplan batch holds OUTDIR.
+    """
+    import fcntl
+
+    fd = os.open(out, os.O_RDONLY | os.O_DIRECTORY)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        os.close(fd)
+        raise ExportError(
+            f"{out}: another seamplan batch is writing to this output folder (wait for it or use another -o)"
+        ) from None
+    except OSError:
+        pass
+    return fd
+
+
+def _run_locked(parts, out, source, jobs, scheduler, force, on_start, on_row, task, t_all) -> BatchResult:
+    from pipeline import __version__
+
     sweep_stale_temps(out)
     done: dict[str, PartResult] = {}
 
@@ -742,7 +786,7 @@ def run_batch(
             if scheduler is None:
                 _run_pool(todo, jobs, record, task)
             else:
-                _run_dask(todo, scheduler, jobs, record, task)
+                _run_dask(todo, scheduler, min(jobs, len(todo)), record, task)
     except BaseException:
         rows = [
             done.get(p.name) or PartResult(p.name, str(p.spec), "cancelled", error="interrupted")
@@ -773,6 +817,7 @@ __all__ = [
     "cached_result",
     "content_hash",
     "discover_specs",
+    "lock_out_dir",
     "name_parts",
     "plan_part",
     "prepare_out_dir",

@@ -1,6 +1,6 @@
 """``seamplan batch``: process pool and Dask backends, resume, SIGKILL safety, bad batch input.
 
-Parts are copies of the bundled tee and lateral with ``process.spacing`` 4 mm (about 2 s each).
+Parts are copies of the bundled tee and offset_tee with ``process.spacing`` 4 mm (about 2 s each).
 Oracles: the error a part records equals what :func:`pipeline.spec.load_spec` raises on its own; the
 summary rows equal each part's own plan.json and MCAP (read back with :func:`read_mcap`); the Dask
 backends reproduce the process pool's trajectories sample for sample; file sets and mtimes are listed
@@ -39,7 +39,7 @@ from pipeline.export_mcap import read_mcap
 from pipeline.resources import robots_dir, tools_dir, workpieces_dir
 from pipeline.spec import load_spec
 
-GOOD = ("lateral", "tee")
+GOOD = ("offset_tee", "tee")
 PART_FILES = (".mcap", ".plan.json", ".hash")
 
 
@@ -118,11 +118,11 @@ def load_error(spec: Path) -> str:
 def test_pool_run_results_files_and_summary(pool_run, library):
     res, out, seen = pool_run
     by = {r.part: r for r in res.rows}
-    assert [r.part for r in res.rows] == ["bad", "lateral", "loop", "tee"]
+    assert [r.part for r in res.rows] == ["bad", "loop", "offset_tee", "tee"]
     assert sorted(r.part for r in seen) == sorted(by)  # every part reported once
     assert {p: r.status for p, r in by.items()} == {
         "bad": "failed",
-        "lateral": "ok",
+        "offset_tee": "ok",
         "loop": "failed",
         "tee": "ok",
     }
@@ -169,7 +169,7 @@ def test_cli_failed_part_exit_code_and_json(pool_run, library, tmp_path):
     assert js == json.loads((tmp_path / "out" / "summary.json").read_text())
     assert {r["part"]: r["status"] for r in js["parts"]} == {
         "bad": "failed",
-        "lateral": "skipped",
+        "offset_tee": "skipped",
         "loop": "failed",
         "tee": "skipped",
     }
@@ -247,7 +247,7 @@ def test_resume_skips_up_to_date_and_replans_only_changed(pool_run, library, tmp
 
     res = run_batch(lib, out, jobs=2)
     st = {r.part: r.status for r in res.rows}
-    assert st == {"bad": "failed", "lateral": "skipped", "loop": "failed", "tee": "skipped"}
+    assert st == {"bad": "failed", "offset_tee": "skipped", "loop": "failed", "tee": "skipped"}
     assert mtimes(out, GOOD) == before  # nothing rewritten
     assert (out / "summary.json").stat().st_mtime_ns != summary_mtime  # summary rewritten every run
     old = {r["part"]: r for r in json.loads((out0 / "summary.json").read_text())["parts"]}
@@ -264,20 +264,20 @@ def test_resume_skips_up_to_date_and_replans_only_changed(pool_run, library, tmp
         f.write("#\n")
     res = run_batch(lib, out, jobs=2)
     by = {r.part: r for r in res.rows}
-    assert by["tee"].status == "ok" and by["lateral"].status == "skipped"
+    assert by["tee"].status == "ok" and by["offset_tee"].status == "skipped"
     assert by["tee"].content_hash != old["tee"]["content_hash"]
     assert by["tee"].cycle_time == old["tee"]["cycle_time"]  # same cell, same plan
     now = mtimes(out, GOOD)
-    assert all(now[f"lateral{e}"] == before[f"lateral{e}"] for e in PART_FILES)
+    assert all(now[f"offset_tee{e}"] == before[f"offset_tee{e}"] for e in PART_FILES)
     assert all(now[f"tee{e}"] != before[f"tee{e}"] for e in PART_FILES)
     assert listing(out) == expected_files(GOOD)
 
-    # lateral becomes invalid: it fails and its stale outputs are removed (OUTDIR matches the summary)
-    with (lib / "lateral.yaml").open("a") as f:
+    # offset_tee becomes invalid: it fails and its stale outputs are removed (OUTDIR matches the summary)
+    with (lib / "offset_tee.yaml").open("a") as f:
         f.write("bogus_key: 2\n")
     res = run_batch(lib, out, jobs=2)
     by = {r.part: r for r in res.rows}
-    assert by["lateral"].status == "failed" and "bogus_key" in by["lateral"].error
+    assert by["offset_tee"].status == "failed" and "bogus_key" in by["offset_tee"].error
     assert by["tee"].status == "skipped"
     assert listing(out) == expected_files(["tee"])
 
@@ -364,10 +364,10 @@ def _alive(pid: int) -> bool:
 def test_sigkill_mid_batch_then_rerun(tmp_path):
     lib, out = tmp_path / "lib", tmp_path / "out"
     lib.mkdir()
-    parts = ("lateral", "tee1", "tee2")
-    coarse_copy("lateral", lib / "lateral.yaml")
-    coarse_copy("tee", lib / "tee1.yaml")
-    coarse_copy("tee", lib / "tee2.yaml", extra="# second copy\n")
+    parts = ("offset_tee", "tee1", "tee2", "tee3")
+    coarse_copy("offset_tee", lib / "offset_tee.yaml")
+    for i, p in enumerate(parts[1:]):
+        coarse_copy("tee", lib / f"{p}.yaml", extra="#" * i + "\n")
     proc = subprocess.Popen(
         [sys.executable, "-m", "pipeline", "batch", str(lib), "-o", str(out), "--jobs", "2", "--quiet"],
         stdout=subprocess.DEVNULL,
@@ -391,6 +391,7 @@ def test_sigkill_mid_batch_then_rerun(tmp_path):
     names = listing(out)
     assert names <= expected_files(parts) and not any(n.startswith(".") for n in names)
     complete = {p for p in parts if {f"{p}{e}" for e in PART_FILES} <= names}
+    assert complete != set(parts)  # really killed mid-batch (4 parts, 2 workers, first output seen)
 
     rerun = run_cli(str(lib), "-o", str(out), "--jobs", "2", "--quiet")
     assert rerun.returncode == 0, rerun.stderr
@@ -405,6 +406,40 @@ def test_sigkill_mid_batch_then_rerun(tmp_path):
         loaded = read_mcap(out / f"{p}.mcap")
         assert loaded.summary["cycle_time"] == plan["cycle_time"]
         assert len(loaded.trajectory) == plan["samples"]
+
+
+def test_sigint_mid_batch_writes_summary_and_exits_130(tmp_path):
+    lib, out = tmp_path / "lib", tmp_path / "out"
+    lib.mkdir()
+    parts = ("tee1", "tee2", "tee3", "tee4")
+    for i, p in enumerate(parts):
+        coarse_copy("tee", lib / f"{p}.yaml", extra="#" * i + "\n")
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "pipeline", "batch", str(lib), "-o", str(out), "--jobs", "2", "--quiet"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    deadline = time.monotonic() + 180
+    while not (out.is_dir() and any(out.glob("*.hash"))):
+        assert proc.poll() is None, proc.stderr.read()
+        assert time.monotonic() < deadline
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)  # the batch process only, as `kill -INT`
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert err.strip().splitlines()[-1] == "seamplan: interrupted" and "Traceback" not in err
+    js = json.loads((out / "summary.json").read_text())
+    status = {r["part"]: r["status"] for r in js["parts"]}
+    assert set(status) == set(parts) and "cancelled" in status.values()
+    done = {p for p, s in status.items() if s == "ok"}
+    assert done and set(status.values()) <= {"ok", "cancelled"}
+    # complete parts only (the cancelled ones may have left nothing or a complete mcap/plan.json pair,
+    # never a .hash), no temp files
+    names = listing(out)
+    assert not any(n.startswith(".") for n in names)
+    assert {n for n in names if n.endswith(".hash")} == {f"{p}.hash" for p in done}
+    assert names <= expected_files(parts)
 
 
 # ------------------------------------------------------------------------------------------------
@@ -468,6 +503,20 @@ def test_part_names_disambiguate_same_stem(tmp_path):
     assert all(p.mcap == tmp_path / f"{p.name}.mcap" for p in parts)
     with pytest.raises(BatchError, match="part name 'tee'.*rename"):
         name_parts([Path("/lib/tee.yaml"), Path("/lib/tee.yml")], tmp_path)
+
+
+def test_second_batch_on_same_outdir_is_refused(library, tmp_path):
+    import fcntl
+
+    out = tmp_path / "out"
+    out.mkdir()
+    fd = os.open(out, os.O_RDONLY | os.O_DIRECTORY)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)  # as a running batch holds it
+        assert_one_line_error(run_cli(str(library), "-o", str(out)), 4, "another seamplan batch")
+    finally:
+        os.close(fd)
+    assert listing(out) == set()
 
 
 def test_bad_batch_input_one_line_errors(library, tmp_path):

@@ -61,12 +61,12 @@ def tee_spec(
     return p
 
 
-def main_dist(P):  # distance to the analytic main cylinder surface [m]
-    return np.abs(np.hypot(P[:, 1], P[:, 2] - Z_AXIS) - R_MAIN)
+def main_dist(P, z_axis=Z_AXIS):  # distance to the analytic main cylinder surface (axis along x) [m]
+    return np.abs(np.hypot(P[:, 1], P[:, 2] - z_axis) - R_MAIN)
 
 
-def branch_dist(P, y0=0.0):
-    return np.abs(np.hypot(P[:, 0] - X0, P[:, 1] - y0) - R_BRANCH)
+def branch_dist(P, y0=0.0, x0=X0):  # distance to the analytic vertical branch surface [m]
+    return np.abs(np.hypot(P[:, 0] - x0, P[:, 1] - y0) - R_BRANCH)
 
 
 def analytic_saddle_length(R, r, y0=0.0):
@@ -213,16 +213,19 @@ def test_non_intersecting_solids(tmp_path):
 
 
 def test_offset_and_lateral(tmp_path):
+    # bundled files: main pipes along world x at y = 0, axis z = 0.07 m; offset tee branch axis at
+    # (x, y) = (0.465, -0.02) m
+    z_axis = 0.07
     _, (seam,) = seams_of(workpieces_dir() / "offset_tee.yaml")
-    assert max(main_dist(seam.points).max(), branch_dist(seam.points, 0.02).max()) < 1e-6
-    L = analytic_saddle_length(R_MAIN, R_BRANCH, 0.02)
+    P = seam.points
+    assert max(main_dist(P, z_axis).max(), branch_dist(P, -0.02, 0.465).max()) < 1e-6
+    L = analytic_saddle_length(R_MAIN, R_BRANCH, -0.02)
     assert abs(seam.length - L) / L < 1e-5
     cell, (seam,) = seams_of(workpieces_dir() / "lateral.yaml")
     b = cell.solid("branch").T_world_solid
     q = (seam.points - b[:3, 3]) @ b[:3, :3]
     assert np.abs(np.hypot(q[:, 0], q[:, 1]) - R_BRANCH).max() < 1e-6
-    P = seam.points
-    assert np.abs(np.hypot(P[:, 1], P[:, 2] - Z_AXIS) - R_MAIN).max() < 1e-6
+    assert main_dist(seam.points, z_axis).max() < 1e-6
 
 
 # --- curves on surfaces --------------------------------------------------------------------------

@@ -129,8 +129,10 @@ def test_paper_path_waypoints_world_frame():
     (seam,) = cell.seams
     assert seam.kind == "waypoints" and seam.samples == 301 and seam.interpolate == "cubic"
     Ts = seam.Ts_world_waypoint
-    np.testing.assert_allclose(Ts[0, :3, 3], [0.40, -0.35, 0.06])
-    np.testing.assert_allclose(Ts[0, :3, 2], [0, 0, -1], atol=1e-12)  # rpy (180, 0, 0): tool z down
+    np.testing.assert_allclose(Ts[0, :3, 3], [0.45, -0.40, 0.03])
+    # rpy (180, -20, 0) = Ry(-20 deg) Rx(180 deg): tool z down, tilted 20 deg towards +x
+    a = math.radians(20)
+    np.testing.assert_allclose(Ts[0, :3, 2], [math.sin(a), 0, -math.cos(a)], atol=1e-12)
     assert cell.solids == ()
     assert {o.kind for o in cell.obstacles} == {"halfspace", "sphere"}
 

@@ -1,16 +1,18 @@
 # Lateral: a 30 mm branch entering a 60 mm main pipe at 45 deg, leaning towards the robot, in the
-# same cell as tee.yaml (table, UR5 mounted 325 mm in front of the cell wall), 575 mm in front of it.
-# In the acute crotch under the branch the torch lies almost flat, pointing away from the robot, which
-# brings the wrist close to the base axis (no IK there for a fixed torch spin); the torch may therefore
-# turn by -90/0/+90 deg about its own axis (`tool_spin`; the nozzle is round), which moves the flange
-# of the bent torch sideways. Without the wall: 0 reconfigurations. Measured (UR5 + torch22, spacing
-# 1 mm): see the numbers below.
+# same cell as tee.yaml (table, UR5 mounted 325 mm in front of the cell wall), 620 mm in front of it.
+# In the acute crotch under the branch the torch lies almost flat, pointing away from the robot, so the
+# wrist comes close to the base axis there, while on the far (heel) side the torch leans back towards
+# the robot and the wrist is near full reach: the part sits where both ends fit (605..635 mm in front
+# of the robot measured fully reachable), and the arm must change configuration twice on the way
+# round (wrist/shoulder limits of reach; the wall plays no part here). Measured (UR5 + torch22,
+# spacing 1 mm): 2 reconfigurations, 0 gaps, 196608 optimal state sequences, 281 waypoints
+# (235 + 46 inserted by rule 3), seam 233.1 mm, 0 mm unreachable, cycle 43.9 s; `seamplan verify` ok.
 name: lateral
 units: {length: mm, angle: deg}
 robot: ur5
 tool: torch22
 workpiece:
-  pose: {xyz: [575, 0, 0], rpy: [0, 0, 180]}
+  pose: {xyz: [620, 0, 0], rpy: [0, 0, 180]}
   solids:
     - {name: main,   cylinder: {radius: 60, length: 500, center: [0, 0, 70], axis: [1, 0, 0]}}
     # bottom cap centred on the main axis: center = (0, 0, 70) + 100 * (cos 45, 0, sin 45)
@@ -24,8 +26,10 @@ process:
   standoff: 15
   spacing: 1
 planner:
-  tool_spin: [-90, 90, 90]           # min, max, step: spins -90, 0, +90 deg
-  home: [0, -100, 60, -50, -90, 0]   # torch parked above the pipe
+  # Same physical pose as tee.yaml's home [0, -100, 60, -50, -90, 0], shoulder lift written +360 deg:
+  # the planner currently picks the +360 deg shoulder-lift solutions on this seam (its cycle-time
+  # tie-break ignores the home), and an approach from -100 deg would swing the arm through the table.
+  home: [0, 260, 60, -50, -90, 0]    # torch parked above the pipe
 obstacles:
   - {name: table, floor: {z: 0}}                                          # the pipe lies on 10 mm blocks
   - {name: wall, box: {size: [50, 1600, 1200], center: [-350, 0, 600]}}   # cell wall behind the robot

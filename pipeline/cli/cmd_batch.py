@@ -2,7 +2,8 @@
 
 Exit codes: 0 every part ok or up to date; 6 at least one part failed (the batch still finishes
 the others; see OUTDIR/summary.csv); 2 bad batch input (nothing matched, part-name clash, bad
-``--scheduler``); 4 OUTDIR unusable (a file, under a file, not writable); 130 interrupted.
+``--scheduler``); 4 OUTDIR unusable (a file, under a file, not writable, used by another batch);
+130 interrupted.
 """
 
 from __future__ import annotations
