@@ -381,6 +381,12 @@ def _row_from_plan(part: Part, status: str, summary: dict, chash: str, wall: flo
     )
 
 
+def _previous_wall(part: Part) -> float:
+    side = _read_sidecar(part)
+    w = side.get("wall_time") if side else None
+    return float(w) if isinstance(w, int | float) else float("inf")
+
+
 def cached_result(part: Part) -> PartResult | None:
     """The ``skipped`` row of a part whose outputs are complete and up to date, else None.
 
@@ -764,6 +770,9 @@ def _run_locked(parts, out, source, jobs, scheduler, force, on_start, on_row, ta
             todo.append(p)
         else:
             cached.append(r)
+    # longest first (wall time of the previous plan, from a sidecar left by an earlier run; unknown
+    # counts as longest): a shorter tail when the workers run out of parts
+    todo.sort(key=lambda p: -_previous_wall(p))
     if on_start is not None:
         on_start(len(parts), len(cached))
     for r in cached:

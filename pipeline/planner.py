@@ -104,6 +104,18 @@ class SeamPlan:
         """Chosen candidate index per waypoint (N,), -1 where unreachable."""
         return self.best.candidate
 
+    def tcp_poses(self, i0: int, i1: int) -> np.ndarray:
+        """TCP poses (K, 4, 4) of the chosen candidates at waypoints i0..i1, tool spin applied."""
+        c = self.states.candidates
+        Ts = self.states.Ts_world_tcp[i0 : i1 + 1].copy()
+        phi = np.asarray(c.spins)[c.spin[self.chosen[i0 : i1 + 1]]]
+        if np.any(phi != 0.0):
+            cz, sz = np.cos(phi), np.sin(phi)
+            Rz = np.zeros((len(phi), 3, 3))
+            Rz[:, 0, 0], Rz[:, 0, 1], Rz[:, 1, 0], Rz[:, 1, 1], Rz[:, 2, 2] = cz, -sz, sz, cz, 1.0
+            Ts[:, :3, :3] = Ts[:, :3, :3] @ Rz
+        return Ts
+
     def runs(self) -> list[tuple[int, int]]:
         """Tracking runs (i0, i1) inclusive: consecutive waypoints on the same chosen state."""
         st = self.states.state
@@ -163,7 +175,7 @@ def plan_seam(ctx: Context, seam: Seam) -> SeamPlan:
         n = c.n_waypoints
         best = tntp.CandidatePath(np.full(n, -1), 0, 0, 0, 0.0, 0.0, 0.0, 0.0, ())
         return SeamPlan(seam, states, solution, best, {}, timings)
-    best = tntp.best_by_cost(c.waypoint, states.state, c.q, model)
+    best = tntp.best_by_cost(c.waypoint, states.state, c.q, model, q_home=ctx.home)
     timings["second_cost"] = time.perf_counter() - t0
     if best.reconfigurations != solution.reconfigurations:
         raise PlanningError(
@@ -276,7 +288,7 @@ def build_plan(
     def end(sp: SeamPlan, i: int):
         return (
             sp.states.candidates.q[sp.chosen[i]],
-            T_bw @ sp.states.Ts_world_tcp[i],
+            T_bw @ sp.tcp_poses(i, i)[0],
             (sp.seam.name, sp.states.s[i]),
         )
 
@@ -297,7 +309,7 @@ def build_plan(
                 i1=i1,
                 s=st.s[i0 : i1 + 1],
                 q=st.candidates.q[sp.chosen[i0 : i1 + 1]],
-                T_world_tcp=st.Ts_world_tcp[i0 : i1 + 1],
+                T_world_tcp=sp.tcp_poses(i0, i1),
                 state=int(st.state[sp.chosen[i0]]),
             )
         )

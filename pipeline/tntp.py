@@ -892,7 +892,7 @@ def _segmented_min_scan(x: np.ndarray, seg: np.ndarray, max_len: int) -> np.ndar
     return src
 
 
-def best_by_cost(waypoint, state, q, model: CycleTimeModel) -> CandidatePath:
+def best_by_cost(waypoint, state, q, model: CycleTimeModel, q_home=None) -> CandidatePath:
     """Among the candidate sequences with the fewest reconfigurations, the one with the smallest cycle time.
 
     Lexicographic (reconfigurations, time) optimum: the DP of :func:`solve_tntp` first keeps only the
@@ -908,6 +908,10 @@ def best_by_cost(waypoint, state, q, model: CycleTimeModel) -> CandidatePath:
         state: (M,) int continuity state of each candidate; (waypoint, state) pairs unique.
         q: (M, D) joint values [rad].
         model: cost model; N = model.num_waypoints.
+        q_home: optional (D,) home configuration [rad]: the move from home to the first candidate and
+            from the last one back home (``model.joint_time``) is added to the objective, so among
+            otherwise equal sequences (e.g. 2π twins of one branch) the one nearest home wins. The
+            returned ``time`` stays the seam-only estimate.
 
     Returns:
         The :class:`CandidatePath`; its ``reconfigurations`` equals ``solve_tntp``'s.
@@ -920,6 +924,9 @@ def best_by_cost(waypoint, state, q, model: CycleTimeModel) -> CandidatePath:
     where = f"{_WHERE}: best_by_cost"
     n = model.num_waypoints
     wp, st, qq, offsets = _check_candidates(waypoint, state, q, n, model.vmax.size, where)
+    home = None if q_home is None else np.asarray(q_home, dtype=float)
+    if home is not None and (home.shape != (model.vmax.size,) or not np.all(np.isfinite(home))):
+        raise PlanningError(f"{where}: q_home must be finite with shape ({model.vmax.size},) [rad]")
     m_all = wp.size
     runs = _build_runs(wp, st, n, elements=True, dedupe=False, where=where)
     if runs.part_first.size == 0:
@@ -956,7 +963,11 @@ def best_by_cost(waypoint, state, q, model: CycleTimeModel) -> CandidatePath:
             S = np.full(L.size, np.inf)
             arg = np.full(L.size, -1, dtype=np.int64)
             if g == 0:
-                S[at_p] = 0.0
+                S[at_p] = (
+                    0.0
+                    if home is None
+                    else model.joint_time(np.broadcast_to(home, (at_p.size, home.size)), uq[L[at_p]])
+                )
             else:  # across the gap from the previous part's last waypoint
                 q_prev = int(runs.part_last[pp - 1])
                 ends = prev_rows[prev_rows_wp == q_prev]
@@ -984,7 +995,10 @@ def best_by_cost(waypoint, state, q, model: CycleTimeModel) -> CandidatePath:
         prev_rows, prev_rows_wp = L[order], lw[order]
     q_end = int(runs.part_last[-1])
     ends = prev_rows[prev_rows_wp == q_end]
-    best = int(ends[np.argmin(V[ends])])
+    home_cost = (
+        0.0 if home is None else model.joint_time(uq[ends], np.broadcast_to(home, (ends.size, home.size)))
+    )
+    best = int(ends[np.argmin(V[ends] + home_cost)])
     cand = np.full(n, -1, dtype=np.int64)
     while best >= 0:
         cand[uwp[best]] = U[best]

@@ -383,6 +383,34 @@ def test_best_by_cost_vs_brute_force():
     assert checked > 180
 
 
+def test_best_by_cost_with_home_vs_brute_force():
+    """With q_home, the objective adds home -> first and last -> home at full joint speed."""
+    rng = np.random.default_rng(21)
+    checked = 0
+    for trial in range(160):
+        n = int(rng.integers(2, 7))
+        wp, state, q, model = candidate_instance(rng, n, int(rng.integers(1, 6)), gaps=trial % 2 == 1)
+        if wp.size == 0 or np.prod([max(1, int(np.sum(wp == i))) for i in range(n)]) > 20_000:
+            continue
+        home = rng.uniform(-3, 3, 6)
+
+        def objective(ch, wp=wp, state=state, q=q, model=model, home=home):
+            r, t, _ = oracle_cost(wp, state, q, model, ch)
+            first, last = ch[min(ch)], ch[max(ch)]
+            return r, t + max(abs(q[first] - home) / model.vmax) + max(abs(q[last] - home) / model.vmax)
+
+        costs = [objective(ch) for ch in all_choices(wp, n)]
+        rmin = min(c[0] for c in costs)
+        omin = min(c[1] for c in costs if c[0] == rmin)
+        best = best_by_cost(wp, state, q, model, q_home=home)
+        r, o = objective(to_choice(best.candidate))
+        assert r == rmin and o == pytest.approx(omin, abs=1e-9)
+        plain = best_by_cost(wp, state, q, model)
+        assert objective(to_choice(plain.candidate))[1] >= o - 1e-9
+        checked += 1
+    assert checked > 100
+
+
 def test_evaluate_path_matches_oracle_and_validates():
     rng = np.random.default_rng(5)
     wp, state, q, model = candidate_instance(rng, 12, 4, gaps=True)

@@ -26,10 +26,7 @@ process:
   standoff: 15
   spacing: 1
 planner:
-  # Same physical pose as tee.yaml's home [0, -100, 60, -50, -90, 0], shoulder lift written +360 deg:
-  # the planner currently picks the +360 deg shoulder-lift solutions on this seam (its cycle-time
-  # tie-break ignores the home), and an approach from -100 deg would swing the arm through the table.
-  home: [0, 260, 60, -50, -90, 0]    # torch parked above the pipe
+  home: [0, -100, 60, -50, -90, 0]    # torch parked above the pipe
 obstacles:
   - {name: table, floor: {z: 0}}                                          # the pipe lies on 10 mm blocks
   - {name: wall, box: {size: [50, 1600, 1200], center: [-350, 0, 600]}}   # cell wall behind the robot

@@ -26,3 +26,5 @@ process:
   travel_angle: 10
   standoff: 15
   spacing: 1
+obstacles:
+  - {name: table, floor: {z: 0}}   # welding table; the plate sits on an 88 mm fixture above it

@@ -26,9 +26,6 @@ process:
   standoff: 15
   spacing: 1
 planner:
-  # Same physical pose as tee.yaml's home [0, -100, 60, -50, -90, 0], shoulder lift written +360 deg:
-  # the planner currently picks the +360 deg shoulder-lift solutions on both seams (its cycle-time
-  # tie-break ignores the home), and an approach from -100 deg would swing the arm through the table.
-  home: [0, 260, 60, -50, -90, 0]    # torch parked above the ball
+  home: [0, -100, 60, -50, -90, 0]    # torch parked above the ball
 obstacles:
   - {name: table, floor: {z: 0}}

@@ -26,8 +26,9 @@ joints:
 
 controller_rate: 125.0   # [Hz], CB3 real-time interface
 
-# Upper arm vertical, forearm horizontal, wrist 2 axis vertical, tool0 z pointing down [rad].
-home: [0.0, -1.5707963267948966, 1.5707963267948966, -1.5707963267948966, -1.5707963267948966, 0.0]
+# Parked high: shoulder lift -100°, elbow 60°, wrist 1 -50°, wrist 2 -90° (tool pointing down, the torch tip
+# ~0.25 m above a part on the table in front of the robot) [rad].
+home: [0.0, -1.74532925199433, 1.047197551196598, -0.872664625997165, -1.570796326794897, 0.0]
 
 # Link masses [kg] (ur_description physical_parameters.yaml, rounded); inertials in the URDF are approximate.
 masses: {base_link: 4.0, shoulder_link: 3.7, upper_arm_link: 8.393, forearm_link: 2.275, wrist_1_link: 1.219, wrist_2_link: 1.219, wrist_3_link: 0.1879}
