@@ -925,6 +925,25 @@ def _convert(m: SpecM, source: Path, rep: _Reporter) -> Cell:
     )
 
 
+def _check_duplicate_keys(node: yaml.Node | None, source: Path, path: str = "") -> None:
+    """Refuse duplicate mapping keys (YAML keeps the last silently: a second `obstacles:` drops the first)."""
+    if isinstance(node, yaml.MappingNode):
+        seen: dict[str, int] = {}
+        for k, v in node.value:
+            key = str(k.value)
+            here = f"{path}.{key}" if path else key
+            if key in seen:
+                raise SpecError(
+                    f"{source}: {here}: duplicate key (first at line {seen[key]}, again at line "
+                    f"{k.start_mark.line + 1}); merge them into one"
+                )
+            seen[key] = k.start_mark.line + 1
+            _check_duplicate_keys(v, source, here)
+    elif isinstance(node, yaml.SequenceNode):
+        for i, v in enumerate(node.value):
+            _check_duplicate_keys(v, source, f"{path}[{i}]")
+
+
 def load_spec(path: str | Path) -> Cell:
     """Load, validate and convert a cell spec file.
 
@@ -961,6 +980,7 @@ def load_spec(path: str | Path) -> Cell:
     except yaml.YAMLError as e:
         raise SpecError(f"{source}: <yaml>: YAML error: {' '.join(str(e).split())}") from None
     rep.root = root
+    _check_duplicate_keys(root, source)
     if not isinstance(data, dict):
         raise rep.error(
             "<root>",

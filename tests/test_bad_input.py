@@ -96,6 +96,11 @@ def test_unknown_key_did_you_mean(tmp_path, capsys):
     plan_fails(tmp_path, capsys, spec, 2, "process", "travel_sped", "did you mean.*travel_speed")
 
 
+def test_duplicate_key_is_refused(tmp_path, capsys):
+    spec = write(tmp_path, MINIMAL + "obstacles:\n  - {floor: {z: 0}}\nobstacles:\n  - {floor: {z: -1}}\n")
+    plan_fails(tmp_path, capsys, spec, 2, "obstacles", "duplicate key", r"line \d+")
+
+
 def test_wrong_units_lists_choices(tmp_path, capsys):
     spec = write(tmp_path, MINIMAL.replace("length: mm", "length: inch"))
     plan_fails(tmp_path, capsys, spec, 2, r"units\.length", "mm")

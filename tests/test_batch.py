@@ -291,7 +291,12 @@ def write_rib_cell(d: Path) -> Path:
     shutil.copy(tools_dir() / "torch22.yaml", d / "torch.yaml")
     text = (workpieces_dir() / "rib_fillet.yaml").read_text()
     text = text.replace("robot: ur5", "robot: ur5/robot.yaml").replace("tool: torch22", "tool: torch.yaml")
-    text += "obstacles:\n  - {name: guard, mesh: {file: meshes/guard.stl, pose: {xyz: [0, 2000, 0]}}}\n"
+    guard = "  - {name: guard, mesh: {file: meshes/guard.stl, pose: {xyz: [0, 2000, 0]}}}\n"
+    text = (
+        text.replace("obstacles:\n", "obstacles:\n" + guard)
+        if "\nobstacles:\n" in text
+        else (text + "obstacles:\n" + guard)
+    )
     spec = d / "rib.yaml"
     spec.write_text(text)
     return spec
@@ -302,7 +307,7 @@ def test_content_hash_covers_spec_meshes_robot_tool_and_version(tmp_path, monkey
     cell = load_spec(spec)  # the copy really uses the local files
     assert cell.solid("rib").file == (tmp_path / "meshes" / "rib.stl").resolve()
     assert Path(cell.robot) == (tmp_path / "ur5" / "robot.yaml").resolve()
-    assert [o.kind for o in cell.obstacles] == ["mesh"]
+    assert [o.kind for o in cell.obstacles] == ["mesh", "halfspace"]  # the guard, then the table
     h0 = content_hash(spec)
     assert re.fullmatch(r"sha256:[0-9a-f]{64}", h0)
     assert content_hash(spec) == h0
