@@ -125,8 +125,8 @@ def verify_trajectory(
     below = np.max(robot.lower[None] - q, axis=1)
     above = np.max(q - robot.upper[None], axis=1)
     checks = [
-        _row("joint position below lower limit", below, 0.0, "rad", t, LIMIT_TOL),
-        _row("joint position above upper limit", above, 0.0, "rad", t, LIMIT_TOL),
+        _row("joint position: lower limit - q", below, 0.0, "rad", t, LIMIT_TOL),
+        _row("joint position: q - upper limit", above, 0.0, "rad", t, LIMIT_TOL),
         _ratio_row("joint velocity", qd, robot.vel, t, 0.0),
         _ratio_row("joint acceleration", qdd, robot.acc, t, 0.0),
     ]
@@ -136,7 +136,11 @@ def verify_trajectory(
         checks.append(_ratio_row("velocity by finite differences", v_fd, robot.vel, t[1:], FD_TOL))
         checks.append(_ratio_row("acceleration by finite differences", a_fd, robot.acc, t[1:-1], FD_TOL))
     collides = world.check(q)
-    checks.append(_row("collision (samples in contact)", collides.astype(float), 0.5, "", t))
+    n_hit = int(collides.sum())
+    t_hit = float(t[np.argmax(collides)]) if n_hit else 0.0
+    checks.append(
+        Check("collision (robot, tool, part, obstacles)", float(n_hit), 0.0, "samples", n_hit, t_hit)
+    )
 
     on_track = np.array([traj.segments[i].kind == "track" for i in traj.segment]) & np.isfinite(traj.s)
     if seam_poses is not None and on_track.any():
