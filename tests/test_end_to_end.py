@@ -187,3 +187,21 @@ def test_verify_catches_a_tampered_trajectory(tmp_path):
         [sys.executable, "-m", "pipeline", "verify", str(out)], capture_output=True, text=True
     )
     assert good.returncode == 0
+
+
+def test_verify_flags_collisions_with_an_intruding_obstacle(tmp_path):
+    from pipeline.collision import CollisionWorld
+    from pipeline.shapes import Shape
+    from pipeline.transforms import make_T
+
+    out = tmp_path / "tee.mcap"
+    run_plan(workpieces_dir() / "tee.yaml", out)
+    tr = read_mcap(out).trajectory
+    ctx = load_context(load_spec(workpieces_dir() / "tee.yaml"))
+    k = int(np.flatnonzero(tr.on_seam)[len(np.flatnonzero(tr.on_seam)) // 2])
+    p_wrist = ctx.robot.fk(tr.q[k], "wrist_3_link")[:3, 3]  # put a ball on the wrist mid-weld
+    ball = Shape("intruder", "sphere", make_T(p=p_wrist), radius=0.03)
+    world = CollisionWorld(ctx.robot, ctx.tool, (*ctx.workpiece.shapes, *ctx.cell.obstacles, ball))
+    res = verify_trajectory(tr, ctx.robot, ctx.tool, world)
+    coll = next(c for c in res.checks if c.name.startswith("collision"))
+    assert not res.ok and coll.violations > 0
