@@ -47,6 +47,7 @@ import glob
 import hashlib
 import io
 import json
+import logging
 import os
 import signal
 import sys
@@ -80,6 +81,15 @@ COLUMNS = (
 )
 STATUSES = ("ok", "skipped", "failed", "cancelled")
 LOCAL_CLUSTER = "local-cluster"
+#: Dask settings for ``local-cluster``: each worker plans one part at a time in a thread while its event
+#: loop shares the GIL, so its periodic chores are slowed down (defaults: profiler every 10 ms, loop tick
+#: 20 ms, memory monitor 100 ms, system monitor 500 ms).
+LOCAL_CLUSTER_CONFIG = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "500ms",
+    "distributed.worker.memory.monitor-interval": "1s",
+    "distributed.admin.system-monitor.interval": "2s",
+}
 #: Seconds to wait for a ``--scheduler tcp://...`` connection.
 CONNECT_TIMEOUT = 15.0
 
@@ -553,13 +563,17 @@ def _dask_client(scheduler: str, jobs: int):
             f"--scheduler {scheduler}: dask.distributed is not installed ({one_line(err)})"
         ) from None
     if scheduler == LOCAL_CLUSTER:
-        cluster = LocalCluster(
-            n_workers=jobs,
-            threads_per_worker=1,
-            processes=True,
-            host="127.0.0.1",
-            dashboard_address=None,
-        )
+        import dask
+
+        with dask.config.set(LOCAL_CLUSTER_CONFIG):
+            cluster = LocalCluster(
+                n_workers=jobs,
+                threads_per_worker=1,
+                processes=True,
+                host="127.0.0.1",
+                dashboard_address=None,
+                silence_logs=logging.ERROR,
+            )
         return Client(cluster), cluster
     if "://" not in scheduler:
         raise BatchError(

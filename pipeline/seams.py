@@ -44,11 +44,10 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
-from scipy.interpolate import CubicSpline, PchipInterpolator, make_interp_spline
-from scipy.spatial.transform import Rotation, Slerp
 
 from .errors import SpecError
 from .spec import Cell, SeamSpec, Solid
+from .spline import CubicSpline, PchipInterpolator, Slerp, linear_spline
 from .transforms import rot_x, rot_y
 from .workpiece import Workpiece
 
@@ -374,7 +373,7 @@ def _frames(P, dP, nsum, work: float, travel: float, standoff: float) -> np.ndar
 def _spline(u: np.ndarray, Y: np.ndarray, closed: bool):
     """Interpolating cubic spline Y(u) (periodic for loops, not-a-knot otherwise; linear if < 4 points)."""
     if len(u) < 4:
-        return make_interp_spline(u, Y, k=1)
+        return linear_spline(u, Y)
     return CubicSpline(u, Y, bc_type="periodic" if closed else "not-a-knot")
 
 
@@ -482,10 +481,10 @@ class _PathCurve:
         t /= t[-1]
         self.t_knots = t
         if spec.interpolate == "linear" or len(P) == 2:
-            self.pos = make_interp_spline(t, P, k=1)
+            self.pos = linear_spline(t, P)
         else:
             self.pos = CubicSpline(t, P, bc_type="not-a-knot")
-        self.rot = Slerp(t, Rotation.from_matrix(Ts[:, :3, :3]))
+        self.rot = Slerp(t, Ts[:, :3, :3])
         self.samples = spec.samples
         self.key = spec.key
         n_dense = 64 * (len(P) - 1)
@@ -514,7 +513,7 @@ class _PathCurve:
         t = np.clip(self.T_of_s(np.clip(s, 0.0, self.L)), 0.0, 1.0)
         P = self.pos(t)
         T = np.zeros((len(s), 4, 4))
-        T[:, :3, :3] = self.rot(t).as_matrix()
+        T[:, :3, :3] = self.rot(t)
         T[:, :3, 3] = P
         T[:, 3, 3] = 1.0
         return T, P, -T[:, :3, 2]

@@ -1,7 +1,7 @@
 """Time a :class:`~pipeline.plan.Plan` with ruckig and sample it at the controller rate.
 
 Tracking segments (:func:`time_track`)
-    The joint path is ``q(s)``, a C2 cubic spline (scipy ``CubicSpline``, not-a-knot) through the
+    The joint path is ``q(s)``, a C2 cubic spline (``pipeline.spline.CubicSpline``, not-a-knot) through the
     branch's configurations at their arc lengths; it reproduces them exactly at the waypoints. The
     motion along it is a 1-D jerk-limited profile ``s(t)`` computed with ruckig. Joint motion is then
     ``qd = q' sd``, ``qdd = q'' sd^2 + q' sdd``, ``qddd = q''' sd^3 + 3 q'' sd sdd + q' sddd``.
@@ -48,10 +48,10 @@ from dataclasses import dataclass
 
 import numpy as np
 import ruckig
-from scipy.interpolate import CubicSpline
 
 from pipeline.errors import PlanningError
 from pipeline.plan import Plan, TrackSegment
+from pipeline.spline import CubicSpline
 from pipeline.trajectory import SegmentInfo, Slowdown, Trajectory
 
 # Joint limits are shrunk by this relative amount before computing caps, so float round-off in
