@@ -30,4 +30,10 @@ def test_01_plan_tee_then_03_read_mcap(tmp_path):
     assert "/joint_trajectory:" in out and "samples at" in out
 
 
-COVERED = ["01_plan_tee.py", "03_read_mcap.py"]
+def test_02_batch_folder_then_rerun_skips(tmp_path):
+    out = run("02_batch_folder.py", tmp_path, cwd=tmp_path)
+    assert out.count(" ok ") == 3 and "re-run: {'ok': 0, 'skipped': 3, 'failed': 0}" in out
+    assert (tmp_path / "results" / "summary.csv").is_file()
+
+
+COVERED = ["01_plan_tee.py", "02_batch_folder.py", "03_read_mcap.py"]
