@@ -305,11 +305,11 @@ def name_parts(specs: Iterable[Path], out_dir: str | os.PathLike) -> list[Part]:
 
 
 def _robot_files(cell) -> list[Path]:
-    from pipeline.robot import _resolve  # the exact resolution load_robot/load_tool use
+    from pipeline.robot import resolve_model_file  # the exact resolution load_robot/load_tool use
 
-    robot_yaml = Path(_resolve(cell.robot, "robot")).resolve()
+    robot_yaml = Path(resolve_model_file(cell.robot, "robot")).resolve()
     files = [robot_yaml, *sorted(robot_yaml.parent.glob("*.urdf"))]
-    files.append(Path(_resolve(cell.tool, "tool")).resolve())
+    files.append(Path(resolve_model_file(cell.tool, "tool")).resolve())
     return files
 
 

@@ -613,7 +613,16 @@ def _build_model(urdf_text: str, src: str) -> tuple[Any, Any, dict[str, int]]:
     return model, model.createData(), fids
 
 
-def _resolve(name_or_path: str | Path, kind: str) -> Path:
+def resolve_model_file(name_or_path: str | Path, kind: str) -> Path:
+    """The YAML file behind a robot or tool name/path, exactly as the loaders find it.
+
+    Args:
+        name_or_path: a bundled name (``"ur5"``, ``"torch22"``), a YAML path or (robots) a folder.
+        kind: ``"robot"`` or ``"tool"``.
+
+    Raises:
+        RobotModelError: unknown name (lists the bundled ones) or missing file.
+    """
     s = str(name_or_path)
     p = Path(s)
     if kind == "robot":
@@ -652,7 +661,7 @@ def load_robot(name_or_path: str | Path) -> Robot:
     """
     from pipeline.urdfgen import urdf_from_spec
 
-    path = _resolve(name_or_path, "robot")
+    path = resolve_model_file(name_or_path, "robot")
     spec = read_robot_spec(path)
     text = urdf_from_spec(spec)
     urdf_path: Path | None = spec.path.parent / f"{spec.name}.urdf"
@@ -719,7 +728,7 @@ def load_tool(name_or_path: str | Path) -> Tool:
     Raises:
         RobotModelError: unknown name (lists the bundled tools) or malformed file (names the field).
     """
-    path = _resolve(name_or_path, "tool")
+    path = resolve_model_file(name_or_path, "tool")
     src = str(path)
     d = _read_yaml(path)
     _check_units(d, src)
@@ -758,5 +767,6 @@ __all__: Sequence[str] = (
     "read_robot_spec",
     "load_robot",
     "load_tool",
+    "resolve_model_file",
     "robot_pairs",
 )

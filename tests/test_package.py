@@ -11,8 +11,36 @@ from scipy.spatial.transform import Rotation
 import pipeline
 from pipeline import resources, transforms
 
-MODULES = ["pipeline", "pipeline.errors", "pipeline.resources", "pipeline.transforms", "pipeline.shapes",
-           "pipeline.ik", "pipeline.candidates", "pipeline.states"]
+MODULES = [
+    "pipeline",
+    "pipeline.errors",
+    "pipeline.resources",
+    "pipeline.transforms",
+    "pipeline.shapes",
+    "pipeline.ik",
+    "pipeline.robot",
+    "pipeline.collision",
+    "pipeline.spec",
+    "pipeline.workpiece",
+    "pipeline.seams",
+    "pipeline.spline",
+    "pipeline.candidates",
+    "pipeline.states",
+    "pipeline.tntp",
+    "pipeline.planner",
+    "pipeline.bridge",
+    "pipeline.plan",
+    "pipeline.timing",
+    "pipeline.trajectory",
+    "pipeline.export_mcap",
+    "pipeline.atomic",
+    "pipeline.verify",
+    "pipeline.job",
+    "pipeline.batch",
+    "pipeline.compare",
+    "pipeline.report",
+    "pipeline.urdfgen",
+]
 
 
 @pytest.mark.parametrize("name", MODULES)
@@ -29,8 +57,13 @@ def test_bundled_data_found():
 
 
 def test_errors_share_one_root_with_distinct_exit_codes():
-    errs = [pipeline.SpecError, pipeline.MeshError, pipeline.RobotModelError, pipeline.PlanningError,
-            pipeline.ExportError]
+    errs = [
+        pipeline.SpecError,
+        pipeline.MeshError,
+        pipeline.RobotModelError,
+        pipeline.PlanningError,
+        pipeline.ExportError,
+    ]
     assert all(issubclass(e, pipeline.SeamplanError) for e in errs)
     assert pipeline.PlanningError.exit_code != pipeline.SpecError.exit_code
 
