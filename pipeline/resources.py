@@ -65,3 +65,16 @@ DEFAULT_WORKPIECE = "tee"
 def default_spec() -> Path:
     """The spec ``seamplan plan`` uses when none is given: the pipe tee demo."""
     return workpieces_dir() / f"{DEFAULT_WORKPIECE}.yaml"
+
+
+__all__ = [
+    "DEFAULT_WORKPIECE",
+    "data_root",
+    "default_spec",
+    "list_robots",
+    "list_tools",
+    "list_workpieces",
+    "robots_dir",
+    "tools_dir",
+    "workpieces_dir",
+]

@@ -58,3 +58,6 @@ class Shape:
             f.setflags(write=False)
             object.__setattr__(self, "vertices", v)
             object.__setattr__(self, "faces", f)
+
+
+__all__ = ["Shape", "ShapeKind"]

@@ -89,3 +89,17 @@ def orthonormalize(R: np.ndarray) -> np.ndarray:
     D = np.ones(R.shape[:-1])
     D[..., -1] = np.sign(np.linalg.det(U @ Vt))
     return (U * D[..., None, :]) @ Vt
+
+
+__all__ = [
+    "inv_T",
+    "make_T",
+    "matrix_to_rpy",
+    "orthonormalize",
+    "pose_xyz_rpy",
+    "rot_x",
+    "rot_y",
+    "rot_z",
+    "rotation_angle",
+    "rpy_to_matrix",
+]

@@ -189,5 +189,8 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
+__all__ = ["generate_urdf", "main", "urdf_from_spec"]
+
+
 if __name__ == "__main__":
     raise SystemExit(main())
