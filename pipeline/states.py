@@ -66,11 +66,13 @@ class States:
             a.setflags(write=False)
 
     def state_sets(self) -> list[np.ndarray]:
-        """Per waypoint, the state labels present (list of N sorted int arrays): the input of solve_tntp."""
+        """Per waypoint, the state labels present (list of N int arrays): the input of solve_tntp.
+
+        A state is a chain with at most one candidate per waypoint, so the labels of one waypoint are
+        already distinct; they come in candidate order.
+        """
         c = self.candidates
-        key = np.unique(c.waypoint * (self.n_states + 1) + self.state)
-        wp, st = np.divmod(key, self.n_states + 1)
-        return np.split(st, np.searchsorted(wp, np.arange(1, c.n_waypoints)))
+        return np.split(self.state, [c.slice_of(i).start for i in range(1, c.n_waypoints)])
 
 
 @dataclass(frozen=True)
@@ -139,7 +141,16 @@ def _physical(cands: Candidates) -> _Physical:
     k = kf.astype(np.int64)
     ti = np.rint(theta * 1e9).astype(np.int64)
     grp = (wp * len(cands.spins) + cands.spin) * 8 + cands.branch
-    # sort by (group, hash of θ); the grouping is then verified exactly (fallback: full lexsort)
+    # fast path (what compute_candidates produces): one physical solution per (waypoint, spin, branch),
+    # its shifts contiguous, groups in order -> the runs of equal grp are the physical solutions
+    if len(grp) and np.all(grp[1:] >= grp[:-1]):
+        new_group = np.ones(len(grp), dtype=bool)
+        new_group[1:] = grp[1:] != grp[:-1]
+        phys = np.cumsum(new_group) - 1
+        first = np.flatnonzero(new_group)
+        if np.array_equal(ti, ti[first[phys]]):
+            return _Physical(phys, first, theta, k, grp)
+    # general case: sort by (group, hash of θ); the grouping is then verified exactly (fallback: lexsort)
     with np.errstate(over="ignore"):
         h = ti @ np.array(
             [
@@ -194,7 +205,9 @@ def _wrapped_phys_pairs(
     return tuple(np.concatenate(x) for x in zip(*parts, strict=True))  # type: ignore[return-value]
 
 
-def _candidate_pairs(cands: Candidates, ph: _Physical, r: float) -> tuple[np.ndarray, np.ndarray]:
+def _candidate_pairs(
+    cands: Candidates, ph: _Physical, r: float, phys_pairs=None
+) -> tuple[np.ndarray, np.ndarray]:
     """Every candidate pair (a, b) at consecutive waypoints with max_j |q_a - q_b| < r (r < π).
 
     Physical solutions at consecutive waypoints are compared by wrapped distance (a few dozen pairs
@@ -203,7 +216,7 @@ def _candidate_pairs(cands: Candidates, ph: _Physical, r: float) -> tuple[np.nda
     partner of b — found by an exact key lookup. Equivalent to the dense all-pairs test, in
     O(M log M).
     """
-    pa, pb, raw, delta = _wrapped_phys_pairs(cands, ph, r)
+    pa, pb, raw, delta = _wrapped_phys_pairs(cands, ph, r) if phys_pairs is None else phys_pairs
     keep = np.abs(delta).max(axis=1) < r
     pa, pb = pa[keep], pb[keep]
     c = np.rint((delta[keep] - raw[keep]) / (2 * np.pi)).astype(np.int64)  # (L, 6) shift offsets
@@ -211,10 +224,14 @@ def _candidate_pairs(cands: Candidates, ph: _Physical, r: float) -> tuple[np.nda
     k, phys = ph.k, ph.phys
     k0 = int(np.abs(k).max(initial=0) + np.abs(c).max(initial=0)) + 1
     base = 2 * k0 + 1
-    weights = base ** np.arange(6, dtype=np.int64)
+    weights = base ** np.arange(5, -1, -1, dtype=np.int64)  # joint 1 most significant, like expand_shifts
     ckey = phys * base**6 + (k + k0) @ weights
-    order = np.argsort(ckey, kind="stable")
-    sorted_keys = ckey[order]
+    if np.all(ckey[1:] > ckey[:-1]):  # candidates straight from compute_candidates are already in key order
+        order = np.arange(len(ckey))
+        sorted_keys = ckey
+    else:
+        order = np.argsort(ckey, kind="stable")
+        sorted_keys = ckey[order]
     # expand each kept physical pair over the candidates of its left member
     by_phys = np.argsort(phys, kind="stable")
     pstart = np.concatenate([[0], np.cumsum(np.bincount(phys, minlength=len(ph.first)))])
@@ -248,7 +265,8 @@ def link_candidates(cands: Candidates, eps_cont: float, break_factor: float = 3.
             f"planner.eps_cont={eps_cont} rad is too large (needs {break_factor}·eps_cont < π)"
         )
     ph = _physical(cands)
-    a, b = _candidate_pairs(cands, ph, r)
+    phys_pairs = _wrapped_phys_pairs(cands, ph, r)
+    a, b = _candidate_pairs(cands, ph, r, phys_pairs)
     close = np.abs(q[a] - q[b]).max(axis=1) < eps_cont if len(a) else np.zeros(0, dtype=bool)
     src, dst = a[close], b[close]
     out_deg = np.bincount(src, minlength=m)
@@ -260,7 +278,7 @@ def link_candidates(cands: Candidates, eps_cont: float, break_factor: float = 3.
     dead[ph.phys[(out_deg == 0) & (wp < cands.n_waypoints - 1)]] = True
     born = np.zeros(n_phys, dtype=bool)
     born[ph.phys[(in_deg == 0) & (wp > 0)]] = True
-    pa, pb, _, delta = _wrapped_phys_pairs(cands, ph, r)
+    pa, pb, _, delta = phys_pairs
     same = (ph.group[ph.first[pa]] % (8 * len(cands.spins))) == (
         ph.group[ph.first[pb]] % (8 * len(cands.spins))
     )
@@ -293,7 +311,10 @@ def label_states(cands: Candidates, links: Links) -> tuple[np.ndarray, int]:
     m = cands.q.shape[0]
     if m == 0:
         return np.zeros(0, dtype=np.int64), 0
-    if len(np.unique(links.src)) != len(links.src) or len(np.unique(links.dst)) != len(links.dst):
+    if (
+        np.bincount(links.src, minlength=m).max(initial=0) > 1
+        or np.bincount(links.dst, minlength=m).max(initial=0) > 1
+    ):
         raise ValueError("label_states: links are not a matching (unresolved rule-3 ambiguity)")
     root = np.arange(m)
     root[links.dst] = links.src
@@ -303,8 +324,9 @@ def label_states(cands: Candidates, links: Links) -> tuple[np.ndarray, int]:
             break
         root = nxt
     # candidates are ordered by waypoint, so chain heads appear in order of first appearance
-    heads, label = np.unique(root, return_inverse=True)
-    return label.astype(np.int64), len(heads)
+    heads = root == np.arange(m)
+    number = np.cumsum(heads) - 1
+    return number[root].astype(np.int64), int(heads.sum())
 
 
 def _runs(mask: np.ndarray) -> tuple[tuple[int, int], ...]:

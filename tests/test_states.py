@@ -241,3 +241,13 @@ def test_link_candidates_is_independent_of_the_pair_block_size(monkeypatch):
         (a, b) for a in range(m) for b in range(m) if wp[b] == wp[a] + 1 and np.abs(q[a] - q[b]).max() < 0.25
     }
     assert set(zip(small.src.tolist(), small.dst.tolist(), strict=True)) == want
+
+
+def test_state_sets_are_the_distinct_labels_per_waypoint():
+    st = run([line(0.0, 0.5), line(1.0, 0.5), line(-1.0, 0.2)], 31)
+    sets = st.state_sets()
+    assert len(sets) == st.candidates.n_waypoints
+    for i, labels in enumerate(sets):
+        sl = st.candidates.slice_of(i)
+        assert sorted(labels.tolist()) == sorted(set(st.state[sl].tolist()))
+        assert len(set(labels.tolist())) == len(labels)
