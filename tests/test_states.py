@@ -53,6 +53,27 @@ def make_compute(curves, alive=None):
     return compute
 
 
+def random_candidates(rng, counts, spread, shifts=False):
+    """Unstructured candidates: counts[i] random configurations at waypoint i (optionally 2π-shifted)."""
+    n = len(counts)
+    wp = np.repeat(np.arange(n), counts)
+    m = len(wp)
+    q = rng.uniform(-spread, spread, size=(m, 6))
+    if shifts:
+        q += rng.integers(-1, 2, size=(m, 6)) * 2 * np.pi
+    return Candidates(
+        q,
+        wp,
+        rng.integers(0, 8, m),
+        np.zeros(m, int),
+        np.ones(m),
+        n,
+        (0.0,),
+        ("valid",),
+        np.asarray(counts, dtype=np.int64)[:, None],
+    )
+
+
 def line(offset, slope, joint=0):
     def f(s):
         q = np.zeros((len(s), 6))
@@ -85,20 +106,8 @@ def test_link_candidates_matches_dense_bruteforce():
     for _ in range(30):
         n = 6
         counts = rng.integers(0, 6, size=n)
-        wp = np.repeat(np.arange(n), counts)
-        q = rng.uniform(-0.3, 0.3, size=(len(wp), 6))
-        m = len(wp)
-        c = Candidates(
-            q,
-            wp,
-            rng.integers(0, 8, m),
-            np.zeros(m, int),
-            np.ones(m),
-            n,
-            (0.0,),
-            ("valid",),
-            counts[:, None].astype(np.int64),
-        )
+        c = random_candidates(rng, counts, spread=0.3)
+        q, wp = c.q, c.waypoint
         links = link_candidates(c, 0.25)
         got = set(zip(links.src.tolist(), links.dst.tolist(), strict=True))
         want = {
@@ -217,20 +226,8 @@ def test_link_candidates_is_independent_of_the_pair_block_size(monkeypatch):
     rng = np.random.default_rng(4)
     n = 12
     counts = rng.integers(0, 7, size=n)
-    wp = np.repeat(np.arange(n), counts)
-    m = len(wp)
-    q = rng.uniform(-0.4, 0.4, size=(m, 6)) + rng.integers(-1, 2, size=(m, 6)) * 2 * np.pi
-    c = Candidates(
-        q,
-        wp,
-        rng.integers(0, 8, m),
-        np.zeros(m, int),
-        np.ones(m),
-        n,
-        (0.0,),
-        ("valid",),
-        counts[:, None].astype(np.int64),
-    )
+    c = random_candidates(rng, counts, spread=0.4, shifts=True)
+    q, wp, m = c.q, c.waypoint, len(c.waypoint)
     ref = link_candidates(c, 0.25)
     monkeypatch.setattr(states_mod, "PAIR_CHUNK", 5)
     small = link_candidates(c, 0.25)
