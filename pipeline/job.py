@@ -31,12 +31,11 @@ from pipeline.export_mcap import (
     write_mcap,
 )
 from pipeline.plan import Plan
-from pipeline.planner import Context, SeamPlan
+from pipeline.planner import Context, Progress, SeamPlan
 from pipeline.spec import Cell, load_spec
 from pipeline.timing import build_trajectory
 from pipeline.trajectory import SegmentInfo, Trajectory
 
-Progress = Callable[[str], None]
 TF_RATE = 50.0  # [Hz] /tf publishing rate (joint states go at the controller rate)
 
 

@@ -4,7 +4,7 @@
 seams). ``plan_seam`` runs candidates → states → ``solve_tntp`` → second cost → baselines for one
 seam; ``build_plan`` turns the chosen candidates of all seams into track and bridge segments
 (approach from home, lift-off / OMPL transfer / landing at every reconfiguration and between seams,
-return to home). ``plan_cell`` does everything and records per-stage wall times.
+return to home). :func:`pipeline.job.run_plan` chains them with timing and export.
 """
 
 from __future__ import annotations
