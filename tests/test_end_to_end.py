@@ -205,3 +205,22 @@ def test_verify_flags_collisions_with_an_intruding_obstacle(tmp_path):
     res = verify_trajectory(tr, ctx.robot, ctx.tool, world)
     coll = next(c for c in res.checks if c.name.startswith("collision"))
     assert not res.ok and coll.violations > 0
+
+
+def test_tool_spin_plans_and_verifies(tmp_path):
+    """A free torch spin about z_tcp multiplies the candidates; bridges and verify must use the spun poses."""
+    text = (workpieces_dir() / "lateral.yaml").read_text()
+    assert "\nplanner:\n" in text
+    spec = tmp_path / "lateral_spin.yaml"
+    spec.write_text(text.replace("\nplanner:\n", "\nplanner:\n  tool_spin: {min: -90, max: 90, step: 90}\n"))
+    plain = run_plan(workpieces_dir() / "lateral.yaml", tmp_path / "plain.mcap")
+    spun = run_plan(spec, tmp_path / "spin.mcap")
+    assert spun.seam_plans[0].states.candidates.spins == pytest.approx((-np.pi / 2, 0.0, np.pi / 2))
+    # more freedom can only remove reconfigurations (the spin-0 candidates are still there)
+    assert spun.summary["reconfigurations"] <= plain.summary["reconfigurations"]
+    v = subprocess.run(
+        [sys.executable, "-m", "pipeline", "verify", str(tmp_path / "spin.mcap")],
+        capture_output=True,
+        text=True,
+    )
+    assert v.returncode == 0, v.stdout + v.stderr
