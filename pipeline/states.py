@@ -239,7 +239,9 @@ def _candidate_pairs(
     pair_of = np.repeat(np.arange(len(pa)), n_a)
     within = np.arange(len(pair_of)) - np.repeat(np.cumsum(n_a) - n_a, n_a)
     a = by_phys[pstart[pa][pair_of] + within]
-    target = pb[pair_of] * base**6 + (k[a] + c[pair_of] + k0) @ weights
+    # key of the partner = own key + (physical id step) + (shift offset), all linear in the key
+    step = (pb - pa) * base**6 + c @ weights  # (L,) per physical pair
+    target = ckey[a] + step[pair_of]
     pos = np.searchsorted(sorted_keys, target)
     pos = np.minimum(pos, len(sorted_keys) - 1)
     hit = sorted_keys[pos] == target
