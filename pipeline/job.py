@@ -20,7 +20,7 @@ import numpy as np
 
 from pipeline import planner
 from pipeline.atomic import check_writable, write_atomic
-from pipeline.errors import ExportError
+from pipeline.errors import ExportError, SpecError
 from pipeline.export_mcap import (
     TfFrames,
     scene_box,
@@ -77,6 +77,22 @@ def ensure_dir(folder: Path) -> None:
         folder.mkdir(parents=True, exist_ok=True)
     except OSError as err:
         raise ExportError(f"{folder}: cannot create the output folder ({err.strerror or err})") from None
+
+
+def recorded_spec(loaded, mcap: str | Path, spec: str | Path | None = None) -> Path:
+    """The spec to re-check or re-plan an MCAP file with: ``spec`` if given, else its ``spec_file`` metadata.
+
+    Raises:
+        SpecError: no override and the recorded spec file no longer exists.
+    """
+    if spec is not None:
+        return Path(spec)
+    path = loaded.metadata.get("spec_file", "")
+    if path and Path(path).is_file():
+        return Path(path)
+    raise SpecError(
+        f"{mcap}: the spec it was planned from ({path or 'unknown'}) is not found; pass --spec SPEC"
+    )
 
 
 def plan_json_path(mcap: Path) -> Path:
@@ -136,6 +152,7 @@ def _fin(v: float) -> float | None:
 def build_summary(ctx: Context, seam_plans: list[SeamPlan], traj: Trajectory, timings: dict) -> dict:
     """The ``plan.json`` content (JSON-ready; ``num_optimal`` as a decimal string)."""
     seams = []
+    ranges = {sp.seam.name: _ranges(sp) for sp in seam_plans}
     for sp in seam_plans:
         so, st = sp.solution, sp.states
         seams.append(
@@ -150,7 +167,7 @@ def build_summary(ctx: Context, seam_plans: list[SeamPlan], traj: Trajectory, ti
                 "gaps": int(so.gaps),
                 "num_optimal": str(so.num_optimal),
                 "estimated_time": float(sp.best.time),
-                "unreachable": _ranges(sp),
+                "unreachable": ranges[sp.seam.name],
                 "rejections": st.candidates.reason_totals(),
                 "baselines": _baselines(sp),
                 "timings": {k: round(v, 6) for k, v in sp.timings.items()},
@@ -178,8 +195,8 @@ def build_summary(ctx: Context, seam_plans: list[SeamPlan], traj: Trajectory, ti
         "waypoints": sum(int(sp.states.candidates.n_waypoints) for sp in seam_plans),
         "seam_length": sum(float(sp.seam.length) for sp in seam_plans),
         "welded_length": float(welded),
-        "unreachable": [r for sp in seam_plans for r in _ranges(sp)],
-        "unreachable_length": sum(r["s1"] - r["s0"] for sp in seam_plans for r in _ranges(sp)),
+        "unreachable": [r for rs in ranges.values() for r in rs],
+        "unreachable_length": sum(r["s1"] - r["s0"] for rs in ranges.values() for r in rs),
         "cycle_time": float(traj.duration),
         "segments": segments,
         "slowdowns": [
@@ -435,6 +452,7 @@ __all__ = [
     "build_summary",
     "default_output",
     "plan_json_path",
+    "recorded_spec",
     "run_plan",
     "write_candidates",
     "write_json",

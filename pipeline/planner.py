@@ -26,7 +26,7 @@ from pipeline.robot import Robot, Tool, load_robot, load_tool
 from pipeline.seams import Seam, extract_seams
 from pipeline.spec import Cell
 from pipeline.states import States, assign_states
-from pipeline.transforms import inv_T
+from pipeline.transforms import inv_T, rot_z
 from pipeline.workpiece import Workpiece, build_workpiece
 
 LIFT_TIME = 1.0
@@ -52,6 +52,10 @@ class Context:
         """Home configuration (6,) [rad]: the spec's ``planner.home`` or the robot file's."""
         h = self.cell.planner.home
         return np.asarray(self.robot.home if h is None else h, dtype=float)
+
+    def are_free(self, Q: np.ndarray) -> np.ndarray:
+        """Batched validity (M,) bool for configurations Q (M, 6): True where collision-free."""
+        return ~self.world.check(Q)
 
     @property
     def T_base_world(self) -> np.ndarray:
@@ -108,12 +112,10 @@ class SeamPlan:
         """TCP poses (K, 4, 4) of the chosen candidates at waypoints i0..i1, tool spin applied."""
         c = self.states.candidates
         Ts = self.states.Ts_world_tcp[i0 : i1 + 1].copy()
-        phi = np.asarray(c.spins)[c.spin[self.chosen[i0 : i1 + 1]]]
-        if np.any(phi != 0.0):
-            cz, sz = np.cos(phi), np.sin(phi)
-            Rz = np.zeros((len(phi), 3, 3))
-            Rz[:, 0, 0], Rz[:, 0, 1], Rz[:, 1, 0], Rz[:, 1, 1], Rz[:, 2, 2] = cz, -sz, sz, cz, 1.0
-            Ts[:, :3, :3] = Ts[:, :3, :3] @ Rz
+        spin = c.spin[self.chosen[i0 : i1 + 1]]
+        if np.any(np.asarray(c.spins)[spin] != 0.0):
+            Rz = np.stack([rot_z(phi) for phi in c.spins])  # the same rotations compute_candidates applied
+            Ts[:, :3, :3] = Ts[:, :3, :3] @ Rz[spin]
         return Ts
 
     def runs(self) -> list[tuple[int, int]]:
@@ -213,7 +215,7 @@ def _bridge_kwargs(ctx: Context, k: int) -> dict:
         "T_tool0_tcp": ctx.tool.T_tool0_tcp,
         "ik": ctx.robot.dh,
         "is_valid": ctx.world.is_free,
-        "are_valid": lambda Q: ~ctx.world.check(Q),
+        "are_valid": ctx.are_free,
         "lower": ctx.robot.lower,
         "upper": ctx.robot.upper,
         "seed": p.seed + k,
@@ -229,7 +231,7 @@ def _lift_vias(Q: np.ndarray, ctx: Context) -> np.ndarray:
     stopping at every 1 mm sample. The straight move is re-checked densely here.
     """
     ends = Q[[0, -1]]
-    if first_invalid_segment(ends, lambda X: ~ctx.world.check(X), DEFAULT_RESOLUTION) is None:
+    if first_invalid_segment(ends, ctx.are_free, DEFAULT_RESOLUTION) is None:
         return ends
     return Q
 

@@ -42,7 +42,7 @@ from pathlib import Path
 import numpy as np
 
 from pipeline.atomic import one_line, write_atomic
-from pipeline.errors import ExportError, SpecError
+from pipeline.errors import ExportError
 
 MAX_FACES = 3000
 """Largest number of part triangles drawn in the 3D view."""
@@ -629,17 +629,6 @@ def check_output_dir(out_dir: str | Path) -> Path:
     return p
 
 
-def _spec_of(loaded, spec: str | Path | None, mcap: Path) -> Path:
-    if spec is not None:
-        return Path(spec)
-    path = loaded.metadata.get("spec_file", "")
-    if path and Path(path).is_file():
-        return Path(path)
-    raise SpecError(
-        f"{mcap}: the spec it was planned from ({path or 'unknown'}) is not found; pass --spec SPEC"
-    )
-
-
 def _safe(name: str) -> str:
     return "".join(ch if ch.isalnum() or ch in "-_" else "_" for ch in name)
 
@@ -698,6 +687,7 @@ def make_report(
     """
     from pipeline import planner
     from pipeline.export_mcap import read_mcap
+    from pipeline.job import recorded_spec
     from pipeline.spec import load_spec
 
     say = progress or (lambda _m: None)
@@ -706,7 +696,7 @@ def make_report(
     say("read")
     loaded = read_mcap(mcap)
     traj = loaded.trajectory
-    cell = load_spec(_spec_of(loaded, spec, mcap))
+    cell = load_spec(recorded_spec(loaded, mcap, spec))
     say("plan")
     ctx = planner.load_context(cell)
     seam_plans = [planner.plan_seam(ctx, seam) for seam in ctx.seams]

@@ -11,20 +11,8 @@ from rich.console import Console
 from rich.table import Table
 
 from pipeline.cli.app import app
-from pipeline.errors import SpecError
 
 EXIT_VIOLATIONS = 5
-
-
-def _spec_of(loaded, spec: Path | None, mcap: Path) -> Path:
-    if spec is not None:
-        return spec
-    path = loaded.metadata.get("spec_file", "")
-    if path and Path(path).is_file():
-        return Path(path)
-    raise SpecError(
-        f"{mcap}: the spec it was planned from ({path or 'unknown'}) is not found; pass --spec SPEC"
-    )
 
 
 @app.command("verify")
@@ -38,12 +26,13 @@ def verify_cmd(
 ) -> None:
     """Check every sample: joint limits, collisions, TCP on the seam while tracking. Exit 5 on violations."""
     from pipeline.export_mcap import read_mcap
+    from pipeline.job import recorded_spec
     from pipeline.planner import load_context
     from pipeline.spec import load_spec
     from pipeline.verify import verify_trajectory
 
     loaded = read_mcap(mcap)
-    cell = load_spec(_spec_of(loaded, spec, mcap))
+    cell = load_spec(recorded_spec(loaded, mcap, spec))
     ctx = load_context(cell)
     seams = {s.name: s.poses_at for s in ctx.seams}
     res = verify_trajectory(
