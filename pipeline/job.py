@@ -391,7 +391,7 @@ def run_plan(
     if any(sp.runs() for sp in seam_plans):
         say("bridges")
         t0 = time.perf_counter()
-        plan, _bridges = planner.build_plan(ctx, seam_plans, progress=say)
+        plan = planner.build_plan(ctx, seam_plans, progress=say)
         timings["bridges"] = time.perf_counter() - t0
         say("timing")
         t0 = time.perf_counter()

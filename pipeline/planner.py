@@ -273,13 +273,11 @@ def _robust(fn, *args, ctx: Context, k: int, where: str) -> tuple[Bridge, str]:
     raise PlanningError(f"{where}: {why}")
 
 
-def build_plan(
-    ctx: Context, seam_plans: list[SeamPlan], progress: Progress | None = None
-) -> tuple[Plan, list]:
+def build_plan(ctx: Context, seam_plans: list[SeamPlan], progress: Progress | None = None) -> Plan:
     """Tracks of every seam in order, with bridges between them and to/from home.
 
     Returns:
-        The plan and the list of Bridge objects (for statistics).
+        The plan: approach, tracks with lift-off / transfer / landing between them, return.
     """
     say = progress or (lambda _m: None)
     T_bw = ctx.T_base_world
@@ -295,12 +293,10 @@ def build_plan(
         )
 
     segments: list = []
-    bridges: list[Bridge] = []
     q0, T0, at0 = end(tracks[0][0], tracks[0][1])
     say("bridges: approach")
     where = f"approach from home to {at0[0]} s={at0[1]:.4f} m"
     b, note = _robust(approach, ctx.home, q0, T0, ctx=ctx, k=0, where=where)
-    bridges.append(b)
     segments += _bridge_segments(b, where + note, (None, math.nan), at0, ctx)
     for k, (sp, i0, i1) in enumerate(tracks):
         st = sp.states
@@ -327,13 +323,11 @@ def build_plan(
                 reason = f"transfer from {at_a[0]} to {at_b[0]}"
             say(f"bridges: {k + 1}/{len(tracks) - 1}")
             b, note = _robust(bridge, q_a, T_a, q_b, T_b, ctx=ctx, k=k + 1, where=reason)
-            bridges.append(b)
             segments += _bridge_segments(b, reason + note, at_a, at_b, ctx)
     where = f"return to home from {at_a[0]} s={at_a[1]:.4f} m"
     b, note = _robust(retreat, q_a, T_a, ctx.home, ctx=ctx, k=len(tracks), where=where)
-    bridges.append(b)
     segments += _bridge_segments(b, where + note, at_a, (None, math.nan), ctx)
-    return Plan(tuple(segments), ctx.robot.joint_names, robot=ctx.robot.name), bridges
+    return Plan(tuple(segments), ctx.robot.joint_names, robot=ctx.robot.name)
 
 
 __all__ = ["Context", "SeamPlan", "build_plan", "compute_baselines", "load_context", "plan_seam"]
