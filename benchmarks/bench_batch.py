@@ -1,4 +1,4 @@
-"""Benchmark for pipeline/batch.py: a 20-part library, ``--jobs 1`` vs ``--jobs 2`` vs a Dask local cluster.
+"""Benchmark for pipeline/app/batch.py: 20 parts, ``--jobs 1`` vs ``--jobs 2`` vs a Dask local cluster.
 
 Targets (issue 6): jobs 2 at least 1.8x faster than jobs 1; the Dask local cluster (2 workers) within
 15 % of the process pool (jobs 2).
@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from pipeline.batch import run_batch
+from pipeline.app.batch import run_batch
 from pipeline.resources import workpieces_dir
 
 SOURCES = ("tee", "offset_tee", "rib_fillet", "sphere_ring")

@@ -17,10 +17,10 @@ import pinocchio as pin
 import placo
 import trimesh
 
-from pipeline.collision import CollisionWorld
-from pipeline.robot import load_robot, load_tool
-from pipeline.shapes import Shape
-from pipeline.transforms import make_T
+from pipeline.geometry.shapes import Shape
+from pipeline.geometry.transforms import make_T
+from pipeline.robot.collision import CollisionWorld
+from pipeline.robot.model import load_robot, load_tool
 
 REPS = 5
 N = 10_000

@@ -1,7 +1,7 @@
-"""Benchmark pipeline.ik: 10,000 UR5 poses, all 8 branches + 2 pi shifts inside the UR5 limits.
+"""Benchmark pipeline.robot.ik: 10,000 UR5 poses, all 8 branches + 2 pi shifts inside the UR5 limits.
 
 Run: ``python benchmarks/bench_ik.py [--poses N] [--repeats R]`` from the repository root.
-Single core: BLAS/OpenMP threads are pinned to 1 before numpy is imported (pipeline.ik uses no BLAS
+Single core: BLAS/OpenMP threads are pinned to 1 before numpy is imported (pipeline.robot.ik uses no BLAS
 anyway). Poses are FK of joint values drawn uniformly inside the limits (seeded). Each timing is the
 median (and min) over R timed runs after one warm-up run; every run allocates its outputs afresh,
 as a caller would. For context it also times the bare memory floor: allocating and filling an
@@ -23,7 +23,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import numpy as np  # noqa: E402
 
-from pipeline.ik import UrDH, expand_shifts, fk_dh, ik_branches, solve_ik  # noqa: E402
+from pipeline.robot.ik import UrDH, expand_shifts, fk_dh, ik_branches, solve_ik  # noqa: E402
 
 UR5 = UrDH(d1=0.089159, a2=-0.425, a3=-0.39225, d4=0.10915, d5=0.09465, d6=0.0823)
 UPPER = np.array([2 * np.pi, 2 * np.pi, np.pi, 2 * np.pi, 2 * np.pi, 2 * np.pi])
@@ -62,7 +62,7 @@ def main() -> None:
         "memory floor (alloc+fill (M,6))": timeit(lambda: np.full((M, 6), 1.0), args.repeats),
     }
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
-    print(f"pipeline.ik benchmark: UR5, {args.poses} poses, {args.repeats} runs, load avg {load:.2f}")
+    print(f"pipeline.robot.ik benchmark: UR5, {args.poses} poses, {args.repeats} runs, load avg {load:.2f}")
     print(f"  physical solutions P = {q_phys.shape[0]} ({q_phys.shape[0] / args.poses:.2f}/pose)")
     print(f"  configurations incl. 2pi shifts M = {M} ({M / args.poses:.1f}/pose, {M * 48 / 1e6:.0f} MB)")
     for name, (med, best) in res.items():

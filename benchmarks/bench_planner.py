@@ -23,11 +23,12 @@ from pathlib import Path
 
 import numpy as np
 
-from pipeline import planner, tntp
-from pipeline.candidates import Candidates
+from pipeline import tntp
+from pipeline.app import planner
+from pipeline.cell.spec import load_spec
+from pipeline.planning.candidates import Candidates
+from pipeline.planning.states import assign_states
 from pipeline.resources import workpieces_dir
-from pipeline.spec import load_spec
-from pipeline.states import assign_states
 
 REPEAT = 7
 
@@ -64,7 +65,7 @@ def synthetic(n: int, seed: int = 0):
     have ±2π limits and the elbow-like joint 3 is kept inside ±π, so every branch has 2^5 = 32 shifted
     twins: 256 candidates per waypoint, like the UR5's ~227.
     """
-    from pipeline.ik import expand_shifts
+    from pipeline.robot.ik import expand_shifts
 
     rng = np.random.default_rng(seed)
     s = np.linspace(0.0, 1.0, n)
@@ -139,7 +140,7 @@ def bench_cli() -> None:
     print(f"seamplan plan tee ({summary['waypoints']} waypoints): {wall:.2f} s wall incl. interpreter start")
     print("  stages [s]: " + ", ".join(f"{k} {v:.3f}" for k, v in summary["timings"].items()))
     t0 = time.perf_counter()
-    subprocess.run([sys.executable, "-c", "import pipeline.cli, pipeline.job"], check=True)
+    subprocess.run([sys.executable, "-c", "import pipeline.cli, pipeline.app.job"], check=True)
     print(f"  interpreter + imports alone: {time.perf_counter() - t0:.2f} s")
     text = tee.read_text()
     with tempfile.TemporaryDirectory() as d:

@@ -14,9 +14,9 @@ from pathlib import Path
 
 import numpy as np
 
-from pipeline.export_mcap import TfFrames, read_mcap, scene_line, scene_mesh, write_mcap
-from pipeline.plan import BridgeSegment, Plan, TrackSegment
-from pipeline.timing import build_trajectory, time_track
+from pipeline.io.mcap import TfFrames, read_mcap, scene_line, scene_mesh, write_mcap
+from pipeline.motion.plan import BridgeSegment, Plan, TrackSegment
+from pipeline.motion.timing import build_trajectory, time_track
 
 NAMES = ("shoulder_pan", "shoulder_lift", "elbow", "wrist_1", "wrist_2", "wrist_3")
 VMAX = np.full(6, np.pi)

@@ -1,4 +1,4 @@
-"""Benchmarks for pipeline/tntp.py (prints medians; no asserts).
+"""Benchmarks for pipeline/planning/tntp.py (prints medians; no asserts).
 
 Targets (issue 4): solve_tntp on 10,000 waypoints x 64 states <= 50 ms; DP + second cost on
 1,000 waypoints x 256 candidates <= 100 ms.
@@ -17,15 +17,9 @@ import time
 
 import numpy as np
 
-from pipeline.tntp import (
-    CycleTimeModel,
-    best_by_cost,
-    min_distance_ladder,
-    nearest_ik_greedy,
-    random_greedy_stats,
-    solve_tntp,
-    solve_tntp_flat,
-)
+from pipeline.planning.baselines import min_distance_ladder, nearest_ik_greedy, random_greedy_stats
+from pipeline.planning.cost import CycleTimeModel, best_by_cost
+from pipeline.planning.tntp import solve_tntp, solve_tntp_flat
 
 
 def slots_instance(n, w, mean_len, seed=0, with_q=False):

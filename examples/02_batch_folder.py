@@ -10,7 +10,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from pipeline.batch import run_batch
+from pipeline.app.batch import run_batch
 from pipeline.resources import workpieces_dir
 
 

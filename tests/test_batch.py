@@ -1,7 +1,7 @@
 """``seamplan batch``: process pool and Dask backends, resume, SIGKILL safety, bad batch input.
 
 Parts are copies of the bundled tee and offset_tee with ``process.spacing`` 4 mm (about 2 s each).
-Oracles: the error a part records equals what :func:`pipeline.spec.load_spec` raises on its own; the
+Oracles: the error a part records equals what :func:`pipeline.cell.spec.load_spec` raises on its own; the
 summary rows equal each part's own plan.json and MCAP (read back with :func:`read_mcap`); the Dask
 backends reproduce the process pool's trajectories sample for sample; file sets and mtimes are listed
 from the file system.
@@ -23,8 +23,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pipeline import batch
-from pipeline.batch import (
+from pipeline.app import batch
+from pipeline.app.batch import (
     EXIT_PART_FAILED,
     BatchError,
     Part,
@@ -34,10 +34,10 @@ from pipeline.batch import (
     name_parts,
     run_batch,
 )
+from pipeline.cell.spec import load_spec
 from pipeline.errors import SeamplanError
-from pipeline.export_mcap import read_mcap
+from pipeline.io.mcap import read_mcap
 from pipeline.resources import robots_dir, tools_dir, workpieces_dir
-from pipeline.spec import load_spec
 
 GOOD = ("offset_tee", "tee")
 PART_FILES = (".mcap", ".plan.json", ".hash")

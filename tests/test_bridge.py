@@ -1,4 +1,4 @@
-"""Tests for pipeline/bridge.py: OMPL joint paths, lift-off/landing on one IK branch, bridges.
+"""Tests for pipeline/motion/bridge.py: OMPL joint paths, lift-off/landing on one IK branch, bridges.
 
 Oracles are independent of the code under test: a standard-DH UR5 forward kinematics written here,
 ``ur_analytic_ik.ur5`` (verified against that FK below) as the IK, and validity functions defined here
@@ -11,8 +11,10 @@ import numpy as np
 import pytest
 import ur_analytic_ik
 
-import pipeline.bridge as bridge_mod
-from pipeline.bridge import (
+import pipeline.motion.bridge as bridge_mod
+from pipeline.errors import PlanningError
+from pipeline.geometry.transforms import make_T, rot_x, rot_y
+from pipeline.motion.bridge import (
     Bridge,
     approach,
     bridge,
@@ -23,8 +25,6 @@ from pipeline.bridge import (
     plan_joint_path,
     retreat,
 )
-from pipeline.errors import PlanningError
-from pipeline.transforms import make_T, rot_x, rot_y
 
 # ---------------------------------------------------------------------------------------------
 # Oracles
@@ -448,8 +448,8 @@ def test_all_names_resolve():
 
 
 def test_liftoff_with_pipeline_ik_dh_object():
-    """Integration: a UrDH object makes liftoff_path use pipeline.ik.ik_branches (lazily)."""
-    from pipeline.ik import UrDH
+    """Integration: a UrDH object makes liftoff_path use pipeline.robot.ik.ik_branches (lazily)."""
+    from pipeline.robot.ik import UrDH
 
     dh = UrDH(d1=D[0], a2=A[1], a3=A[2], d4=D[3], d5=D[4], d6=D[5])
     T0 = tcp_of(Q0)[0]

@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 import trimesh
 
-from pipeline.collision import ENV0, FREE, SELF, CollisionWorld
 from pipeline.errors import SpecError
-from pipeline.robot import LINK_NAMES, load_robot, load_tool
-from pipeline.shapes import Shape
-from pipeline.transforms import make_T
+from pipeline.geometry.shapes import Shape
+from pipeline.geometry.transforms import make_T
+from pipeline.robot.collision import ENV0, FREE, SELF, CollisionWorld
+from pipeline.robot.model import LINK_NAMES, load_robot, load_tool
 
 FLOOR = Shape("floor", "halfspace")
 

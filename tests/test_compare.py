@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from pipeline import planner, tntp
-from pipeline.cli import app
-from pipeline.compare import (
+from pipeline import tntp
+from pipeline.app import planner
+from pipeline.app.compare import (
     METHODS,
     compare_seam,
     cycle_time_model,
@@ -20,8 +20,9 @@ from pipeline.compare import (
     random_greedy_path,
     straight_moves,
 )
+from pipeline.cell.spec import load_spec
+from pipeline.cli import app
 from pipeline.resources import workpieces_dir
-from pipeline.spec import load_spec
 
 TEE = workpieces_dir() / "tee.yaml"
 BASELINES = ("nearest_ik", "ladder", "random_greedy_sample")

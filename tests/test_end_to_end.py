@@ -13,13 +13,13 @@ import time
 import numpy as np
 import pytest
 
-from pipeline.export_mcap import read_mcap
-from pipeline.job import run_plan
-from pipeline.planner import load_context
+from pipeline.app.job import run_plan
+from pipeline.app.planner import load_context
+from pipeline.app.verify import verify_trajectory
+from pipeline.cell.spec import load_spec
+from pipeline.io.mcap import read_mcap
+from pipeline.planning.tntp import solve_tntp
 from pipeline.resources import list_workpieces, workpieces_dir
-from pipeline.spec import load_spec
-from pipeline.tntp import solve_tntp
-from pipeline.verify import verify_trajectory
 
 WORKPIECES = list_workpieces()
 
@@ -163,7 +163,7 @@ def test_verify_catches_a_tampered_trajectory(tmp_path):
     """Shift one joint by 50 mrad mid-track (positions only, qd left as planned): verify must exit 5."""
     from dataclasses import replace
 
-    from pipeline.export_mcap import write_mcap
+    from pipeline.io.mcap import write_mcap
 
     out = tmp_path / "tee.mcap"
     run_plan(workpieces_dir() / "tee.yaml", out)
@@ -190,9 +190,9 @@ def test_verify_catches_a_tampered_trajectory(tmp_path):
 
 
 def test_verify_flags_collisions_with_an_intruding_obstacle(tmp_path):
-    from pipeline.collision import CollisionWorld
-    from pipeline.shapes import Shape
-    from pipeline.transforms import make_T
+    from pipeline.geometry.shapes import Shape
+    from pipeline.geometry.transforms import make_T
+    from pipeline.robot.collision import CollisionWorld
 
     out = tmp_path / "tee.mcap"
     run_plan(workpieces_dir() / "tee.yaml", out)

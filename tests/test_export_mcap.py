@@ -18,7 +18,8 @@ from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from scipy.spatial.transform import Rotation
 
 from pipeline.errors import ExportError
-from pipeline.export_mcap import (
+from pipeline.geometry.transforms import make_T, rot_x, rot_z
+from pipeline.io.mcap import (
     SEGMENT_JSON_SCHEMA,
     TfFrames,
     quat_from_matrix,
@@ -30,9 +31,8 @@ from pipeline.export_mcap import (
     scene_sphere,
     write_mcap,
 )
-from pipeline.plan import BridgeSegment, Plan, TrackSegment
-from pipeline.timing import build_trajectory
-from pipeline.transforms import make_T, rot_x, rot_z
+from pipeline.motion.plan import BridgeSegment, Plan, TrackSegment
+from pipeline.motion.timing import build_trajectory
 
 NAMES = ("shoulder_pan", "shoulder_lift", "elbow", "wrist_1", "wrist_2", "wrist_3")
 VMAX = np.full(6, 3.0)
@@ -352,8 +352,8 @@ _KILL_SCRIPT = textwrap.dedent(
     import sys, time
     import numpy as np
     import mcap.writer
-    from pipeline.export_mcap import write_mcap
-    from pipeline.trajectory import SegmentInfo, Trajectory
+    from pipeline.io.mcap import write_mcap
+    from pipeline.motion.trajectory import SegmentInfo, Trajectory
 
     orig = mcap.writer.Writer.add_message
     calls = [0]

@@ -1,8 +1,8 @@
-"""Tests for pipeline.ik against independent oracles.
+"""Tests for pipeline.robot.ik against independent oracles.
 
 Oracles: ``ur_analytic_ik`` (C++ FK and IK, test-only), brute-force enumeration of 2 pi shifts,
 the joint values the poses were generated from, and the sign definitions of the branch bits.
-Joint limits are literal arrays (UR ur_description: +-2 pi, elbow +-pi), not read from pipeline.robot.
+Joint limits are literal arrays (UR ur_description: +-2 pi, elbow +-pi), not read from pipeline.robot.model.
 """
 
 from __future__ import annotations
@@ -14,7 +14,8 @@ import pytest
 import ur_analytic_ik
 
 from pipeline.errors import RobotModelError
-from pipeline.ik import (
+from pipeline.geometry.transforms import rotation_angle
+from pipeline.robot.ik import (
     BRANCH_NAMES,
     IkSolutions,
     UrDH,
@@ -24,7 +25,6 @@ from pipeline.ik import (
     solve_ik,
     wrap_to_pi,
 )
-from pipeline.transforms import rotation_angle
 
 TWO_PI = 2.0 * np.pi
 

@@ -9,9 +9,9 @@ from mcap.reader import make_reader
 from mcap.writer import Writer
 from typer.testing import CliRunner
 
+from pipeline.app.job import run_plan
 from pipeline.cli import app
-from pipeline.export_mcap import read_mcap
-from pipeline.job import run_plan
+from pipeline.io.mcap import read_mcap
 from pipeline.resources import workpieces_dir
 
 TEE = workpieces_dir() / "tee.yaml"

@@ -3,14 +3,14 @@
 import numpy as np
 import pytest
 
-from pipeline.candidates import compute_candidates, tool_spins
-from pipeline.collision import CollisionWorld
 from pipeline.errors import PlanningError
-from pipeline.ik import fk_dh
-from pipeline.robot import load_robot, load_tool
-from pipeline.shapes import Shape
-from pipeline.states import assign_states, link_candidates
-from pipeline.transforms import make_T, rot_x, rot_y
+from pipeline.geometry.shapes import Shape
+from pipeline.geometry.transforms import make_T, rot_x, rot_y
+from pipeline.planning.candidates import compute_candidates, tool_spins
+from pipeline.planning.states import assign_states, link_candidates
+from pipeline.robot.collision import CollisionWorld
+from pipeline.robot.ik import fk_dh
+from pipeline.robot.model import load_robot, load_tool
 
 EPS = 0.1
 

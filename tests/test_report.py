@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 from matplotlib.image import imread
 
+from pipeline.app.job import run_plan
+from pipeline.app.report import make_report, seam_speed, state_bars, state_lanes, tcp_speed
 from pipeline.errors import ExportError
-from pipeline.ik import wrap_to_pi
-from pipeline.job import run_plan
-from pipeline.report import make_report, seam_speed, state_bars, state_lanes, tcp_speed
 from pipeline.resources import workpieces_dir
+from pipeline.robot.ik import wrap_to_pi
 
 TEE = workpieces_dir() / "tee.yaml"
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"

@@ -10,13 +10,13 @@ import pytest
 from scipy.integrate import quad
 from scipy.optimize import minimize_scalar
 
-import pipeline.spec as spec_mod
+import pipeline.cell.spec as spec_mod
+from pipeline.cell.spec import load_spec
+from pipeline.cell.workpiece import build_workpiece
 from pipeline.errors import SpecError
+from pipeline.geometry.transforms import rot_x, rot_y, rotation_angle
 from pipeline.resources import workpieces_dir
-from pipeline.seams import extract_seams
-from pipeline.spec import load_spec
-from pipeline.transforms import rot_x, rot_y, rotation_angle
-from pipeline.workpiece import build_workpiece
+from pipeline.seams.extract import extract_seams
 
 R_MAIN, R_BRANCH = 0.06, 0.03
 X0, Z_AXIS = 0.5, 0.12  # tee: part at x = 0.5 m, main axis at z = 0.12 m (world)

@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 import trimesh
 
-import pipeline.spec as spec_mod
+import pipeline.cell.spec as spec_mod
+from pipeline.cell.spec import load_spec
 from pipeline.errors import MeshError, SpecError
 from pipeline.resources import workpieces_dir
-from pipeline.spec import load_spec
 
 BUNDLED = ["tee", "lateral", "offset_tee", "sphere_ring", "rib_fillet", "paper_path"]
 

@@ -1,4 +1,4 @@
-"""pipeline.spline against scipy (the oracle it replaces at run time)."""
+"""pipeline.geometry.spline against scipy (the oracle it replaces at run time)."""
 
 import numpy as np
 import pytest
@@ -8,7 +8,7 @@ from scipy.interpolate import make_interp_spline
 from scipy.spatial.transform import Rotation
 from scipy.spatial.transform import Slerp as SciSlerp
 
-from pipeline.spline import (
+from pipeline.geometry.spline import (
     CubicSpline,
     PchipInterpolator,
     Slerp,

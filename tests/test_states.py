@@ -7,9 +7,9 @@ analytic joint curves q_k(s) (so the oracle is the curve itself, not the code un
 import numpy as np
 import pytest
 
-from pipeline.candidates import Candidates
 from pipeline.errors import PlanningError
-from pipeline.states import assign_states, label_states, link_candidates
+from pipeline.planning.candidates import Candidates
+from pipeline.planning.states import assign_states, label_states, link_candidates
 
 EPS = 0.1
 
@@ -221,7 +221,7 @@ def test_label_states_chains_are_states():
 
 
 def test_link_candidates_is_independent_of_the_pair_block_size(monkeypatch):
-    import pipeline.states as states_mod
+    import pipeline.planning.states as states_mod
 
     rng = np.random.default_rng(4)
     n = 12

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from pipeline.errors import PlanningError
-from pipeline.plan import BridgeSegment, Plan, TrackSegment
-from pipeline.timing import build_trajectory, joint_path, time_bridge, time_track
+from pipeline.motion.plan import BridgeSegment, Plan, TrackSegment
+from pipeline.motion.timing import build_trajectory, joint_path, time_bridge, time_track
 
 RATE = 125.0
 DT = 1.0 / RATE

@@ -17,16 +17,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from pipeline.errors import PlanningError
-from pipeline.tntp import (
-    CycleTimeModel,
-    best_by_cost,
-    evaluate_path,
-    min_distance_ladder,
-    nearest_ik_greedy,
-    random_greedy_stats,
-    solve_tntp,
-    solve_tntp_flat,
-)
+from pipeline.planning.baselines import min_distance_ladder, nearest_ik_greedy, random_greedy_stats
+from pipeline.planning.cost import CycleTimeModel, best_by_cost, evaluate_path
+from pipeline.planning.tntp import solve_tntp, solve_tntp_flat
 
 # ------------------------------------------------------------------------------------------------------
 # brute force (abstract level)
@@ -102,7 +95,7 @@ def instances(draw):
     small = draw(st.booleans())
     lab_st = st.integers(0, 9) if small else st.integers(-(2**60), 2**60)
     labels = draw(st.lists(lab_st, min_size=k, max_size=k, unique=True))
-    reappear = draw(st.integers(0, 4)) == 0  # mostly one interval per state, as pipeline.states makes
+    reappear = draw(st.integers(0, 4)) == 0  # mostly one interval per state (as the states module makes)
     sets = [set() for _ in range(n)]
     for lab in labels:
         for _ in range(draw(st.integers(1, 2)) if reappear else 1):
@@ -285,7 +278,7 @@ def test_solution_is_frozen_and_read_only():
     [[{1.5}], [{"a"}], [{True}], [np.array([1.0])], [3], [np.array([[1, 2]])]],
 )
 def test_bad_labels_raise(bad):
-    with pytest.raises(PlanningError, match="tntp.py"):
+    with pytest.raises(PlanningError, match=r"pipeline\.planning\.tntp"):
         solve_tntp(bad)
 
 
@@ -662,7 +655,7 @@ def test_duplicate_labels_in_lists_count_once():
 
 
 def test_public_names_resolve():
-    import pipeline.tntp as mod
+    import pipeline.planning.tntp as mod
 
     for name in mod.__all__:
         assert getattr(mod, name) is not None

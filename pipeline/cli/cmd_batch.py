@@ -78,7 +78,7 @@ def batch_cmd(
     as_json: Annotated[bool, typer.Option("--json", help="Print summary.json on stdout.")] = False,
 ) -> None:
     """Plan every spec of SOURCE into OUTDIR (see the help text)."""
-    from pipeline.batch import run_batch
+    from pipeline.app.batch import run_batch
 
     err = Console(stderr=True)
     show = not quiet and not as_json

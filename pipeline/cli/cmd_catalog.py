@@ -12,7 +12,7 @@ from pipeline.resources import list_robots, list_tools, robots_dir, tools_dir
 @app.command("robots")
 def robots_cmd() -> None:
     """List the bundled robot models (name, DH reach, controller rate)."""
-    from pipeline.robot import load_robot
+    from pipeline.robot.model import load_robot
 
     table = Table(title=f"robots in {robots_dir()}")
     for col in ("name", "description", "reach [m]", "rate [Hz]", "joint limits"):
@@ -28,7 +28,7 @@ def robots_cmd() -> None:
 @app.command("tools")
 def tools_cmd() -> None:
     """List the bundled tools (name, TCP offset from the flange)."""
-    from pipeline.robot import load_tool
+    from pipeline.robot.model import load_tool
 
     table = Table(title=f"tools in {tools_dir()}")
     for col in ("name", "TCP xyz from tool0 [m]", "|TCP| [m]", "collision shapes"):

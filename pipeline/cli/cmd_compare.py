@@ -27,8 +27,8 @@ def _frac(f) -> str:
 
 
 def print_comparison(comp, console: Console) -> None:
-    """Rich tables of a :class:`~pipeline.compare.Comparison`, one per seam."""
-    from pipeline.compare import METHOD_TITLES
+    """Rich tables of a :class:`~pipeline.app.compare.Comparison`, one per seam."""
+    from pipeline.app.compare import METHOD_TITLES
 
     console.print(f"[bold]{comp.name}[/bold]  robot {comp.robot} + {comp.tool}   ({comp.spec})")
     for sc in comp.seams:
@@ -111,9 +111,9 @@ def compare_cmd(
 
     Metrics per method: reconfigurations, estimated cycle time, TCP and joint path lengths with the
     tracking share (efficiency T and J), and the workspace bounding boxes; plus the exact distribution
-    of the random-greedy policy. See `pipeline/compare.py` for the precise definitions.
+    of the random-greedy policy. See `pipeline/app/compare.py` for the precise definitions.
     """
-    from pipeline.compare import compare_spec
+    from pipeline.app.compare import compare_spec
 
     err = Console(stderr=True)
     if as_json:

@@ -46,9 +46,9 @@ def inspect_mcap(path: str | Path) -> dict:
     """
     from mcap.reader import make_reader
 
-    from pipeline.atomic import one_line
     from pipeline.errors import ExportError
-    from pipeline.export_mcap import read_mcap
+    from pipeline.io.atomic import one_line
+    from pipeline.io.mcap import read_mcap
 
     p = Path(path)
     loaded = read_mcap(p)

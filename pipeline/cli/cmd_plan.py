@@ -57,7 +57,7 @@ def plan_cmd(
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress display.")] = False,
 ) -> None:
     """Plan SPEC: fewest reconfigurations, then shortest cycle time; write OUT.mcap and OUT.plan.json."""
-    from pipeline.job import NOTHING_REACHABLE_EXIT, run_plan
+    from pipeline.app.job import NOTHING_REACHABLE_EXIT, run_plan
 
     spec = spec or default_spec()
     err = Console(stderr=True)

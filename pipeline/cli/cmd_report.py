@@ -30,7 +30,7 @@ def report_cmd(
     import os
 
     os.environ.setdefault("MPLBACKEND", "Agg")
-    from pipeline.report import check_output_dir, make_report
+    from pipeline.app.report import check_output_dir, make_report
 
     require_file(mcap)
     if spec is not None:

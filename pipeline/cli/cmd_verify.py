@@ -25,11 +25,11 @@ def verify_cmd(
     as_json: Annotated[bool, typer.Option("--json", help="Print the checks as JSON.")] = False,
 ) -> None:
     """Check every sample: joint limits, collisions, TCP on the seam while tracking. Exit 5 on violations."""
-    from pipeline.export_mcap import read_mcap
-    from pipeline.job import recorded_spec
-    from pipeline.planner import load_context
-    from pipeline.spec import load_spec
-    from pipeline.verify import verify_trajectory
+    from pipeline.app.job import recorded_spec
+    from pipeline.app.planner import load_context
+    from pipeline.app.verify import verify_trajectory
+    from pipeline.cell.spec import load_spec
+    from pipeline.io.mcap import read_mcap
 
     loaded = read_mcap(mcap)
     cell = load_spec(recorded_spec(loaded, mcap, spec))

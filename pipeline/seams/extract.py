@@ -45,11 +45,11 @@ from typing import Literal
 
 import numpy as np
 
-from .errors import SpecError
-from .spec import Cell, SeamSpec, Solid
-from .spline import CubicSpline, PchipInterpolator, Slerp, linear_spline
-from .transforms import rot_x, rot_y
-from .workpiece import Workpiece
+from pipeline.cell.spec import Cell, SeamSpec, Solid
+from pipeline.cell.workpiece import Workpiece
+from pipeline.errors import SpecError
+from pipeline.geometry.spline import CubicSpline, PchipInterpolator, Slerp, linear_spline
+from pipeline.geometry.transforms import rot_x, rot_y
 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(3)
 _SUB = 8  # arc-length table: sub-intervals per polyline interval

@@ -25,10 +25,10 @@ import numpy as np
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
-from .errors import MeshError, SpecError
-from .resources import list_robots, list_tools, robots_dir, tools_dir
-from .shapes import Shape
-from .transforms import make_T, pose_xyz_rpy
+from pipeline.errors import MeshError, SpecError
+from pipeline.geometry.shapes import Shape
+from pipeline.geometry.transforms import make_T, pose_xyz_rpy
+from pipeline.resources import list_robots, list_tools, robots_dir, tools_dir
 
 LENGTH_UNITS: dict[str, float] = {"m": 1.0, "cm": 1e-2, "mm": 1e-3, "in": 0.0254}
 ANGLE_UNITS: dict[str, float] = {"rad": 1.0, "deg": math.pi / 180.0}

@@ -122,20 +122,20 @@ class CubicSpline(PPoly):
 
     def __init__(self, x, y, bc_type: str = "not-a-knot", axis: int = 0) -> None:
         if axis != 0:
-            raise ValueError("pipeline.spline.CubicSpline: only axis=0 is supported")
+            raise ValueError("pipeline.geometry.spline.CubicSpline: only axis=0 is supported")
         x = np.asarray(x, dtype=float)
         y = np.asarray(y, dtype=float)
         n = len(x)
         if n < 2 or y.shape[0] != n or not np.all(np.diff(x) > 0):
             raise ValueError(
-                "pipeline.spline.CubicSpline: need n >= 2 strictly increasing knots, y of length n"
+                "pipeline.geometry.spline.CubicSpline: need n >= 2 strictly increasing knots, y of length n"
             )
         dxv = np.diff(x)
         dx = dxv.reshape((-1,) + (1,) * (y.ndim - 1))
         slope = np.diff(y, axis=0) / dx
         if bc_type == "periodic":
             if not np.allclose(y[0], y[-1], rtol=1e-12, atol=1e-12):
-                raise ValueError("pipeline.spline.CubicSpline: periodic needs y[0] == y[-1]")
+                raise ValueError("pipeline.geometry.spline.CubicSpline: periodic needs y[0] == y[-1]")
             m = n - 1
             prev = np.arange(m) - 1  # -1 wraps to the last interval
             lower, diag, upper = dxv, 2 * (dxv[prev] + dxv), dxv[prev]
@@ -154,7 +154,7 @@ class CubicSpline(PPoly):
             return
         if bc_type != "not-a-knot":
             raise ValueError(
-                f"pipeline.spline.CubicSpline: bc_type {bc_type!r} (valid: not-a-knot, periodic)"
+                f"pipeline.geometry.spline.CubicSpline: bc_type {bc_type!r} (valid: not-a-knot, periodic)"
             )
         if n == 2:
             s = np.concatenate([slope, slope])
@@ -286,7 +286,7 @@ class Slerp:
         """Rotation matrices (K, 3, 3) at times tq (K,) inside [t0, t_{n-1}]."""
         tq = np.atleast_1d(np.asarray(tq, dtype=float))
         if np.any(tq < self.t[0] - 1e-12) or np.any(tq > self.t[-1] + 1e-12):
-            raise ValueError("pipeline.spline.Slerp: time outside the key range")
+            raise ValueError("pipeline.geometry.spline.Slerp: time outside the key range")
         i = np.clip(np.searchsorted(self.t, tq, side="right") - 1, 0, len(self.t) - 2)
         a = np.clip((tq - self.t[i]) / (self.t[i + 1] - self.t[i]), 0.0, 1.0)
         q0, q1 = self.q[i], self.q[i + 1]

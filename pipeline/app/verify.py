@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pipeline.transforms import rotation_angle
+from pipeline.geometry.transforms import rotation_angle
 
 # tolerances
 LIMIT_TOL = 1e-6  # [rad], [rad/s], [rad/s^2]
@@ -104,13 +104,13 @@ def verify_trajectory(
     pos_tol: float = SEAM_POS_TOL,
     ang_tol: float = SEAM_ANG_TOL,
 ) -> Verification:
-    """Check a :class:`~pipeline.trajectory.Trajectory` sample by sample.
+    """Check a :class:`~pipeline.motion.trajectory.Trajectory` sample by sample.
 
     Args:
         traj: the trajectory (t (K,), q/qd/qdd (K, 6), segment, s, segments).
-        robot: :class:`~pipeline.robot.Robot` (limits and pinocchio FK).
-        tool: :class:`~pipeline.robot.Tool` (``T_tool0_tcp``).
-        world: :class:`~pipeline.collision.CollisionWorld` of the cell.
+        robot: :class:`~pipeline.robot.model.Robot` (limits and pinocchio FK).
+        tool: :class:`~pipeline.robot.model.Tool` (``T_tool0_tcp``).
+        world: :class:`~pipeline.robot.collision.CollisionWorld` of the cell.
         seam_poses: per seam name, a function arc length (K,) [m] -> TCP poses (K, 4, 4); without it
             the seam-deviation checks are skipped.
         free_spin: the torch may spin about z_tcp (``planner.tool_spin``): compare only the torch axis.

@@ -1,4 +1,4 @@
-"""The timed, sampled joint trajectory: output of :mod:`pipeline.timing`, input of export and verify.
+"""The timed, sampled joint trajectory: output of :mod:`pipeline.motion.timing`, input of export and verify.
 
 Sampling: ``t[k] = k / rate`` exactly (uniform at the controller rate, ``t[0] = 0``). Every segment
 starts and ends at rest and its duration is rounded *up* to a whole number of controller periods by

@@ -30,8 +30,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pipeline.candidates import Candidates, merge_candidates
 from pipeline.errors import PlanningError
+from pipeline.planning.candidates import Candidates, merge_candidates
 
 
 @dataclass(frozen=True)

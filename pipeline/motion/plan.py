@@ -1,6 +1,6 @@
 """Plan data types: the ordered track and bridge segments that the timing stage turns into a trajectory.
 
-A :class:`Plan` is what the planner hands to :mod:`pipeline.timing`: an ordered tuple of
+A :class:`Plan` is what the planner hands to :mod:`pipeline.motion.timing`: an ordered tuple of
 :class:`TrackSegment` (the TCP follows a seam on one IK branch) and :class:`BridgeSegment` (a
 joint-space motion through via points: lift-off, transfer, landing, approach from / return to home).
 Consecutive segments share their end configurations (``build_trajectory`` checks this).

@@ -41,8 +41,8 @@ from pathlib import Path
 
 import numpy as np
 
-from pipeline.atomic import one_line, write_atomic
 from pipeline.errors import ExportError
+from pipeline.io.atomic import one_line, write_atomic
 
 MAX_FACES = 3000
 """Largest number of part triangles drawn in the 3D view."""
@@ -170,7 +170,7 @@ class StateBars:
 
 def state_bars(states) -> StateBars:
     """Group the states of a seam into bars (see :class:`StateBars`) and pack them into lanes."""
-    from pipeline.ik import wrap_to_pi
+    from pipeline.robot.ik import wrap_to_pi
 
     c = states.candidates
     n, ns, m = c.n_waypoints, int(states.n_states), c.q.shape[0]
@@ -202,7 +202,7 @@ def state_chart_figure(seam_plan, *, title: str = ""):
     """Paper Fig. 4 for one seam (see the module docstring).
 
     Args:
-        seam_plan: :class:`~pipeline.planner.SeamPlan` with at least one reachable waypoint.
+        seam_plan: :class:`~pipeline.app.planner.SeamPlan` with at least one reachable waypoint.
         title: figure title.
 
     Returns:
@@ -211,7 +211,7 @@ def state_chart_figure(seam_plan, *, title: str = ""):
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
-    from pipeline.ik import BRANCH_NAMES
+    from pipeline.robot.ik import BRANCH_NAMES
 
     sp = seam_plan
     st, c = sp.states, sp.states.candidates
@@ -344,8 +344,8 @@ def joints_figure(traj, robot):
     """Joint positions (with limits) and velocities (with +-speed limits) vs time, segments shaded.
 
     Args:
-        traj: :class:`~pipeline.trajectory.Trajectory`.
-        robot: :class:`~pipeline.robot.Robot` (limits).
+        traj: :class:`~pipeline.motion.trajectory.Trajectory`.
+        robot: :class:`~pipeline.robot.model.Robot` (limits).
 
     Returns:
         A matplotlib ``Figure`` with 6 x 2 axes [deg, deg/s].
@@ -405,9 +405,9 @@ def tcp_speed_figure(traj, robot, tool, travel_speed: float):
     """TCP speed and seam speed vs time with the travel speed (upper: all, lower: tracks zoomed).
 
     Args:
-        traj: :class:`~pipeline.trajectory.Trajectory`.
-        robot: :class:`~pipeline.robot.Robot`.
-        tool: :class:`~pipeline.robot.Tool`.
+        traj: :class:`~pipeline.motion.trajectory.Trajectory`.
+        robot: :class:`~pipeline.robot.model.Robot`.
+        tool: :class:`~pipeline.robot.model.Tool`.
         travel_speed: process travel speed [m/s].
 
     Returns:
@@ -559,8 +559,8 @@ def scene_figure(ctx, traj):
     """3D view: part, obstacles, seams, TCP path by segment kind, robot stick figure at each segment start.
 
     Args:
-        ctx: :class:`~pipeline.planner.Context` (robot, tool, workpiece, seams).
-        traj: :class:`~pipeline.trajectory.Trajectory`.
+        ctx: :class:`~pipeline.app.planner.Context` (robot, tool, workpiece, seams).
+        traj: :class:`~pipeline.motion.trajectory.Trajectory`.
 
     Returns:
         A matplotlib ``Figure`` with a whole-cell and a part close-up panel.
@@ -685,10 +685,10 @@ def make_report(
         SpecError: the spec is not found or invalid.
         SeamplanError: planning failed.
     """
-    from pipeline import planner
-    from pipeline.export_mcap import read_mcap
-    from pipeline.job import recorded_spec
-    from pipeline.spec import load_spec
+    from pipeline.app import planner
+    from pipeline.app.job import recorded_spec
+    from pipeline.cell.spec import load_spec
+    from pipeline.io.mcap import read_mcap
 
     say = progress or (lambda _m: None)
     out = check_output_dir(out_dir)

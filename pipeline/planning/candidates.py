@@ -23,12 +23,12 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from pipeline.ik import expand_shifts, ik_branches
-from pipeline.transforms import inv_T, rot_z
+from pipeline.geometry.transforms import inv_T, rot_z
+from pipeline.robot.ik import expand_shifts, ik_branches
 
 if TYPE_CHECKING:  # only types: keeps Candidates importable without the collision stack
-    from pipeline.collision import CollisionWorld
-    from pipeline.robot import Robot, Tool
+    from pipeline.robot.collision import CollisionWorld
+    from pipeline.robot.model import Robot, Tool
 
 REASONS_FIXED = ("no_ik", "limits", "singular", "self_collision")
 

@@ -146,7 +146,7 @@ def _check_Ts(Ts: np.ndarray, name: str) -> tuple[np.ndarray, bool]:
     if T.shape == (4, 4):
         return T[None], True
     if T.ndim != 3 or T.shape[1:] != (4, 4):
-        raise ValueError(f"pipeline.ik: '{name}' must have shape (N, 4, 4) or (4, 4), got {T.shape}")
+        raise ValueError(f"pipeline.robot.ik: '{name}' must have shape (N, 4, 4) or (4, 4), got {T.shape}")
     return T, False
 
 
@@ -165,7 +165,7 @@ def fk_dh(dh: UrDH, Q: np.ndarray) -> np.ndarray:
     if single:
         Qa = Qa[None]
     if Qa.ndim != 2 or Qa.shape[1] != 6:
-        raise ValueError(f"pipeline.ik: 'Q' must have shape (M, 6) or (6,), got {np.shape(Q)}")
+        raise ValueError(f"pipeline.robot.ik: 'Q' must have shape (M, 6) or (6,), got {np.shape(Q)}")
     q1, q2, q3, q4, q5, q6 = Qa.T
     c1, s1 = np.cos(q1), np.sin(q1)
     q23 = q2 + q3
@@ -333,7 +333,7 @@ def _ik_planes(
     if sing.any():
         ref = np.asarray(q6_ref, dtype=float)
         if ref.ndim > 1 or ref.size not in (1, N):
-            raise ValueError(f"pipeline.ik: 'q6_ref' must be a scalar or shape ({N},), got {ref.shape}")
+            raise ValueError(f"pipeline.robot.ik: 'q6_ref' must be a scalar or shape ({N},), got {ref.shape}")
         ref = np.broadcast_to(ref.reshape(-1), (N,))
         s_i, r_i = np.nonzero(sing)
         c1s, s1s = c1[s_i, r_i], s1[s_i, r_i]
@@ -392,12 +392,14 @@ def _check_limits(lower: np.ndarray, upper: np.ndarray) -> tuple[np.ndarray, np.
     hi = np.asarray(upper, dtype=float)
     if lo.shape != (6,) or hi.shape != (6,):
         raise RobotModelError(
-            f"pipeline.ik: joint limits 'lower'/'upper' must have shape (6,), got {lo.shape}/{hi.shape}"
+            f"pipeline.robot.ik: joint limits 'lower'/'upper' must have shape (6,), got {lo.shape}/{hi.shape}"
         )
     if not (np.isfinite(lo).all() and np.isfinite(hi).all()):
-        raise RobotModelError("pipeline.ik: joint limits 'lower'/'upper' must be finite [rad]")
+        raise RobotModelError("pipeline.robot.ik: joint limits 'lower'/'upper' must be finite [rad]")
     if (lo > hi).any():
-        raise RobotModelError(f"pipeline.ik: joint limits need lower <= upper, got lower {lo} upper {hi}")
+        raise RobotModelError(
+            f"pipeline.robot.ik: joint limits need lower <= upper, got lower {lo} upper {hi}"
+        )
     return lo, hi
 
 
@@ -455,9 +457,9 @@ def _expand(Q: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, 
     """:func:`expand_shifts` that also returns the number of rows per solution (P,)."""
     Qa = np.asarray(Q, dtype=float)
     if Qa.ndim != 2 or Qa.shape[1] != 6:
-        raise ValueError(f"pipeline.ik: 'Q' must have shape (P, 6), got {Qa.shape}")
+        raise ValueError(f"pipeline.robot.ik: 'Q' must have shape (P, 6), got {Qa.shape}")
     if not np.isfinite(Qa).all():
-        raise ValueError("pipeline.ik: 'Q' must be finite [rad]")
+        raise ValueError("pipeline.robot.ik: 'Q' must be finite [rad]")
     P = Qa.shape[0]
     if P == 0:
         return np.zeros((0, 6)), np.zeros(0, dtype=np.int32), np.zeros(0, dtype=np.int64)

@@ -10,7 +10,7 @@ primitives is closer than its clearance (coal ``security_margin``; touching coun
   meet), plus every tool primitive vs every link except ``wrist_3_link`` (the tool is bolted to it).
   Clearance ``self_margin`` [m] (default 0: the primitives are already a few mm generous).
 * **environment pairs** (robot or tool vs environment shape ``k``): every moving robot primitive and
-  every tool primitive against every :class:`~pipeline.shapes.Shape`. Clearance ``margin`` [m]:
+  every tool primitive against every :class:`~pipeline.geometry.shapes.Shape`. Clearance ``margin`` [m]:
   closer than ``margin`` counts as a collision (a larger margin never frees a configuration).
   Environment shapes are never checked against each other.
 * the fixed ``base_link`` is not part of the per-configuration check: its contacts with the
@@ -41,8 +41,8 @@ import numpy as np
 import pinocchio as pin
 
 from pipeline.errors import SpecError
-from pipeline.robot import LinkShape, Robot, Tool, robot_pairs
-from pipeline.shapes import Shape
+from pipeline.geometry.shapes import Shape
+from pipeline.robot.model import LinkShape, Robot, Tool, robot_pairs
 
 FREE = 0
 """``classify`` code of a collision-free configuration."""

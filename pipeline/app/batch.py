@@ -1,6 +1,6 @@
 """Part libraries: plan every spec of a folder (or glob), locally in a process pool or on Dask distributed.
 
-``run_batch(source, out_dir)`` plans each spec with :func:`pipeline.job.run_plan` and writes, per part
+``run_batch(source, out_dir)`` plans each spec with :func:`pipeline.app.job.run_plan` and writes, per part
 (part = the spec file stem):
 
 * ``OUTDIR/<part>.mcap`` and ``OUTDIR/<part>.plan.json`` (what ``seamplan plan`` writes);
@@ -9,7 +9,7 @@
   equals the current content hash, so a crash between files never looks complete;
 
 and, at the end of every run (also after Ctrl-C), ``OUTDIR/summary.csv`` + ``OUTDIR/summary.json``
-with one row per part (:data:`COLUMNS`). Every file goes through :func:`pipeline.atomic.write_atomic`
+with one row per part (:data:`COLUMNS`). Every file goes through :func:`pipeline.io.atomic.write_atomic`
 (``O_TMPFILE``: a file appears only when complete; SIGKILL leaves nothing partial).
 
 Status of a part: ``ok`` (planned in this run), ``skipped`` (outputs of an earlier run are complete and
@@ -19,7 +19,7 @@ stale outputs of that part are removed so OUTDIR matches the summary), ``cancell
 interrupted before the part finished). A failing part never stops the batch.
 
 Content hash (``sha256:<hex>``): the spec file bytes, every workpiece mesh file (``Solid.file``), every
-obstacle mesh (the loaded :class:`~pipeline.spec.Cell` keeps no obstacle mesh path: its loaded
+obstacle mesh (the loaded :class:`~pipeline.cell.spec.Cell` keeps no obstacle mesh path: its loaded
 vertices/faces are hashed, plus the file bytes found from the spec's ``obstacles[i].mesh.file``),
 the robot's ``robot.yaml`` and the URDF files next to it, the tool yaml, and the seamplan version.
 Code changes under an unchanged version are not seen: use ``force=True`` (``--force``) to re-plan.
@@ -57,8 +57,8 @@ from collections.abc import Callable, Iterable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-from pipeline.atomic import one_line, write_atomic
 from pipeline.errors import ExportError, SeamplanError
+from pipeline.io.atomic import one_line, write_atomic
 
 #: Exit code of ``seamplan batch`` when at least one part failed.
 EXIT_PART_FAILED = 6
@@ -305,7 +305,7 @@ def name_parts(specs: Iterable[Path], out_dir: str | os.PathLike) -> list[Part]:
 
 
 def _robot_files(cell) -> list[Path]:
-    from pipeline.robot import resolve_model_file  # the exact resolution load_robot/load_tool use
+    from pipeline.robot.model import resolve_model_file  # the exact resolution load_robot/load_tool use
 
     robot_yaml = Path(resolve_model_file(cell.robot, "robot")).resolve()
     files = [robot_yaml, *sorted(robot_yaml.parent.glob("*.urdf"))]
@@ -334,7 +334,7 @@ def content_hash(spec: str | os.PathLike) -> str:
         SeamplanError: the spec (or a file it names) cannot be loaded.
     """
     from pipeline import __version__
-    from pipeline.spec import load_spec
+    from pipeline.cell.spec import load_spec
 
     cell = load_spec(spec)
     h = hashlib.sha256()
@@ -445,7 +445,7 @@ def _init_worker(parent_pid: int) -> None:
     for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ.setdefault(var, "1")
     _die_with(parent_pid)
-    import pipeline.job  # noqa: F401 - import pinocchio/coal/OMPL once per worker
+    import pipeline.app.job  # noqa: F401 - import pinocchio/coal/OMPL once per worker
 
 
 def _failed(part: Part, error: str, chash: str = "", wall: float | None = None) -> PartResult:
@@ -477,7 +477,7 @@ def plan_part(part: Part, parent_pid: int | None = None) -> PartResult:
         parent_pid: pid of the batch process; a worker whose parent it is dies with it (Linux).
     """
     _die_with(parent_pid)
-    from pipeline.job import run_plan
+    from pipeline.app.job import run_plan
 
     t0 = time.perf_counter()
     chash = ""

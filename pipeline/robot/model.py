@@ -2,7 +2,7 @@
 
 A robot lives in ``robots/<name>/robot.yaml`` (DH, joint limits, velocity/acceleration/jerk limits,
 controller rate, home pose, collision primitives per link, disabled collision pairs); its URDF
-``robots/<name>/<name>.urdf`` is *generated* from the YAML by :mod:`pipeline.urdfgen` and checked in.
+``robots/<name>/<name>.urdf`` is *generated* from the YAML by :mod:`pipeline.robot.urdf` and checked in.
 The YAML is the source of truth: :func:`load_robot` regenerates the URDF text in memory and refuses
 a checked-in URDF that differs from it (stale file).
 
@@ -33,9 +33,9 @@ import pinocchio as pin
 import yaml
 
 from pipeline.errors import RobotModelError
-from pipeline.ik import UrDH, fk_dh
+from pipeline.geometry.transforms import inv_T, make_T, pose_xyz_rpy, rot_z
 from pipeline.resources import list_robots, list_tools, robots_dir, tools_dir
-from pipeline.transforms import inv_T, make_T, pose_xyz_rpy, rot_z
+from pipeline.robot.ik import UrDH, fk_dh
 
 JOINT_NAMES: tuple[str, ...] = (
     "shoulder_pan_joint",
@@ -399,7 +399,7 @@ def _as_Q(Q: Any) -> tuple[np.ndarray, bool]:
         return Qa[None], True
     if Qa.ndim != 2 or Qa.shape[1] != 6:
         raise ValueError(
-            f"pipeline.robot: joint configurations must have shape (M, 6) or (6,), got {Qa.shape}"
+            f"pipeline.robot.model: joint configurations must have shape (M, 6) or (6,), got {Qa.shape}"
         )
     return Qa, False
 
@@ -459,7 +459,7 @@ class Robot(RobotSpec):
         qa = np.asarray(q, dtype=float)
         if qa.shape != (6,):
             raise ValueError(
-                f"pipeline.robot: q must have shape (6,), got {qa.shape}; use the *_batch methods"
+                f"pipeline.robot.model: q must have shape (6,), got {qa.shape}; use the *_batch methods"
             )
         pin.forwardKinematics(self._model, self._data, qa)
         return pin.updateFramePlacement(self._model, self._data, fid).homogeneous
@@ -469,7 +469,9 @@ class Robot(RobotSpec):
             return T
         if frame == "base":
             return inv_T(T_BASE_LINK_BASE) @ T
-        raise ValueError(f"pipeline.robot: reference frame must be 'base_link' or 'base', got {frame!r}")
+        raise ValueError(
+            f"pipeline.robot.model: reference frame must be 'base_link' or 'base', got {frame!r}"
+        )
 
     def fk(self, q: Any, link: str = "tool0", *, ref: str = "base_link") -> np.ndarray:
         """Pose (4, 4) of any URDF frame for one configuration.
@@ -508,7 +510,7 @@ class Robot(RobotSpec):
         Args:
             Q: joint angles (M, 6) [rad].
             ref: ``"base_link"`` (world) or ``"base"``.
-            method: ``"dh"`` (vectorised numpy, :func:`pipeline.ik.fk_dh`) or ``"pinocchio"`` (loop).
+            method: ``"dh"`` (vectorised numpy, :func:`pipeline.robot.ik.fk_dh`) or ``"pinocchio"`` (loop).
         """
         Qa, _ = _as_Q(Q)
         if method == "dh":
@@ -516,7 +518,7 @@ class Robot(RobotSpec):
             return Ts if ref == "base" else self._ref(T_BASE_LINK_BASE @ Ts, ref)
         if method == "pinocchio":
             return self.fk_batch(Qa, "tool0", ref=ref)
-        raise ValueError(f"pipeline.robot: method must be 'dh' or 'pinocchio', got {method!r}")
+        raise ValueError(f"pipeline.robot.model: method must be 'dh' or 'pinocchio', got {method!r}")
 
     def fk_tcp_batch(self, Q: Any, tool: Tool, *, ref: str = "base_link", method: str = "dh") -> np.ndarray:
         """``Ts_ref_tcp`` (M, 4, 4) for Q (M, 6) [rad]."""
@@ -526,7 +528,7 @@ class Robot(RobotSpec):
         """Poses (4, 4) in ``base_link`` of every URDF link (for /tf export), q (6,) [rad]."""
         Qa, single = _as_Q(q)
         if not single:
-            raise ValueError("pipeline.robot: link_poses() takes one configuration (6,)")
+            raise ValueError("pipeline.robot.model: link_poses() takes one configuration (6,)")
         pin.framesForwardKinematics(self._model, self._data, Qa[0])
         return {nm: self._data.oMf[i].homogeneous.copy() for nm, i in self._fid.items() if nm in self._links}
 
@@ -539,7 +541,9 @@ class Robot(RobotSpec):
         """
         qa = np.asarray(q, dtype=float)
         if qa.shape != (6,):
-            raise ValueError(f"pipeline.robot: jacobian() takes q (6,), got {qa.shape}; use jacobian_batch()")
+            raise ValueError(
+                f"pipeline.robot.model: jacobian() takes q (6,), got {qa.shape}; use jacobian_batch()"
+            )
         fid = self._tool0
         J = pin.computeFrameJacobian(self._model, self._data, qa, fid, pin.LOCAL_WORLD_ALIGNED)
         if tool is not None:
@@ -659,7 +663,7 @@ def load_robot(name_or_path: str | Path) -> Robot:
         RobotModelError: unknown name (the message lists the bundled robots), malformed YAML,
             or a checked-in URDF that differs from the one generated from the YAML.
     """
-    from pipeline.urdfgen import urdf_from_spec
+    from pipeline.robot.urdf import urdf_from_spec
 
     path = resolve_model_file(name_or_path, "robot")
     spec = read_robot_spec(path)
@@ -669,7 +673,7 @@ def load_robot(name_or_path: str | Path) -> Robot:
         if urdf_path.read_text() != text:
             raise RobotModelError(
                 f"{urdf_path}: stale URDF, differs from {spec.path}; regenerate with "
-                f"'python -m pipeline.urdfgen --write {spec.path}'"
+                f"'python -m pipeline.robot.urdf --write {spec.path}'"
             )
     else:
         urdf_path = None

@@ -17,7 +17,7 @@ This module depends on no other stage's internals: validity is a callable ``is_v
 (True = collision-free; e.g. ``collision_world.is_free``), optionally with a batched
 ``are_valid(Q (M,6)) -> bool (M,)`` (e.g. ``lambda Q: ~collision_world.check(Q)``) that is used for the
 dense re-validation, and IK is a callable ``ik(Ts_base_tool0 (N,4,4)) -> (q (N,8,6), valid (N,8))``
-(or a DH object, for which ``pipeline.ik.ik_branches`` is imported lazily). All poses here are in the
+(or a DH object, for which ``pipeline.robot.ik.ik_branches`` is imported lazily). All poses here are in the
 robot's IK base frame (``base``); the caller converts from world.
 
 Units: [rad] for joints, [m] for lengths, [s] for times.
@@ -34,7 +34,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from pipeline.errors import PlanningError
-from pipeline.transforms import inv_T
+from pipeline.geometry.transforms import inv_T
 
 __all__ = [
     "DEFAULT_CLEARANCE",
@@ -413,7 +413,7 @@ class Lift(NamedTuple):
 def _ik_callable(ik: Any) -> Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]:
     if callable(ik):
         return ik
-    from pipeline.ik import ik_branches  # lazy: only when a DH object is passed
+    from pipeline.robot.ik import ik_branches  # lazy: only when a DH object is passed
 
     return lambda Ts: ik_branches(ik, Ts)
 
@@ -443,7 +443,7 @@ def liftoff_path(
         T_base_tcp0: TCP pose at the seam in the IK base frame (4, 4) [m].
         T_tool0_tcp: Tool transform, TCP in the flange frame (4, 4) [m].
         ik: ``ik(Ts_base_tool0 (N,4,4)) -> (q (N,8,6) [rad], valid (N,8) bool)``, or a DH object for
-            ``pipeline.ik.ik_branches``.
+            ``pipeline.robot.ik.ik_branches``.
         distance: Lift distance along -z_tcp [m], >= 0.
         steps: Number of poses including d = 0 (default: 1 mm spacing, at least 2; 1 for distance 0,
             which returns just ``q0`` after checking it solves ``T_base_tcp0``).

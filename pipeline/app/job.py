@@ -18,10 +18,12 @@ from pathlib import Path
 
 import numpy as np
 
-from pipeline import planner
-from pipeline.atomic import check_writable, write_atomic
+from pipeline.app import planner
+from pipeline.app.planner import Context, Progress, SeamPlan
+from pipeline.cell.spec import Cell, load_spec
 from pipeline.errors import ExportError, SpecError
-from pipeline.export_mcap import (
+from pipeline.io.atomic import check_writable, write_atomic
+from pipeline.io.mcap import (
     TfFrames,
     scene_box,
     scene_cylinder,
@@ -30,11 +32,9 @@ from pipeline.export_mcap import (
     scene_sphere,
     write_mcap,
 )
-from pipeline.plan import Plan
-from pipeline.planner import Context, Progress, SeamPlan
-from pipeline.spec import Cell, load_spec
-from pipeline.timing import build_trajectory
-from pipeline.trajectory import SegmentInfo, Trajectory
+from pipeline.motion.plan import Plan
+from pipeline.motion.timing import build_trajectory
+from pipeline.motion.trajectory import SegmentInfo, Trajectory
 
 TF_RATE = 50.0  # [Hz] /tf publishing rate (joint states go at the controller rate)
 

@@ -1,8 +1,8 @@
-"""Time a :class:`~pipeline.plan.Plan` with ruckig and sample it at the controller rate.
+"""Time a :class:`~pipeline.motion.plan.Plan` with ruckig and sample it at the controller rate.
 
 Tracking segments (:func:`time_track`)
-    The joint path is ``q(s)``, a C2 cubic spline (``pipeline.spline.CubicSpline``, not-a-knot) through the
-    branch's configurations at their arc lengths; it reproduces them exactly at the waypoints. The
+    The joint path is ``q(s)``, a C2 cubic spline (``pipeline.geometry.spline.CubicSpline``, not-a-knot)
+    through the branch's configurations at their arc lengths; it reproduces them exactly at the waypoints. The
     motion along it is a 1-D jerk-limited profile ``s(t)`` computed with ruckig. Joint motion is then
     ``qd = q' sd``, ``qdd = q'' sd^2 + q' sdd``, ``qddd = q''' sd^3 + 3 q'' sd sdd + q' sddd``.
 
@@ -23,7 +23,7 @@ Tracking segments (:func:`time_track`)
     exactly ``travel_speed``). Path acceleration is zero at every interval boundary, so the chain is
     continuous in s, sd and sdd and the joint trajectory is continuous in q, qd, qdd; joint jerk is
     bounded (piecewise continuous). A stretch whose cap is below travel speed is reported as a
-    :class:`~pipeline.trajectory.Slowdown`, together with the ramps into and out of it.
+    :class:`~pipeline.motion.trajectory.Slowdown`, together with the ramps into and out of it.
 
 Bridges (:func:`time_bridge`)
     Chained rest-to-rest ruckig problems between consecutive via points (zero via velocities). Each
@@ -50,9 +50,9 @@ import numpy as np
 import ruckig
 
 from pipeline.errors import PlanningError
-from pipeline.plan import Plan, TrackSegment
-from pipeline.spline import CubicSpline
-from pipeline.trajectory import SegmentInfo, Slowdown, Trajectory
+from pipeline.geometry.spline import CubicSpline
+from pipeline.motion.plan import Plan, TrackSegment
+from pipeline.motion.trajectory import SegmentInfo, Slowdown, Trajectory
 
 # Joint limits are shrunk by this relative amount before computing caps, so float round-off in
 # ruckig and in the spline evaluation cannot push a sample over the true limit.

@@ -4,7 +4,7 @@
 seams). ``plan_seam`` runs candidates → states → ``solve_tntp`` → second cost → baselines for one
 seam; ``build_plan`` turns the chosen candidates of all seams into track and bridge segments
 (approach from home, lift-off / OMPL transfer / landing at every reconfiguration and between seams,
-return to home). :func:`pipeline.job.run_plan` chains them with timing and export.
+return to home). :func:`pipeline.app.job.run_plan` chains them with timing and export.
 """
 
 from __future__ import annotations
@@ -16,18 +16,27 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from pipeline import tntp
-from pipeline.bridge import DEFAULT_RESOLUTION, Bridge, approach, bridge, first_invalid_segment, retreat
-from pipeline.candidates import Candidates, compute_candidates, tool_spins
-from pipeline.collision import CollisionWorld
+from pipeline.cell.spec import Cell
+from pipeline.cell.workpiece import Workpiece, build_workpiece
 from pipeline.errors import PlanningError
-from pipeline.plan import BridgeSegment, Plan, TrackSegment
-from pipeline.robot import Robot, Tool, load_robot, load_tool
-from pipeline.seams import Seam, extract_seams
-from pipeline.spec import Cell
-from pipeline.states import States, assign_states
-from pipeline.transforms import inv_T, rot_z
-from pipeline.workpiece import Workpiece, build_workpiece
+from pipeline.geometry.transforms import inv_T, rot_z
+from pipeline.motion.bridge import (
+    DEFAULT_RESOLUTION,
+    Bridge,
+    approach,
+    bridge,
+    first_invalid_segment,
+    retreat,
+)
+from pipeline.motion.plan import BridgeSegment, Plan, TrackSegment
+from pipeline.planning.baselines import min_distance_ladder, nearest_ik_greedy, random_greedy_stats
+from pipeline.planning.candidates import Candidates, compute_candidates, tool_spins
+from pipeline.planning.cost import CandidatePath, CycleTimeModel, best_by_cost
+from pipeline.planning.states import States, assign_states
+from pipeline.planning.tntp import Solution, solve_tntp
+from pipeline.robot.collision import CollisionWorld
+from pipeline.robot.model import Robot, Tool, load_robot, load_tool
+from pipeline.seams.extract import Seam, extract_seams
 
 LIFT_TIME = 1.0
 """Estimated time of one lift-off plus one landing [s], used by the cycle-time estimate."""
@@ -98,8 +107,8 @@ class SeamPlan:
 
     seam: Seam
     states: States
-    solution: tntp.Solution
-    best: tntp.CandidatePath
+    solution: Solution
+    best: CandidatePath
     baselines: dict
     timings: dict[str, float]
 
@@ -164,20 +173,20 @@ def plan_seam(ctx: Context, seam: Seam) -> SeamPlan:
     )
     timings["candidates+states"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    solution = tntp.solve_tntp(states.state_sets())
+    solution = solve_tntp(states.state_sets())
     timings["tntp"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     c = states.candidates
-    model = tntp.CycleTimeModel(
+    model = CycleTimeModel(
         track_dt=np.diff(states.s) / ctx.cell.process.travel_speed,
         vmax=ctx.robot.vel,
         bridge_overhead=LIFT_TIME,
     )
     if not solution.parts:  # nothing reachable: reported (unreachable ranges), nothing to weld
         n = c.n_waypoints
-        best = tntp.CandidatePath(np.full(n, -1), 0, 0, 0, 0.0, 0.0, 0.0, 0.0, ())
+        best = CandidatePath(np.full(n, -1), 0, 0, 0, 0.0, 0.0, 0.0, 0.0, ())
         return SeamPlan(seam, states, solution, best, {}, timings)
-    best = tntp.best_by_cost(c.waypoint, states.state, c.q, model, q_home=ctx.home)
+    best = best_by_cost(c.waypoint, states.state, c.q, model, q_home=ctx.home)
     timings["second_cost"] = time.perf_counter() - t0
     if best.reconfigurations != solution.reconfigurations:
         raise PlanningError(
@@ -190,18 +199,18 @@ def plan_seam(ctx: Context, seam: Seam) -> SeamPlan:
     return SeamPlan(seam, states, solution, best, baselines, timings)
 
 
-def compute_baselines(ctx: Context, states: States, model: tntp.CycleTimeModel) -> dict:
+def compute_baselines(ctx: Context, states: States, model: CycleTimeModel) -> dict:
     """The paper's Table II baselines on this seam's candidates (same cycle-time model as ours).
 
     Returns:
-        ``random_greedy`` (:class:`~pipeline.tntp.RandomGreedyStats`), ``nearest_ik`` and ``ladder``
-        (:class:`~pipeline.tntp.CandidatePath`).
+        ``random_greedy`` (:class:`~pipeline.planning.baselines.RandomGreedyStats`), ``nearest_ik``
+        and ``ladder`` (:class:`~pipeline.planning.cost.CandidatePath`).
     """
     c = states.candidates
     return {
-        "random_greedy": tntp.random_greedy_stats(states.state_sets()),
-        "nearest_ik": tntp.nearest_ik_greedy(c.waypoint, states.state, c.q, ctx.home, model),
-        "ladder": tntp.min_distance_ladder(c.waypoint, states.state, c.q, model),
+        "random_greedy": random_greedy_stats(states.state_sets()),
+        "nearest_ik": nearest_ik_greedy(c.waypoint, states.state, c.q, ctx.home, model),
+        "ladder": min_distance_ladder(c.waypoint, states.state, c.q, model),
     }
 
 

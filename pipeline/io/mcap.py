@@ -1,4 +1,4 @@
-"""Write a :class:`~pipeline.trajectory.Trajectory` as a ROS 2-profile MCAP file, and read it back.
+"""Write a :class:`~pipeline.motion.trajectory.Trajectory` as a ROS 2-profile MCAP file, and read it back.
 
 Topics (readable by Foxglove and by ``rosbags`` without ROS):
 
@@ -50,9 +50,9 @@ from typing import Any
 
 import numpy as np
 
-from pipeline.atomic import check_writable, one_line, write_atomic
 from pipeline.errors import ExportError
-from pipeline.trajectory import SegmentInfo, Slowdown, Trajectory
+from pipeline.io.atomic import check_writable, one_line, write_atomic
+from pipeline.motion.trajectory import SegmentInfo, Slowdown, Trajectory
 
 FORMAT_VERSION = "1"
 _SEP = "=" * 80 + "\n"
@@ -890,7 +890,7 @@ def _segment_from_json(d: Mapping) -> SegmentInfo:
 
 
 def read_mcap(path: str | os.PathLike) -> LoadedPlan:
-    """Load a file written by :func:`write_mcap` back into a :class:`~pipeline.trajectory.Trajectory`.
+    """Load a file written by :func:`write_mcap` back into a :class:`~pipeline.motion.trajectory.Trajectory`.
 
     Args:
         path: MCAP file [path].

@@ -3,7 +3,7 @@
 Each solid is meshed (primitives with the cell's faceting tolerance), placed in the world frame and
 marked ``as_original()`` before the union, so every triangle of the result knows which solid it
 came from (``tri_solid``). Seams between two solids are then the edges whose two triangles come from
-different solids (see :mod:`pipeline.seams`).
+different solids (see :mod:`pipeline.seams.extract`).
 """
 
 from __future__ import annotations
@@ -13,9 +13,9 @@ from dataclasses import dataclass, field
 import manifold3d as m3d
 import numpy as np
 
-from .errors import MeshError, SpecError
-from .shapes import Shape
-from .spec import Cell, Solid
+from pipeline.cell.spec import Cell, Solid
+from pipeline.errors import MeshError, SpecError
+from pipeline.geometry.shapes import Shape
 
 
 @dataclass(frozen=True)

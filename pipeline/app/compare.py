@@ -1,10 +1,10 @@
 """The paper's Table II for one part: our plan against random-greedy, nearest-IK and the ladder.
 
-Every method is judged on the same seam candidates (``pipeline.planner.plan_seam``) with the same
+Every method is judged on the same seam candidates (``pipeline.app.planner.plan_seam``) with the same
 metrics, computed here from its candidate sequence (one configuration per reachable waypoint):
 
 * **reconfigurations**: state switches + unreachable gaps crossed (``CandidatePath``).
-* **estimated time** [s]: the planner's :class:`~pipeline.tntp.CycleTimeModel` (tracking at travel
+* **estimated time** [s]: the planner's :class:`~pipeline.planning.cost.CycleTimeModel` (tracking at travel
   speed, slowed where a joint would exceed its speed; each reconfiguration = joint move at full speed
   + ``planner.LIFT_TIME``). The real ruckig cycle time of our plan is what ``seamplan plan`` reports;
   baselines are never timed with ruckig (they have no bridges), so the comparison uses the estimate.
@@ -26,8 +26,9 @@ metrics, computed here from its candidate sequence (one configuration per reacha
   admitting this motion"; link geometry not included).
 
 Random-greedy (paper §V-B) has no single path: its exact distribution of reconfiguration counts, mean
-and chance of optimal come from :func:`pipeline.tntp.random_greedy_stats` (exact fractions), both
-weighted by probability and unweighted over the leaves of the choice tree (the paper's statistics);
+and chance of optimal come from :func:`pipeline.planning.baselines.random_greedy_stats` (exact
+fractions), both weighted by probability and unweighted over the leaves of the choice tree (the
+paper's statistics);
 one seeded sample of the policy (:func:`random_greedy_path`) is also measured like the other methods.
 
 JSON (:meth:`Comparison.to_dict`): ``{name, spec, robot, tool, max_step, seams: [{seam, length,
@@ -51,8 +52,9 @@ from pathlib import Path
 
 import numpy as np
 
-from pipeline import tntp
 from pipeline.errors import PlanningError
+from pipeline.planning.baselines import RandomGreedyStats, random_greedy_stats
+from pipeline.planning.cost import CandidatePath, CycleTimeModel, evaluate_path
 
 METHODS = ("ours", "nearest_ik", "ladder", "random_greedy_sample")
 """Method keys, in table order."""
@@ -183,8 +185,8 @@ class RandomGreedySummary:
     unweighted_p_optimal: Fraction
 
     @classmethod
-    def from_stats(cls, st: tntp.RandomGreedyStats) -> RandomGreedySummary:
-        """Convert exact :class:`~pipeline.tntp.RandomGreedyStats` (``exact=True``)."""
+    def from_stats(cls, st: RandomGreedyStats) -> RandomGreedySummary:
+        """Convert exact :class:`~pipeline.planning.baselines.RandomGreedyStats` (``exact=True``)."""
         return cls(
             optimum=int(st.optimum),
             distribution={int(k): Fraction(v) for k, v in sorted(st.distribution.items())},
@@ -308,11 +310,11 @@ def box_dict(box: np.ndarray) -> dict:
 # metrics
 
 
-def cycle_time_model(ctx, states) -> tntp.CycleTimeModel:
+def cycle_time_model(ctx, states) -> CycleTimeModel:
     """The planner's cycle-time model for a seam's (refined) waypoints (same as ``plan_seam``)."""
-    from pipeline.planner import LIFT_TIME
+    from pipeline.app.planner import LIFT_TIME
 
-    return tntp.CycleTimeModel(
+    return CycleTimeModel(
         track_dt=np.diff(states.s) / ctx.cell.process.travel_speed,
         vmax=ctx.robot.vel,
         bridge_overhead=LIFT_TIME,
@@ -333,9 +335,13 @@ def straight_moves(q0: np.ndarray, q1: np.ndarray, max_step: float) -> tuple[np.
     q0 = np.atleast_2d(np.asarray(q0, dtype=float))
     q1 = np.atleast_2d(np.asarray(q1, dtype=float))
     if q1.shape != q0.shape:
-        raise PlanningError(f"pipeline/compare.py: q0 {q0.shape} and q1 {q1.shape} must have equal shapes")
+        raise PlanningError(
+            f"pipeline.app.compare.straight_moves: q0 {q0.shape} and q1 {q1.shape} must have equal shapes"
+        )
     if not max_step > 0:
-        raise PlanningError(f"pipeline/compare.py: max_step must be > 0 [rad], got {max_step}")
+        raise PlanningError(
+            f"pipeline.app.compare.straight_moves: max_step must be > 0 [rad], got {max_step}"
+        )
     if q0.shape[0] == 0:
         return np.zeros((0, q0.shape[1])), np.zeros(0, dtype=np.int64)
     n = np.maximum(np.ceil(np.abs(q1 - q0).max(axis=1) / max_step).astype(np.int64), 1) + 1  # (K,)
@@ -355,7 +361,7 @@ def _bbox(P: np.ndarray) -> np.ndarray:
 def path_metrics(
     method: str,
     states,
-    path: tntp.CandidatePath,
+    path: CandidatePath,
     robot,
     tool,
     *,
@@ -366,10 +372,10 @@ def path_metrics(
 
     Args:
         method: method key.
-        states: the seam's :class:`~pipeline.states.States` (candidates, states, arc length).
-        path: the method's :class:`~pipeline.tntp.CandidatePath` on these candidates.
-        robot: :class:`~pipeline.robot.Robot` (FK).
-        tool: :class:`~pipeline.robot.Tool` (TCP).
+        states: the seam's :class:`~pipeline.planning.states.States` (candidates, states, arc length).
+        path: the method's :class:`~pipeline.planning.cost.CandidatePath` on these candidates.
+        robot: :class:`~pipeline.robot.model.Robot` (FK).
+        tool: :class:`~pipeline.robot.model.Tool` (TCP).
         max_step: joint sampling step of reconfiguration moves [rad].
         seed: recorded for sampled paths.
 
@@ -429,20 +435,20 @@ def path_metrics(
     )
 
 
-def random_greedy_path(states, model: tntp.CycleTimeModel, seed: int) -> tntp.CandidatePath:
+def random_greedy_path(states, model: CycleTimeModel, seed: int) -> CandidatePath:
     """One seeded run of the random-greedy policy (paper §V-B) on a seam's candidates.
 
-    Policy (as :func:`pipeline.tntp.random_greedy_stats`): at the first waypoint of each reachable part
-    pick a state uniformly at random among those present; keep it while it continues; when it is
-    absent at the next waypoint pick uniformly at random among the states there.
+    Policy (as :func:`pipeline.planning.baselines.random_greedy_stats`): at the first waypoint of each
+    reachable part pick a state uniformly at random among those present; keep it while it continues;
+    when it is absent at the next waypoint pick uniformly at random among the states there.
 
     Args:
-        states: the seam's :class:`~pipeline.states.States`.
+        states: the seam's :class:`~pipeline.planning.states.States`.
         model: cycle-time model (for the reported time).
         seed: seed of ``numpy.random.default_rng``.
 
     Returns:
-        The :class:`~pipeline.tntp.CandidatePath` (via :func:`pipeline.tntp.evaluate_path`).
+        The :class:`~pipeline.planning.cost.CandidatePath` (via :func:`pipeline.planning.cost.evaluate_path`).
     """
     c = states.candidates
     rng = np.random.default_rng(seed)
@@ -460,7 +466,7 @@ def random_greedy_path(states, model: tntp.CycleTimeModel, seed: int) -> tntp.Ca
         k = a + int(hit[0]) if hit.size else a + int(rng.integers(b - a))
         cand[i] = k
         cur = int(st[k])
-    return tntp.evaluate_path(c.waypoint, st, c.q, model, cand)
+    return evaluate_path(c.waypoint, st, c.q, model, cand)
 
 
 def compare_seam(
@@ -469,8 +475,8 @@ def compare_seam(
     """Table II of one planned seam.
 
     Args:
-        ctx: :class:`~pipeline.planner.Context`.
-        seam_plan: :class:`~pipeline.planner.SeamPlan` (``plan_seam`` result).
+        ctx: :class:`~pipeline.app.planner.Context`.
+        seam_plan: :class:`~pipeline.app.planner.SeamPlan` (``plan_seam`` result).
         seed: seed of the random-greedy sample; default the spec's ``planner.seed``.
         max_step: joint sampling step of reconfiguration moves [rad].
 
@@ -512,7 +518,7 @@ def compare_seam(
         )
         for k, p in paths.items()
     }
-    rg = RandomGreedySummary.from_stats(tntp.random_greedy_stats(st.state_sets(), exact=True))
+    rg = RandomGreedySummary.from_stats(random_greedy_stats(st.state_sets(), exact=True))
     return SeamComparison(**common, methods=methods, random_greedy=rg)
 
 
@@ -534,8 +540,8 @@ def compare_spec(
     Raises:
         SeamplanError: bad spec, robot or planning failure (one-line message).
     """
-    from pipeline import planner
-    from pipeline.spec import load_spec
+    from pipeline.app import planner
+    from pipeline.cell.spec import load_spec
 
     say = progress or (lambda _m: None)
     say("spec")
