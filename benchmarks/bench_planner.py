@@ -25,7 +25,7 @@ import numpy as np
 
 from pipeline import tntp
 from pipeline.app import planner
-from pipeline.cell.spec import load_spec
+from pipeline.cell.load import load_spec
 from pipeline.planning.candidates import Candidates
 from pipeline.planning.states import assign_states
 from pipeline.resources import workpieces_dir

@@ -12,8 +12,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-import pipeline.cell.spec as spec_mod  # noqa: E402
-from pipeline.cell.spec import load_spec  # noqa: E402
+import pipeline.cell.load as spec_mod  # noqa: E402
+from pipeline.cell.load import load_spec
 from pipeline.cell.workpiece import build_workpiece  # noqa: E402
 from pipeline.resources import workpieces_dir  # noqa: E402
 from pipeline.seams.extract import extract_seams  # noqa: E402

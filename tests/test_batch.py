@@ -1,7 +1,7 @@
 """``seamplan batch``: process pool and Dask backends, resume, SIGKILL safety, bad batch input.
 
 Parts are copies of the bundled tee and offset_tee with ``process.spacing`` 4 mm (about 2 s each).
-Oracles: the error a part records equals what :func:`pipeline.cell.spec.load_spec` raises on its own; the
+Oracles: the error a part records equals what :func:`pipeline.cell.load.load_spec` raises on its own; the
 summary rows equal each part's own plan.json and MCAP (read back with :func:`read_mcap`); the Dask
 backends reproduce the process pool's trajectories sample for sample; file sets and mtimes are listed
 from the file system.
@@ -34,7 +34,7 @@ from pipeline.app.batch import (
     name_parts,
     run_batch,
 )
-from pipeline.cell.spec import load_spec
+from pipeline.cell.load import load_spec
 from pipeline.errors import SeamplanError
 from pipeline.io.mcap import read_mcap
 from pipeline.resources import robots_dir, tools_dir, workpieces_dir

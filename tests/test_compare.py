@@ -20,7 +20,7 @@ from pipeline.app.compare import (
     random_greedy_path,
     straight_moves,
 )
-from pipeline.cell.spec import load_spec
+from pipeline.cell.load import load_spec
 from pipeline.cli import app
 from pipeline.resources import workpieces_dir
 

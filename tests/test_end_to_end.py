@@ -16,7 +16,7 @@ import pytest
 from pipeline.app.job import run_plan
 from pipeline.app.planner import load_context
 from pipeline.app.verify import verify_trajectory
-from pipeline.cell.spec import load_spec
+from pipeline.cell.load import load_spec
 from pipeline.io.mcap import read_mcap
 from pipeline.planning.tntp import solve_tntp
 from pipeline.resources import list_workpieces, workpieces_dir

@@ -1,6 +1,7 @@
 """Package surface: public names resolve, bundled data is found, transforms agree with scipy, CLI starts."""
 
 import importlib
+import pkgutil
 import subprocess
 import sys
 
@@ -12,36 +13,23 @@ import pipeline
 from pipeline import resources
 from pipeline.geometry import transforms
 
-MODULES = [
-    "pipeline",
-    "pipeline.errors",
-    "pipeline.resources",
-    "pipeline.geometry.transforms",
-    "pipeline.geometry.shapes",
-    "pipeline.robot.ik",
-    "pipeline.robot.model",
-    "pipeline.robot.collision",
-    "pipeline.cell.spec",
-    "pipeline.cell.workpiece",
-    "pipeline.seams.extract",
-    "pipeline.geometry.spline",
-    "pipeline.planning.candidates",
-    "pipeline.planning.states",
-    "pipeline.planning.tntp",
-    "pipeline.app.planner",
-    "pipeline.motion.bridge",
-    "pipeline.motion.plan",
-    "pipeline.motion.timing",
-    "pipeline.motion.trajectory",
-    "pipeline.io.mcap",
-    "pipeline.io.atomic",
-    "pipeline.app.verify",
-    "pipeline.app.job",
-    "pipeline.app.batch",
-    "pipeline.app.compare",
-    "pipeline.app.report",
-    "pipeline.robot.urdf",
-]
+
+def _all_modules() -> list[str]:
+    """Every module of the package, sub-packages and cli/ included (found on disk, not listed by hand)."""
+    names = ["pipeline"]
+    for info in pkgutil.walk_packages(pipeline.__path__, "pipeline."):
+        if not info.name.startswith("pipeline._data") and not info.name.endswith("__main__"):
+            names.append(info.name)
+    return sorted(names)
+
+
+MODULES = _all_modules()
+
+
+def test_module_discovery_sees_every_layer():
+    layers = {m.split(".")[1] for m in MODULES if m.count(".") >= 2}
+    assert {"geometry", "cell", "robot", "seams", "planning", "motion", "io", "app", "cli"} <= layers
+    assert "pipeline.cli.cmd_plan" in MODULES and len(MODULES) >= 40
 
 
 @pytest.mark.parametrize("name", MODULES)
@@ -94,3 +82,63 @@ def test_cli_help_and_version_subprocess():
     assert out.returncode == 0 and "plan" in out.stdout
     out = subprocess.run([sys.executable, "-m", "pipeline", "--version"], capture_output=True, text=True)
     assert out.returncode == 0 and out.stdout.startswith("seamplan ")
+
+
+def _strongly_connected(graph: dict[str, set[str]]) -> list[list[str]]:
+    """Tarjan's algorithm (iterative): the strongly connected components with more than one node."""
+    index, low, on, stack, out, counter = {}, {}, set(), [], [], [0]
+    for root in graph:
+        if root in index:
+            continue
+        work = [(root, iter(sorted(graph[root])))]
+        index[root] = low[root] = counter[0]
+        counter[0] += 1
+        stack.append(root)
+        on.add(root)
+        while work:
+            v, it = work[-1]
+            w = next(it, None)
+            if w is None:
+                work.pop()
+                if work:
+                    low[work[-1][0]] = min(low[work[-1][0]], low[v])
+                if low[v] == index[v]:
+                    comp = []
+                    while True:
+                        x = stack.pop()
+                        on.discard(x)
+                        comp.append(x)
+                        if x == v:
+                            break
+                    if len(comp) > 1:
+                        out.append(sorted(comp))
+            elif w not in index:
+                index[w] = low[w] = counter[0]
+                counter[0] += 1
+                stack.append(w)
+                on.add(w)
+                work.append((w, iter(sorted(graph[w]))))
+            elif w in on:
+                low[v] = min(low[v], index[w])
+    return out
+
+
+def test_no_import_cycles_function_level_imports_included():
+    import grimp
+
+    g = grimp.build_graph("pipeline")  # every import statement, inside functions too
+    graph = {m: set(g.find_modules_directly_imported_by(m)) for m in g.modules}
+    assert _strongly_connected(graph) == []
+
+
+def test_cycle_finder_finds_a_planted_cycle():
+    graph = {"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}, "e": set()}
+    assert _strongly_connected(graph) == [["a", "b", "c"]]
+
+
+def test_public_tntp_import_is_the_planning_code():
+    from pipeline.planning import baselines, cost, tntp
+    from pipeline.tntp import best_by_cost, random_greedy_stats, solve_tntp
+
+    assert solve_tntp is tntp.solve_tntp
+    assert best_by_cost is cost.best_by_cost and random_greedy_stats is baselines.random_greedy_stats

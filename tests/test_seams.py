@@ -10,8 +10,8 @@ import pytest
 from scipy.integrate import quad
 from scipy.optimize import minimize_scalar
 
-import pipeline.cell.spec as spec_mod
-from pipeline.cell.spec import load_spec
+import pipeline.cell.load as spec_mod
+from pipeline.cell.load import load_spec
 from pipeline.cell.workpiece import build_workpiece
 from pipeline.errors import SpecError
 from pipeline.geometry.transforms import rot_x, rot_y, rotation_angle

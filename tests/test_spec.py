@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 import trimesh
 
-import pipeline.cell.spec as spec_mod
-from pipeline.cell.spec import load_spec
+import pipeline.cell.load as spec_mod
+from pipeline.cell.load import load_spec
 from pipeline.errors import MeshError, SpecError
 from pipeline.resources import workpieces_dir
 

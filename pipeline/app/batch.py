@@ -19,7 +19,7 @@ stale outputs of that part are removed so OUTDIR matches the summary), ``cancell
 interrupted before the part finished). A failing part never stops the batch.
 
 Content hash (``sha256:<hex>``): the spec file bytes, every workpiece mesh file (``Solid.file``), every
-obstacle mesh (the loaded :class:`~pipeline.cell.spec.Cell` keeps no obstacle mesh path: its loaded
+obstacle mesh (the loaded :class:`~pipeline.cell.model.Cell` keeps no obstacle mesh path: its loaded
 vertices/faces are hashed, plus the file bytes found from the spec's ``obstacles[i].mesh.file``),
 the robot's ``robot.yaml`` and the URDF files next to it, the tool yaml, and the seamplan version.
 Code changes under an unchanged version are not seen: use ``force=True`` (``--force``) to re-plan.
@@ -334,7 +334,7 @@ def content_hash(spec: str | os.PathLike) -> str:
         SeamplanError: the spec (or a file it names) cannot be loaded.
     """
     from pipeline import __version__
-    from pipeline.cell.spec import load_spec
+    from pipeline.cell.load import load_spec
 
     cell = load_spec(spec)
     h = hashlib.sha256()

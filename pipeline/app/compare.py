@@ -541,7 +541,7 @@ def compare_spec(
         SeamplanError: bad spec, robot or planning failure (one-line message).
     """
     from pipeline.app import planner
-    from pipeline.cell.spec import load_spec
+    from pipeline.cell.load import load_spec
 
     say = progress or (lambda _m: None)
     say("spec")

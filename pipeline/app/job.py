@@ -20,7 +20,8 @@ import numpy as np
 
 from pipeline.app import planner
 from pipeline.app.planner import Context, Progress, SeamPlan
-from pipeline.cell.spec import Cell, load_spec
+from pipeline.cell.load import load_spec
+from pipeline.cell.model import Cell
 from pipeline.errors import ExportError, SpecError
 from pipeline.io.atomic import check_writable, write_atomic
 from pipeline.io.mcap import (

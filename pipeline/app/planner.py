@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from pipeline.cell.spec import Cell
+from pipeline.cell.model import Cell
 from pipeline.cell.workpiece import Workpiece, build_workpiece
 from pipeline.errors import PlanningError
 from pipeline.geometry.transforms import inv_T, rot_z

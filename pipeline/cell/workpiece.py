@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 import manifold3d as m3d
 import numpy as np
 
-from pipeline.cell.spec import Cell, Solid
+from pipeline.cell.model import Cell, Solid
 from pipeline.errors import MeshError, SpecError
 from pipeline.geometry.shapes import Shape
 

@@ -28,7 +28,7 @@ def verify_cmd(
     from pipeline.app.job import recorded_spec
     from pipeline.app.planner import load_context
     from pipeline.app.verify import verify_trajectory
-    from pipeline.cell.spec import load_spec
+    from pipeline.cell.load import load_spec
     from pipeline.io.mcap import read_mcap
 
     loaded = read_mcap(mcap)

@@ -6,13 +6,23 @@ import numpy as np
 
 
 def readonly(a, dtype=None) -> np.ndarray:
-    """A C-contiguous array with the values of ``a`` (copied only when needed) that cannot be written.
+    """A C-contiguous array with the values of ``a`` that cannot be written.
+
+    A writable input is copied (the caller keeps its own array writable); an input that is already a
+    read-only C-contiguous array of the requested dtype is returned as is.
 
     Args:
         a: array-like.
         dtype: optional dtype to convert to.
     """
-    out = np.ascontiguousarray(a, dtype=dtype)
+    if (
+        isinstance(a, np.ndarray)
+        and not a.flags.writeable
+        and a.flags.c_contiguous
+        and (dtype is None or a.dtype == np.dtype(dtype))
+    ):
+        return a
+    out = np.array(a, dtype=dtype, order="C")
     out.setflags(write=False)
     return out
 

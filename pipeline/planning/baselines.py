@@ -283,6 +283,4 @@ def min_distance_ladder(waypoint, state, q, model: CycleTimeModel) -> CandidateP
     return evaluate_path(wp, st, qq, model, backtrack(back, best, n, wp))
 
 
-
-
 __all__ = ["RandomGreedyStats", "min_distance_ladder", "nearest_ik_greedy", "random_greedy_stats"]

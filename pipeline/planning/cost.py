@@ -410,8 +410,6 @@ def best_by_cost(waypoint, state, q, model: CycleTimeModel, q_home=None) -> Cand
     return evaluate_path(wp, st, qq, model, cand)
 
 
-
-
 __all__ = [
     "CandidatePath",
     "CycleTimeModel",

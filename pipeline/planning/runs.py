@@ -193,5 +193,4 @@ def flatten_state_sets(state_sets: Sequence, where: str) -> tuple[np.ndarray, np
     return wp, vals, n, sizes
 
 
-
 __all__ = ["I64_SAFE", "Runs", "build_runs", "concat_ranges", "flatten_state_sets"]

@@ -439,6 +439,4 @@ def _check_flat(waypoint, state, n, where: str) -> tuple[np.ndarray, np.ndarray]
     return wp, st
 
 
-
-
 __all__ = ["Solution", "solve_runs", "solve_tntp", "solve_tntp_flat"]

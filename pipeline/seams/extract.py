@@ -45,7 +45,7 @@ from typing import Literal
 
 import numpy as np
 
-from pipeline.cell.spec import Cell, SeamSpec, Solid
+from pipeline.cell.model import Cell, SeamSpec, Solid
 from pipeline.cell.workpiece import Workpiece
 from pipeline.errors import SpecError
 from pipeline.geometry.spline import CubicSpline, PchipInterpolator, Slerp, linear_spline
