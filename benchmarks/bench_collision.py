@@ -20,7 +20,8 @@ import trimesh
 from pipeline.geometry.shapes import Shape
 from pipeline.geometry.transforms import make_T
 from pipeline.robot.collision import CollisionWorld
-from pipeline.robot.model import load_robot, load_tool
+from pipeline.robot.description import load_tool
+from pipeline.robot.model import load_robot
 
 REPS = 5
 N = 10_000

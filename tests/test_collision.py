@@ -12,7 +12,8 @@ from pipeline.errors import SpecError
 from pipeline.geometry.shapes import Shape
 from pipeline.geometry.transforms import make_T
 from pipeline.robot.collision import ENV0, FREE, SELF, CollisionWorld
-from pipeline.robot.model import LINK_NAMES, load_robot, load_tool
+from pipeline.robot.description import LINK_NAMES, load_tool
+from pipeline.robot.model import load_robot
 
 FLOOR = Shape("floor", "halfspace")
 

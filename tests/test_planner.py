@@ -9,8 +9,9 @@ from pipeline.geometry.transforms import make_T, rot_x, rot_y
 from pipeline.planning.candidates import compute_candidates, tool_spins
 from pipeline.planning.states import assign_states, link_candidates
 from pipeline.robot.collision import CollisionWorld
+from pipeline.robot.description import load_tool
 from pipeline.robot.ik import fk_dh
-from pipeline.robot.model import load_robot, load_tool
+from pipeline.robot.model import load_robot
 
 EPS = 0.1
 

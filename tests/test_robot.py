@@ -14,7 +14,8 @@ import yaml
 
 from pipeline.errors import RobotModelError
 from pipeline.resources import list_robots, list_tools, robots_dir
-from pipeline.robot.model import load_robot, load_tool, read_robot_spec
+from pipeline.robot.description import load_tool, read_robot_spec
+from pipeline.robot.model import load_robot
 from pipeline.robot.urdf import generate_urdf, main
 
 ROBOTS = ["ur5", "ur5e", "ur10e"]

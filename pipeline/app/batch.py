@@ -305,7 +305,7 @@ def name_parts(specs: Iterable[Path], out_dir: str | os.PathLike) -> list[Part]:
 
 
 def _robot_files(cell) -> list[Path]:
-    from pipeline.robot.model import resolve_model_file  # the exact resolution load_robot/load_tool use
+    from pipeline.robot.description import resolve_model_file
 
     robot_yaml = Path(resolve_model_file(cell.robot, "robot")).resolve()
     files = [robot_yaml, *sorted(robot_yaml.parent.glob("*.urdf"))]

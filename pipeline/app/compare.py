@@ -375,7 +375,7 @@ def path_metrics(
         states: the seam's :class:`~pipeline.planning.states.States` (candidates, states, arc length).
         path: the method's :class:`~pipeline.planning.cost.CandidatePath` on these candidates.
         robot: :class:`~pipeline.robot.model.Robot` (FK).
-        tool: :class:`~pipeline.robot.model.Tool` (TCP).
+        tool: :class:`~pipeline.robot.description.Tool` (TCP).
         max_step: joint sampling step of reconfiguration moves [rad].
         seed: recorded for sampled paths.
 

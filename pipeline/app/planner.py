@@ -35,7 +35,8 @@ from pipeline.planning.cost import CandidatePath, CycleTimeModel, best_by_cost
 from pipeline.planning.states import States, assign_states
 from pipeline.planning.tntp import Solution, solve_tntp
 from pipeline.robot.collision import CollisionWorld
-from pipeline.robot.model import Robot, Tool, load_robot, load_tool
+from pipeline.robot.description import Tool, load_tool
+from pipeline.robot.model import Robot, load_robot
 from pipeline.seams.extract import Seam, extract_seams
 
 LIFT_TIME = 1.0

@@ -407,7 +407,7 @@ def tcp_speed_figure(traj, robot, tool, travel_speed: float):
     Args:
         traj: :class:`~pipeline.motion.trajectory.Trajectory`.
         robot: :class:`~pipeline.robot.model.Robot`.
-        tool: :class:`~pipeline.robot.model.Tool`.
+        tool: :class:`~pipeline.robot.description.Tool`.
         travel_speed: process travel speed [m/s].
 
     Returns:

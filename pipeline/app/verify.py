@@ -109,7 +109,7 @@ def verify_trajectory(
     Args:
         traj: the trajectory (t (K,), q/qd/qdd (K, 6), segment, s, segments).
         robot: :class:`~pipeline.robot.model.Robot` (limits and pinocchio FK).
-        tool: :class:`~pipeline.robot.model.Tool` (``T_tool0_tcp``).
+        tool: :class:`~pipeline.robot.description.Tool` (``T_tool0_tcp``).
         world: :class:`~pipeline.robot.collision.CollisionWorld` of the cell.
         seam_poses: per seam name, a function arc length (K,) [m] -> TCP poses (K, 4, 4); without it
             the seam-deviation checks are skipped.

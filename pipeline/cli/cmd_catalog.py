@@ -28,7 +28,7 @@ def robots_cmd() -> None:
 @app.command("tools")
 def tools_cmd() -> None:
     """List the bundled tools (name, TCP offset from the flange)."""
-    from pipeline.robot.model import load_tool
+    from pipeline.robot.description import load_tool
 
     table = Table(title=f"tools in {tools_dir()}")
     for col in ("name", "TCP xyz from tool0 [m]", "|TCP| [m]", "collision shapes"):

@@ -28,7 +28,8 @@ from pipeline.robot.ik import expand_shifts, ik_branches
 
 if TYPE_CHECKING:  # only types: keeps Candidates importable without the collision stack
     from pipeline.robot.collision import CollisionWorld
-    from pipeline.robot.model import Robot, Tool
+    from pipeline.robot.description import Tool
+    from pipeline.robot.model import Robot
 
 REASONS_FIXED = ("no_ik", "limits", "singular", "self_collision")
 

@@ -42,7 +42,8 @@ import pinocchio as pin
 
 from pipeline.errors import SpecError
 from pipeline.geometry.shapes import Shape
-from pipeline.robot.model import LinkShape, Robot, Tool, robot_pairs
+from pipeline.robot.description import LinkShape, Tool, robot_pairs
+from pipeline.robot.model import Robot
 
 FREE = 0
 """``classify`` code of a collision-free configuration."""

@@ -39,7 +39,7 @@ import numpy as np
 
 from pipeline.errors import RobotModelError
 from pipeline.geometry.transforms import matrix_to_rpy
-from pipeline.robot.model import LINK_NAMES, LinkShape, RobotSpec, read_robot_spec
+from pipeline.robot.description import LINK_NAMES, LinkShape, RobotSpec, read_robot_spec
 
 _PI = "3.141592653589793"
 _HALF_PI = "1.5707963267948966"
@@ -102,7 +102,7 @@ def urdf_from_spec(spec: RobotSpec) -> str:
     """URDF text for a validated robot spec (deterministic: same spec, same bytes).
 
     Args:
-        spec: the parsed ``robot.yaml`` (see :func:`pipeline.robot.model.read_robot_spec`).
+        spec: the parsed ``robot.yaml`` (see :func:`pipeline.robot.description.read_robot_spec`).
     """
     dh = spec.dh
     joint_origins = [
@@ -160,7 +160,7 @@ def generate_urdf(robot_yaml_path: str | Path) -> str:
     """URDF text generated from a ``robot.yaml`` file.
 
     Raises:
-        RobotModelError: the YAML is malformed (see :func:`pipeline.robot.model.read_robot_spec`).
+        RobotModelError: the YAML is malformed (see :func:`pipeline.robot.description.read_robot_spec`).
     """
     return urdf_from_spec(read_robot_spec(robot_yaml_path))
 
