@@ -14,7 +14,9 @@ from pathlib import Path
 
 import numpy as np
 
-from pipeline.io.mcap import TfFrames, read_mcap, scene_line, scene_mesh, write_mcap
+from pipeline.io.mcap_read import read_mcap
+from pipeline.io.mcap_write import TfFrames, write_mcap
+from pipeline.io.scene import scene_line, scene_mesh
 from pipeline.motion.plan import BridgeSegment, Plan, TrackSegment
 from pipeline.motion.timing import build_trajectory, time_track
 

@@ -8,7 +8,7 @@ import sys
 from mcap.reader import make_reader
 from rosbags.typesys import Stores, get_typestore
 
-from pipeline.io.mcap import read_mcap
+from pipeline.io.mcap_read import read_mcap
 
 path = sys.argv[1]
 loaded = read_mcap(path)

@@ -252,7 +252,7 @@ def test_disk_full_while_writing_leaves_nothing(tmp_path, capsys, monkeypatch):
     """A failing writer (ENOSPC on the MCAP stream) stands in for a full disk."""
     import errno
 
-    import pipeline.io.mcap as ex
+    import pipeline.io.mcap_write as ex
 
     real = ex._write
 

@@ -36,7 +36,7 @@ from pipeline.app.batch import (
 )
 from pipeline.cell.load import load_spec
 from pipeline.errors import SeamplanError
-from pipeline.io.mcap import read_mcap
+from pipeline.io.mcap_read import read_mcap
 from pipeline.resources import robots_dir, tools_dir, workpieces_dir
 
 GOOD = ("offset_tee", "tee")

@@ -17,7 +17,7 @@ from pipeline.app.job import run_plan
 from pipeline.app.planner import load_context
 from pipeline.app.verify import verify_trajectory
 from pipeline.cell.load import load_spec
-from pipeline.io.mcap import read_mcap
+from pipeline.io.mcap_read import read_mcap
 from pipeline.planning.tntp import solve_tntp
 from pipeline.resources import list_workpieces, workpieces_dir
 
@@ -163,7 +163,7 @@ def test_verify_catches_a_tampered_trajectory(tmp_path):
     """Shift one joint by 50 mrad mid-track (positions only, qd left as planned): verify must exit 5."""
     from dataclasses import replace
 
-    from pipeline.io.mcap import write_mcap
+    from pipeline.io.mcap_write import write_mcap
 
     out = tmp_path / "tee.mcap"
     run_plan(workpieces_dir() / "tee.yaml", out)

@@ -18,19 +18,11 @@ from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from scipy.spatial.transform import Rotation
 
 from pipeline.errors import ExportError
+from pipeline.geometry.quaternions import quat_from_matrix
 from pipeline.geometry.transforms import make_T, rot_x, rot_z
-from pipeline.io.mcap import (
-    SEGMENT_JSON_SCHEMA,
-    TfFrames,
-    quat_from_matrix,
-    read_mcap,
-    scene_box,
-    scene_cylinder,
-    scene_line,
-    scene_mesh,
-    scene_sphere,
-    write_mcap,
-)
+from pipeline.io.mcap_read import read_mcap
+from pipeline.io.mcap_write import SEGMENT_JSON_SCHEMA, TfFrames, write_mcap
+from pipeline.io.scene import scene_box, scene_cylinder, scene_line, scene_mesh, scene_sphere
 from pipeline.motion.plan import BridgeSegment, Plan, TrackSegment
 from pipeline.motion.timing import build_trajectory
 
@@ -352,7 +344,7 @@ _KILL_SCRIPT = textwrap.dedent(
     import sys, time
     import numpy as np
     import mcap.writer
-    from pipeline.io.mcap import write_mcap
+    from pipeline.io.mcap_write import write_mcap
     from pipeline.motion.trajectory import SegmentInfo, Trajectory
 
     orig = mcap.writer.Writer.add_message

@@ -11,7 +11,7 @@ from typer.testing import CliRunner
 
 from pipeline.app.job import run_plan
 from pipeline.cli import app
-from pipeline.io.mcap import read_mcap
+from pipeline.io.mcap_read import read_mcap
 from pipeline.resources import workpieces_dir
 
 TEE = workpieces_dir() / "tee.yaml"

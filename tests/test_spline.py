@@ -8,14 +8,8 @@ from scipy.interpolate import make_interp_spline
 from scipy.spatial.transform import Rotation
 from scipy.spatial.transform import Slerp as SciSlerp
 
-from pipeline.geometry.spline import (
-    CubicSpline,
-    PchipInterpolator,
-    Slerp,
-    linear_spline,
-    matrix_from_quat,
-    quat_from_matrix,
-)
+from pipeline.geometry.quaternions import matrix_from_quat, quat_from_matrix
+from pipeline.geometry.spline import CubicSpline, PchipInterpolator, Slerp, linear_spline
 
 
 def knots(rng, n):

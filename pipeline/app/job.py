@@ -24,15 +24,8 @@ from pipeline.cell.load import load_spec
 from pipeline.cell.model import Cell
 from pipeline.errors import ExportError, SpecError
 from pipeline.io.atomic import check_writable, write_atomic
-from pipeline.io.mcap import (
-    TfFrames,
-    scene_box,
-    scene_cylinder,
-    scene_line,
-    scene_mesh,
-    scene_sphere,
-    write_mcap,
-)
+from pipeline.io.mcap_write import TfFrames, write_mcap
+from pipeline.io.scene import scene_box, scene_cylinder, scene_line, scene_mesh, scene_sphere
 from pipeline.motion.plan import Plan
 from pipeline.motion.timing import build_trajectory
 from pipeline.motion.trajectory import SegmentInfo, Trajectory

@@ -688,7 +688,7 @@ def make_report(
     from pipeline.app import planner
     from pipeline.app.job import recorded_spec
     from pipeline.cell.load import load_spec
-    from pipeline.io.mcap import read_mcap
+    from pipeline.io.mcap_read import read_mcap
 
     say = progress or (lambda _m: None)
     out = check_output_dir(out_dir)

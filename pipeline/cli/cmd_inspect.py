@@ -48,7 +48,7 @@ def inspect_mcap(path: str | Path) -> dict:
 
     from pipeline.errors import ExportError
     from pipeline.io.atomic import one_line
-    from pipeline.io.mcap import read_mcap
+    from pipeline.io.mcap_read import read_mcap
 
     p = Path(path)
     loaded = read_mcap(p)

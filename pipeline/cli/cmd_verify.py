@@ -29,7 +29,7 @@ def verify_cmd(
     from pipeline.app.planner import load_context
     from pipeline.app.verify import verify_trajectory
     from pipeline.cell.load import load_spec
-    from pipeline.io.mcap import read_mcap
+    from pipeline.io.mcap_read import read_mcap
 
     loaded = read_mcap(mcap)
     cell = load_spec(recorded_spec(loaded, mcap, spec))

@@ -16,6 +16,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from pipeline.geometry.quaternions import matrix_from_quat, quat_from_matrix
+
 
 class PPoly:
     """Piecewise cubic polynomial on breakpoints ``x`` (n,), coefficients ``c`` (4, n-1, ...).
@@ -223,49 +225,6 @@ class PchipInterpolator(PPoly):
         return float(d)
 
 
-def quat_from_matrix(R: np.ndarray) -> np.ndarray:
-    """Unit quaternions (..., 4) as (x, y, z, w) from rotation matrices (..., 3, 3) (Shepperd's method)."""
-    R = np.asarray(R, dtype=float)
-    m = R.reshape(-1, 3, 3)
-    tr = np.trace(m, axis1=1, axis2=2)
-    cand = np.stack([m[:, 0, 0], m[:, 1, 1], m[:, 2, 2], tr], axis=1)
-    k = np.argmax(cand, axis=1)
-    q = np.empty((len(m), 4))
-    for i in range(3):  # the largest of x, y, z, w is computed directly, the rest from it
-        sel = k == i
-        j, k2 = (i + 1) % 3, (i + 2) % 3
-        r = m[sel]
-        qi = np.sqrt(1.0 + 2 * r[:, i, i] - tr[sel]) / 2
-        q[sel, i] = qi
-        q[sel, j] = (r[:, j, i] + r[:, i, j]) / (4 * qi)
-        q[sel, k2] = (r[:, k2, i] + r[:, i, k2]) / (4 * qi)
-        q[sel, 3] = (r[:, k2, j] - r[:, j, k2]) / (4 * qi)
-    sel = k == 3
-    r = m[sel]
-    w = np.sqrt(1.0 + tr[sel]) / 2
-    q[sel, 3] = w
-    q[sel, 0] = (r[:, 2, 1] - r[:, 1, 2]) / (4 * w)
-    q[sel, 1] = (r[:, 0, 2] - r[:, 2, 0]) / (4 * w)
-    q[sel, 2] = (r[:, 1, 0] - r[:, 0, 1]) / (4 * w)
-    q /= np.linalg.norm(q, axis=1, keepdims=True)
-    return q.reshape(R.shape[:-2] + (4,))
-
-
-def matrix_from_quat(q: np.ndarray) -> np.ndarray:
-    """Rotation matrices (..., 3, 3) from quaternions (..., 4) as (x, y, z, w)."""
-    q = np.asarray(q, dtype=float)
-    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
-    x, y, z, w = np.moveaxis(q, -1, 0)
-    return np.stack(
-        [
-            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
-            np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
-            np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1),
-        ],
-        -2,
-    )
-
-
 class Slerp:
     """Shortest-arc spherical linear interpolation of key rotations (scipy ``Slerp`` semantics).
 
@@ -306,6 +265,4 @@ __all__ = [
     "PchipInterpolator",
     "Slerp",
     "linear_spline",
-    "matrix_from_quat",
-    "quat_from_matrix",
 ]

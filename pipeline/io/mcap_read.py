@@ -1,0 +1,151 @@
+"""Read a file written by :func:`pipeline.io.mcap_write.write_mcap`: trajectory, URDF, metadata, summary."""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from pipeline.errors import ExportError
+from pipeline.io.atomic import one_line
+from pipeline.io.mcap_write import ARC_ATTACHMENT
+from pipeline.io.ros2 import CdrReader, decode_joint_trajectory
+from pipeline.motion.trajectory import SegmentInfo, Slowdown, Trajectory
+
+
+@dataclass(frozen=True)
+class LoadedPlan:
+    """What :func:`read_mcap` returns.
+
+    Attributes:
+        trajectory: The trajectory, identical to the one written.
+        urdf: The robot description (URDF text), '' if absent.
+        metadata: The ``seamplan`` metadata record (string facts).
+        summary: The summary dict written with the file.
+    """
+
+    trajectory: Trajectory
+    urdf: str
+    metadata: dict[str, str]
+    summary: dict[str, Any]
+
+
+
+# ----------------------------------------------------------------------------------------------
+# Reader
+# ----------------------------------------------------------------------------------------------
+
+
+def _segment_from_json(d: Mapping) -> SegmentInfo:
+    def num(v):
+        return math.nan if v is None else float(v)
+
+    return SegmentInfo(
+        kind=d["kind"],
+        t0=float(d["t0"]),
+        t1=float(d["t1"]),
+        seam=d["seam"],
+        s0=num(d["s0"]),
+        s1=num(d["s1"]),
+        i0=-1 if d["i0"] is None else int(d["i0"]),
+        i1=-1 if d["i1"] is None else int(d["i1"]),
+        label=d.get("label", ""),
+        detail=d.get("detail", ""),
+        k0=int(d["k0"]),
+        k1=int(d["k1"]),
+    )
+
+
+def read_mcap(path: str | os.PathLike) -> LoadedPlan:
+    """Load a file written by :func:`write_mcap` back into a :class:`~pipeline.motion.trajectory.Trajectory`.
+
+    Args:
+        path: MCAP file [path].
+
+    Returns:
+        The trajectory (bit-identical arrays), URDF, metadata and summary.
+
+    Raises:
+        ExportError: The file is missing, not an MCAP file, corrupt, or lacks seamplan content.
+    """
+    from mcap.reader import make_reader
+
+    p = Path(path)
+    if not p.is_file():
+        raise ExportError(f"{p}: no such file")
+    try:
+        with open(p, "rb") as f:
+            reader = make_reader(f)
+            meta = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
+            arc = None
+            for att in reader.iter_attachments():
+                if att.name == ARC_ATTACHMENT:
+                    arc = np.load(io.BytesIO(att.data), allow_pickle=False)
+            urdf, jt, segs = "", None, []
+            for _schema, channel, message in reader.iter_messages(
+                topics=["/robot_description", "/joint_trajectory", "/seamplan/segments"]
+            ):
+                if channel.topic == "/robot_description":
+                    r = CdrReader(message.data)
+                    urdf = r.string()
+                elif channel.topic == "/joint_trajectory":
+                    jt = decode_joint_trajectory(message.data)
+                else:
+                    segs.append(json.loads(message.data))
+    except ExportError:
+        raise
+    except Exception as err:
+        raise ExportError(f"{p}: not a readable MCAP file ({one_line(err)})") from None
+    if "seamplan.trajectory" not in meta:
+        raise ExportError(f"{p}: metadata record 'seamplan.trajectory' missing (not written by seamplan?)")
+    if jt is None:
+        raise ExportError(f"{p}: topic /joint_trajectory missing")
+    try:
+        tmeta = meta["seamplan.trajectory"]
+        rate = float(tmeta["rate_hz"])
+        names, tns, q, qd, qdd = jt
+        k = q.shape[0]
+        t = np.arange(k) / rate
+        if np.max(np.abs(tns - np.rint(t * 1e9).astype(np.int64)), initial=0) > 1:
+            raise ExportError(f"{p}: /joint_trajectory time_from_start is not uniform at {rate} Hz")
+        segs.sort(key=lambda d: d["index"])
+        infos = tuple(_segment_from_json(d) for d in segs)
+        if not infos:
+            raise ExportError(f"{p}: topic /seamplan/segments missing or empty")
+        seg_idx = np.zeros(k, dtype=np.int64)
+        on_seam = np.zeros(k, dtype=bool)
+        for i, info in enumerate(infos):
+            seg_idx[info.k0 : info.k1] = i
+            on_seam[info.k0 : info.k1] = info.kind == "track"
+        s = np.full(k, np.nan) if arc is None else arc
+        slowdowns = tuple(Slowdown(**d) for d in json.loads(tmeta.get("slowdowns", "[]")))
+        traj = Trajectory(
+            t=t,
+            q=q,
+            qd=qd,
+            qdd=qdd,
+            segment=seg_idx,
+            on_seam=on_seam,
+            s=s,
+            segments=infos,
+            joint_names=tuple(names),
+            rate=rate,
+            slowdowns=slowdowns,
+        )
+        summary = json.loads(meta.get("seamplan.summary", {}).get("json", "{}"))
+    except ExportError:
+        raise
+    except Exception as err:
+        raise ExportError(f"{p}: seamplan content is inconsistent ({one_line(err)})") from None
+    return LoadedPlan(trajectory=traj, urdf=urdf, metadata=meta.get("seamplan", {}), summary=summary)
+
+
+
+__all__ = ["LoadedPlan", "read_mcap"]
