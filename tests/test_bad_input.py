@@ -13,7 +13,7 @@ import sys
 from pathlib import Path
 
 from pipeline.cli import main
-from pipeline.resources import workpieces_dir
+from pipeline.resources import robots_dir, tools_dir, workpieces_dir
 
 TEE = (workpieces_dir() / "tee.yaml").read_text()
 
@@ -149,6 +149,71 @@ def test_unknown_robot_lists_available(tmp_path, capsys):
 def test_unknown_tool_lists_available(tmp_path, capsys):
     spec = write(tmp_path, MINIMAL.replace("tool: torch22", "tool: torch99"))
     plan_fails(tmp_path, capsys, spec, 2, "torch99", "torch22", "flange")
+
+
+def _robot_file_with(tmp_path: Path, old: str, new: str) -> Path:
+    """A copy of the bundled ur5 robot.yaml in tmp_path/myrobot/ with one edit."""
+    text = (robots_dir() / "ur5" / "robot.yaml").read_text()
+    assert old in text
+    (tmp_path / "myrobot").mkdir()
+    return write(tmp_path / "myrobot", text.replace(old, new, 1), "robot.yaml")
+
+
+def test_robot_file_with_unknown_key(tmp_path, capsys):
+    robot = _robot_file_with(tmp_path, "controller_rate:", "controler_rate:")
+    spec = write(tmp_path, MINIMAL.replace("robot: ur5", "robot: myrobot/robot.yaml"))
+    plan_fails(
+        tmp_path,
+        capsys,
+        spec,
+        2,
+        re.escape(f"{robot}: controler_rate: unknown key 'controler_rate'; did you mean 'controller_rate'?"),
+        r"\(valid: units, name, description, dh, joints, controller_rate, .*\) \[line 27\]$",
+    )
+
+
+def test_robot_folder_with_unknown_key_under_joints(tmp_path, capsys):
+    robot = _robot_file_with(tmp_path, "  effort:", "  max_speed: [1, 1, 1, 1, 1, 1]\n  effort:")
+    spec = write(tmp_path, MINIMAL.replace("robot: ur5", "robot: myrobot"))  # the folder
+    plan_fails(
+        tmp_path,
+        capsys,
+        spec,
+        2,
+        re.escape(f"{robot}: joints.max_speed: unknown key 'max_speed'"),
+        r"valid: names, lower, upper, velocity, acceleration, jerk, effort",
+        r"\[line 25\]$",
+    )
+
+
+def test_tool_file_with_unknown_key(tmp_path, capsys):
+    text = (tools_dir() / "torch22.yaml").read_text()
+    tool = write(tmp_path, text.replace("  rpy: [", "  rpz: ["), "mytorch.yaml")
+    spec = write(tmp_path, MINIMAL.replace("tool: torch22", "tool: mytorch.yaml"))
+    plan_fails(
+        tmp_path,
+        capsys,
+        spec,
+        2,
+        re.escape(f"{tool}: tcp.rpz: unknown key 'rpz'; did you mean 'rpy'? (valid: xyz, rpy)"),
+        r"\[line 14\]$",
+    )
+
+
+def test_tool_file_with_unknown_key_in_a_shape(tmp_path, capsys):
+    text = (tools_dir() / "torch22.yaml").read_text()
+    tool = write(
+        tmp_path, text.replace("{name: neck, type: capsule,", "{name: neck, kind: capsule,"), "t.yaml"
+    )
+    spec = write(tmp_path, MINIMAL.replace("tool: torch22", "tool: t.yaml"))
+    plan_fails(
+        tmp_path,
+        capsys,
+        spec,
+        2,
+        re.escape(f"{tool}: collision[1].kind: unknown key 'kind' (valid: name, type, radius, p0, p1)"),
+        r"\[line 26\]$",
+    )
 
 
 def test_ten_metre_part_in_mm_by_mistake(tmp_path, capsys):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import pickle
+import re
 from pathlib import Path
 
 import coal
@@ -13,7 +14,7 @@ import pytest
 import yaml
 
 from pipeline.errors import RobotModelError
-from pipeline.resources import list_robots, list_tools, robots_dir
+from pipeline.resources import list_robots, list_tools, robots_dir, tools_dir
 from pipeline.robot.description import load_tool, read_robot_spec
 from pipeline.robot.model import load_robot
 from pipeline.robot.urdf import generate_urdf, main
@@ -321,5 +322,423 @@ def test_malformed_tool(tmp_path):
         load_tool(p)
     assert str(p) in str(e.value) and "tcp.xyz" in str(e.value)
     p.write_text(": not yaml : [")
-    with pytest.raises(RobotModelError, match="not valid YAML"):
+    with pytest.raises(RobotModelError, match=r"t\.yaml: <yaml>: YAML syntax error at line 1, column 1"):
         load_tool(p)
+
+
+# ---- bad input, one line each: <file>: <key.path>: <problem> (valid: ...) [line N] --------------
+
+UR5_YAML = (robots_dir() / "ur5" / "robot.yaml").read_text()
+TORCH_YAML = (tools_dir() / "torch22.yaml").read_text()
+LINKS = "base_link, shoulder_link, upper_arm_link, forearm_link, wrist_1_link, wrist_2_link, wrist_3_link"
+TOP_KEYS = (
+    "units, name, description, dh, joints, controller_rate, home, masses, collision, disabled_collision_pairs"
+)
+SHAPE_KEYS = "(valid: name, type, radius, p0, p1)"
+TORCH_BODY = "{name: body, type: capsule, radius: 0.030, p0: [0.0, 0.0, 0.02], p1: [0.0, 0.0, 0.17]}"
+FOREARM_TUBE = "{name: tube, type: capsule, radius: 0.046"
+HOME = "home: [0.0, -1.74532925199433, 1.047197551196598"
+RATE = "controller_rate: 125.0"
+
+
+def _line_of(text: str, marker: str) -> int:
+    """Number of the first non-comment line containing ``marker``."""
+    return next(i for i, ln in enumerate(text.splitlines(), 1) if marker in ln.split("#")[0])
+
+
+def _one_line_error(load, text: str, path: Path, expected: list[str], marker: str | None) -> str:
+    path.write_text(text)
+    with pytest.raises(RobotModelError) as e:
+        load(path)
+    msg = str(e.value)
+    assert "\n" not in msg and "Traceback" not in msg
+    assert msg.startswith(f"{path}: "), msg
+    for part in expected:
+        assert part in msg, f"{part!r} not in {msg!r}"
+    if marker is not None:
+        assert msg.endswith(f"[line {_line_of(text, marker)}]"), msg
+    return msg
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "expected", "marker"),
+    [
+        pytest.param(  # unknown top-level key, did you mean, all valid keys
+            RATE,
+            "controler_rate: 125.0",
+            [
+                "controler_rate: unknown key 'controler_rate'; did you mean 'controller_rate'?",
+                f"(valid: {TOP_KEYS})",
+            ],
+            "controler_rate:",
+            id="top-level-typo",
+        ),
+        pytest.param(
+            "  effort:",
+            "  max_speed: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]\n  effort:",
+            [
+                "joints.max_speed: unknown key 'max_speed'",
+                "(valid: names, lower, upper, velocity, acceleration, jerk, effort)",
+            ],
+            "max_speed:",
+            id="unknown-key-under-joints",
+        ),
+        pytest.param(
+            "  jerk: [",
+            "  jrek: [",
+            ["joints.jrek: unknown key 'jrek'; did you mean 'jerk'?"],
+            "jrek:",
+            id="typo-under-joints",
+        ),
+        pytest.param(
+            FOREARM_TUBE,
+            "{name: tube, type: capsule, colour: red, radius: 0.046",
+            ["collision.forearm_link[1].colour: unknown key 'colour'", SHAPE_KEYS],
+            "colour: red",
+            id="unknown-key-in-shape",
+        ),
+        pytest.param(
+            FOREARM_TUBE,
+            "{name: tube, type: capsule, raduis: 0.046",
+            ["collision.forearm_link[1].raduis: unknown key 'raduis'; did you mean 'radius'?", SHAPE_KEYS],
+            "raduis:",
+            id="typo-in-shape",
+        ),
+        pytest.param(
+            "  wrist_3_link:    #",
+            "  wrist_4_link:    #",
+            [
+                "collision.wrist_4_link: unknown key 'wrist_4_link'; did you mean 'wrist_3_link'?",
+                f"(valid: {LINKS})",
+            ],
+            "wrist_4_link:",
+            id="unknown-collision-link",
+        ),
+        pytest.param(
+            RATE,
+            "controller_rate: fast",
+            ["controller_rate: Input should be a valid number, got 'fast'"],
+            "controller_rate:",
+            id="string-for-number",
+        ),
+        pytest.param(
+            RATE,
+            "controller_rate: '125'",
+            ["controller_rate: Input should be a valid number, got '125'"],
+            "controller_rate:",
+            id="quoted-number",
+        ),
+        pytest.param(
+            "jerk: [200.0,",
+            "jerk: [true,",
+            ["joints.jerk[0]: Input should be a valid number, got True"],
+            "jerk:",
+            id="bool-for-number-in-list",
+        ),
+        pytest.param(
+            "dh: {d1: 0.089159,",
+            "dh: {d1: yes,",
+            ["dh.d1: Input should be a valid number, got True"],
+            "dh:",
+            id="bool-for-number-dh",
+        ),
+        pytest.param(
+            "home: [0.0,",
+            "home: [.nan,",
+            ["home[0]: Input should be a finite number, got nan"],
+            "home:",
+            id="nan",
+        ),
+        pytest.param(
+            RATE,
+            "controller_rate: 0",
+            ["controller_rate: Input should be greater than 0, got 0"],
+            "controller_rate:",
+            id="zero-rate",
+        ),
+        pytest.param(
+            "velocity: [3.141592653589793,",
+            "velocity: [-3.141592653589793,",
+            ["joints.velocity[0]: Input should be greater than 0"],
+            "velocity:",
+            id="negative-velocity",
+        ),
+        pytest.param(
+            "masses: {base_link: 4.0,",
+            "masses: {base_link: 0.0,",
+            ["masses.base_link: Input should be greater than 0"],
+            "masses:",
+            id="zero-mass",
+        ),
+        pytest.param(
+            RATE,
+            "",
+            ["controller_rate: missing required key 'controller_rate'"],
+            None,
+            id="missing-top-level-key",
+        ),
+        pytest.param(
+            FOREARM_TUBE,
+            "{name: tube, type: capsule",
+            ["collision.forearm_link[1].radius: missing required key 'radius'"],
+            "{name: tube, type: capsule, p0",
+            id="missing-shape-key",
+        ),
+        pytest.param(
+            "{name: base, type: cylinder, radius: 0.077, p0: [0.0, 0.0, 0.0], p1: [0.0, 0.0, 0.089159]}",
+            "{name: base, type: cylinder, radius: 0.077, p0: [0.0, 0.0, 0.0]}",
+            ["collision.base_link[0].p1: missing required key 'p1' (a cylinder is the segment p0-p1)"],
+            "{name: base,",
+            id="cylinder-without-p1",
+        ),
+        pytest.param(
+            HOME,
+            "home: [-1.74532925199433, 1.047197551196598",
+            ["home: List should have at least 6 items after validation, not 5"],
+            "home:",
+            id="list-too-short",
+        ),
+        pytest.param(
+            "acceleration: [8.0,",
+            "acceleration: [8.0, 8.0,",
+            ["joints.acceleration: List should have at most 6 items after validation, not 7"],
+            "acceleration:",
+            id="list-too-long",
+        ),
+        pytest.param(
+            "{name: elbow, type: capsule",
+            "{name: elbow, type: cone",
+            ["collision.forearm_link[0].type: Input should be 'capsule', 'cylinder' or 'sphere', got 'cone'"],
+            "type: cone",
+            id="bad-shape-type",
+        ),
+        pytest.param(
+            "masses: {base_link: 4.0,",
+            "masses: {base_link: 4.0, hand: 1.0,",
+            ["masses.hand: unknown key 'hand'", f"(valid: {LINKS})"],
+            "masses:",
+            id="unknown-link-in-masses",
+        ),
+        pytest.param(
+            "masses: {base_link: 4.0,",
+            "masses: {bse_link: 4.0,",
+            ["masses.bse_link: unknown key 'bse_link'; did you mean 'base_link'?", f"(valid: {LINKS})"],
+            "masses:",
+            id="typo-link-in-masses",
+        ),
+        pytest.param(
+            ", wrist_3_link: 0.1879}",
+            "}",
+            ["masses.wrist_3_link: missing required key 'wrist_3_link'"],
+            "masses:",
+            id="link-missing-in-masses",
+        ),
+        pytest.param(
+            RATE,
+            "controller_rate: 125.0\ncontroller_rate: 500.0",
+            ["controller_rate: duplicate key (first at line 27, again at line 28)"],
+            None,
+            id="duplicate-top-level-key",
+        ),
+        pytest.param(
+            "  effort:",
+            "  jerk: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]\n  effort:",
+            ["joints.jerk: duplicate key (first at line 24, again at line 25)"],
+            None,
+            id="duplicate-key-under-joints",
+        ),
+        pytest.param(
+            "units: {length: m,",
+            "units: {length: mm,",
+            ["units.length: must be 'm' (robot and tool files are SI only), got 'mm'"],
+            "units:",
+            id="non-si-units",
+        ),
+        pytest.param(
+            "units: {length: m,",
+            "units: {lenght: m,",
+            ["units.lenght: unknown key 'lenght'; did you mean 'length'?", "(valid: length, angle, time)"],
+            "units:",
+            id="units-typo",
+        ),
+        pytest.param(
+            "names: [shoulder_pan_joint,",
+            "names: [pan_joint,",
+            [
+                "joints.names: must be the 6 joint names in this order, got ['pan_joint',",
+                "(valid: shoulder_pan_joint, shoulder_lift_joint, elbow_joint, wrist_1_joint, wrist_2_joint, "
+                "wrist_3_joint)",
+            ],
+            "names:",
+            id="joint-names",
+        ),
+        pytest.param(
+            "lower: [-6.283185307179586, -6.283185307179586",
+            "lower: [-6.283185307179586, 7.0",
+            ["joints.lower[1]: 7.0 > joints.upper[1] (6.283185307179586) for shoulder_lift_joint"],
+            "lower:",
+            id="lower-above-upper",
+        ),
+        pytest.param(
+            HOME,
+            "home: [0.0, -1.74532925199433, 4.0",
+            ["home[2]: 4.0 is outside joints.lower/upper [-3.141592653589793, 3.141592653589793] for elbow"],
+            "home:",
+            id="home-outside-limits",
+        ),
+        pytest.param(
+            "  - [wrist_1_link, wrist_3_link]",
+            "  - [wrist_1_link, wrist_1_link]",
+            ["disabled_collision_pairs[8]: a pair needs two different links", f"(valid: {LINKS})"],
+            "[wrist_1_link, wrist_1_link]",
+            id="pair-same-link",
+        ),
+        pytest.param(
+            "  - [wrist_1_link, wrist_3_link]",
+            "  - [wrist_1_link, hand]",
+            ["disabled_collision_pairs[8][1]: Input should be 'base_link', 'shoulder_link',", "got 'hand'"],
+            "[wrist_1_link, hand]",
+            id="pair-unknown-link",
+        ),
+        pytest.param(
+            FOREARM_TUBE,
+            "{name: elbow, type: capsule, radius: 0.046",
+            ["collision.forearm_link[1].name: duplicate shape name 'elbow' in collision.forearm_link"],
+            "radius: 0.046",
+            id="duplicate-shape-name",
+        ),
+        pytest.param(
+            FOREARM_TUBE,
+            "{name: fore/tube, type: capsule, radius: 0.046",
+            ["collision.forearm_link[1].name: must be a name without '/'"],
+            "fore/tube",
+            id="slash-in-shape-name",
+        ),
+        pytest.param(
+            "p1: [0.0, 0.0, 0.089159]}",
+            "p1: [0.0, 0.0, 0.0]}",
+            ["collision.base_link[0].p1: a cylinder needs p0 != p1 (use type: sphere for a ball)"],
+            "{name: base,",
+            id="zero-length-cylinder",
+        ),
+        pytest.param(
+            "a3: -0.39225",
+            "a3: 0",
+            ["dh.a3: must be non-zero [m]"],
+            "dh:",
+            id="zero-a3",
+        ),
+    ],
+)
+def test_bad_robot_yaml_one_line(tmp_path, old, new, expected, marker):
+    assert UR5_YAML.count(old) >= 1, old
+    text = UR5_YAML.replace(old, new, 1)
+    p = tmp_path / "robot.yaml"
+    _one_line_error(read_robot_spec, text, p, expected, marker)
+    with pytest.raises(RobotModelError, match=re.escape(str(p))):  # the loader reports the same line
+        load_robot(p)
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "expected", "marker"),
+    [
+        pytest.param(
+            "description:",
+            "colour: red\ndescription:",
+            ["colour: unknown key 'colour'", "(valid: units, name, description, tcp, collision)"],
+            "colour:",
+            id="unknown-top-level-key",
+        ),
+        pytest.param(
+            "  rpy: [",
+            "  rpz: [",
+            ["tcp.rpz: unknown key 'rpz'; did you mean 'rpy'?", "(valid: xyz, rpy)"],
+            "rpz:",
+            id="tcp-typo",
+        ),
+        pytest.param(
+            "{name: body, type: capsule,",
+            "{name: body, type: capsule, color: red,",
+            ["collision[0].color: unknown key 'color'", SHAPE_KEYS],
+            "color: red",
+            id="unknown-key-in-shape",
+        ),
+        pytest.param(
+            "  rpy: [0.0, 0.3839724354387525, 0.0]\n",
+            "",
+            ["tcp.rpy: missing required key 'rpy'"],
+            "xyz:",  # the line where the tcp mapping starts
+            id="missing-rpy",
+        ),
+        pytest.param(
+            "xyz: [0.05244492, 0.0, 0.29980574]",
+            "xyz: [0.05244492, 0.29980574]",
+            ["tcp.xyz: List should have at least 3 items after validation, not 2"],
+            "xyz:",
+            id="xyz-too-short",
+        ),
+        pytest.param(
+            "xyz: [0.05244492, 0.0,",
+            "xyz: [0.05244492, false,",
+            ["tcp.xyz[1]: Input should be a valid number, got False"],
+            "xyz:",
+            id="bool-for-number",
+        ),
+        pytest.param(
+            "{name: neck, type: capsule",
+            "{name: neck, type: box",
+            ["collision[1].type: Input should be 'capsule', 'cylinder' or 'sphere', got 'box'"],
+            "type: box",
+            id="bad-shape-type",
+        ),
+        pytest.param(
+            "angle: rad",
+            "angle: deg",
+            ["units.angle: must be 'rad' (robot and tool files are SI only), got 'deg'"],
+            "units:",
+            id="non-si-angle",
+        ),
+        pytest.param(
+            "name: torch22",
+            "name: torch22\nname: torch23",
+            ["name: duplicate key (first at line 5, again at line 6)"],
+            None,
+            id="duplicate-key",
+        ),
+    ],
+)
+def test_bad_tool_yaml_one_line(tmp_path, old, new, expected, marker):
+    assert TORCH_YAML.count(old) == 1, old
+    _one_line_error(load_tool, TORCH_YAML.replace(old, new), tmp_path / "t.yaml", expected, marker)
+
+
+def test_optional_keys(tmp_path):
+    """description and tool collision are optional; a sphere needs no p1 (and must not give another)."""
+    p = tmp_path / "t.yaml"
+    p.write_text("units: {length: m}\nname: bare\ntcp: {xyz: [0, 0, 0.1], rpy: [0, 0, 0]}\n")
+    t = load_tool(p)
+    assert t.description == "" and t.shapes == () and t.T_tool0_tcp[2, 3] == 0.1
+    body_sphere = "{name: body, type: sphere, radius: 0.030, p0: [0.0, 0.0, 0.02]}"
+    p.write_text(TORCH_YAML.replace(TORCH_BODY, body_sphere))
+    body = load_tool(p).shapes[0]
+    assert body.kind == "sphere" and np.array_equal(body.p0, body.p1) and body.length == 0.0
+    q = tmp_path / "robot.yaml"
+    text = UR5_YAML.replace("description:", "# description:")
+    text = text[: text.index("# Link pairs never checked")]
+    q.write_text(
+        text.replace(
+            "{name: elbow, type: capsule, radius: 0.060, p0: [0.0, 0.0, 0.01615], p1: [0.0, 0.0, 0.13585]}",
+            "{name: elbow, type: sphere, radius: 0.060, p0: [0.0, 0.0, 0.01615]}",
+        )
+    )
+    spec = read_robot_spec(q)
+    assert spec.description == "" and spec.disabled_pairs == ()
+    elbow = next(s for s in spec.shapes if s.full_name == "forearm_link/elbow")
+    assert elbow.kind == "sphere" and np.array_equal(elbow.p0, elbow.p1)
+    _one_line_error(
+        load_tool,
+        TORCH_YAML.replace("{name: body, type: capsule,", "{name: body, type: sphere,"),
+        p,
+        ["collision[0].p1: a sphere is centred at p0 and has no p1 (valid: omit p1, or use type: capsule)"],
+        "{name: body,",
+    )

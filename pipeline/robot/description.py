@@ -3,8 +3,11 @@
 A robot lives in ``robots/<name>/robot.yaml`` (DH, joint limits, velocity/acceleration/jerk limits,
 controller rate, home pose, collision primitives per link, disabled collision pairs); a tool in
 ``robots/tools/<name>.yaml`` (TCP pose in ``tool0``, collision primitives). This module reads and
-validates them; it holds no kinematics library objects (:mod:`pipeline.robot.model` adds pinocchio,
-:mod:`pipeline.robot.urdf` writes the URDF).
+validates them: pydantic models with unknown keys forbidden, then the semantic checks; every problem
+is one :class:`~pipeline.errors.RobotModelError` line ``<file>: <key.path>: <problem> (valid: ...)
+[line N]`` (the format of :mod:`pipeline.validation`, as for cell specs). It holds no kinematics
+library objects (:mod:`pipeline.robot.model` adds pinocchio, :mod:`pipeline.robot.urdf` writes the
+URDF).
 
 Frames follow the official ``ur_description`` (ROS 2): ``base_link`` is the world-facing mounting
 frame (= the seamplan world frame); ``base`` = ``base_link`` rotated by Rz(pi) is the frame of the
@@ -18,16 +21,17 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 import numpy as np
-import yaml
+from pydantic import Field, ValidationInfo, field_validator
 
 from pipeline.errors import RobotModelError
 from pipeline.geometry.arrays import readonly
 from pipeline.geometry.transforms import make_T, pose_xyz_rpy, rot_z
 from pipeline.resources import list_robots, list_tools, robots_dir, tools_dir
 from pipeline.robot.ik import UrDH
+from pipeline.validation import Reporter, StrictModel, keypath, read_yaml, validate
 
 JOINT_NAMES: tuple[str, ...] = (
     "shoulder_pan_joint",
@@ -129,91 +133,157 @@ class LinkShape:
 
 
 # --------------------------------------------------------------------------------------------------
-# YAML parsing helpers (every error names file and key path)
+# file schema (pydantic, unknown keys are errors); semantic checks in the readers below
 
 
-def _num(v: Any, where: str, src: str, *, positive: bool = False, nonneg: bool = False) -> float:
-    if isinstance(v, bool) or not isinstance(v, int | float):
-        raise RobotModelError(f"{src}: field '{where}' must be a number, got {v!r}")
-    fv = float(v)
-    if not np.isfinite(fv):
-        raise RobotModelError(f"{src}: field '{where}' must be finite, got {v!r}")
-    if positive and fv <= 0.0:
-        raise RobotModelError(f"{src}: field '{where}' must be > 0, got {v!r}")
-    if nonneg and fv < 0.0:
-        raise RobotModelError(f"{src}: field '{where}' must be >= 0, got {v!r}")
-    return fv
+Fin = Annotated[float, Field(strict=True, allow_inf_nan=False)]
+Pos = Annotated[float, Field(strict=True, allow_inf_nan=False, gt=0)]
+Vec3 = Annotated[list[Fin], Field(min_length=3, max_length=3)]
+Vec6 = Annotated[list[Fin], Field(min_length=6, max_length=6)]
+PosVec6 = Annotated[list[Pos], Field(min_length=6, max_length=6)]
+Name = Annotated[str, Field(strict=True, min_length=1)]
+LinkName = Literal[LINK_NAMES]  # type: ignore[valid-type]
 
 
-def _vec(v: Any, n: int, where: str, src: str, *, positive: bool = False) -> np.ndarray:
-    if not isinstance(v, list | tuple) or len(v) != n:
-        got = f"{len(v)} values" if isinstance(v, list | tuple) else repr(v)
-        raise RobotModelError(f"{src}: field '{where}' must be a list of {n} numbers, got {got}")
-    return readonly([_num(x, f"{where}[{i}]", src, positive=positive) for i, x in enumerate(v)])
+class _UnitsM(StrictModel):
+    """``units:`` must say SI; a key left out means its SI unit (nothing is ever converted)."""
+
+    length: Literal["m"] = "m"
+    angle: Literal["rad"] = "rad"
+    time: Literal["s"] = "s"
+
+    @field_validator("length", "angle", "time", mode="before")
+    @classmethod
+    def _si_only(cls, v: Any, info: ValidationInfo) -> Any:
+        want = SI_UNITS[info.field_name]
+        if v != want:
+            raise ValueError(f"must be '{want}' (robot and tool files are SI only), got {v!r}")
+        return v
 
 
-def _get(m: Mapping, key: str, where: str, src: str) -> Any:
-    if not isinstance(m, Mapping):
-        raise RobotModelError(f"{src}: field '{where}' must be a mapping, got {type(m).__name__}")
-    if key not in m:
-        path = f"{where}.{key}" if where else key
-        raise RobotModelError(f"{src}: missing field '{path}'")
-    return m[key]
+class _ShapeM(StrictModel):
+    """One collision primitive as written (``p1`` is not needed for a sphere)."""
+
+    name: Name
+    type: Literal[_SHAPE_KINDS]  # type: ignore[valid-type]
+    radius: Pos
+    p0: Vec3
+    p1: Vec3 | None = None
+
+    @field_validator("name")
+    @classmethod
+    def _no_slash(cls, v: str) -> str:
+        if "/" in v:
+            raise ValueError(f"must be a name without '/' (it becomes '<link>/<name>'), got {v!r}")
+        return v
 
 
-def _read_yaml(path: Path) -> dict:
-    try:
-        text = path.read_text()
-    except OSError as err:
-        raise RobotModelError(f"{path}: cannot read file ({err.strerror})") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as err:
-        msg = " ".join(str(err).split())
-        raise RobotModelError(f"{path}: not valid YAML ({msg})") from None
-    if not isinstance(data, dict):
-        raise RobotModelError(f"{path}: top level must be a mapping, got {type(data).__name__}")
-    return data
+class _DhM(StrictModel):
+    d1: Fin
+    a2: Fin
+    a3: Fin
+    d4: Fin
+    d5: Fin
+    d6: Fin
 
 
-def _check_units(data: Mapping, src: str) -> None:
-    units = _get(data, "units", "", src)
-    if not isinstance(units, Mapping):
-        raise RobotModelError(f"{src}: field 'units' must be a mapping like {SI_UNITS}")
-    for k, v in units.items():
-        if k not in SI_UNITS:
-            raise RobotModelError(f"{src}: unknown key 'units.{k}'; valid: {', '.join(SI_UNITS)}")
-        if v != SI_UNITS[k]:
-            raise RobotModelError(f"{src}: field 'units.{k}' must be '{SI_UNITS[k]}' (SI only), got {v!r}")
+class _JointsM(StrictModel):
+    names: list[str]
+    lower: Vec6
+    upper: Vec6
+    velocity: PosVec6
+    acceleration: PosVec6
+    jerk: PosVec6
+    effort: PosVec6
 
 
-def _parse_shapes(items: Any, link: str, where: str, src: str) -> list[LinkShape]:
-    if not isinstance(items, list):
-        raise RobotModelError(f"{src}: field '{where}' must be a list of shapes")
+class _MassesM(StrictModel):
+    """Link masses [kg]: one per link of :data:`LINK_NAMES`, no other key."""
+
+    base_link: Pos
+    shoulder_link: Pos
+    upper_arm_link: Pos
+    forearm_link: Pos
+    wrist_1_link: Pos
+    wrist_2_link: Pos
+    wrist_3_link: Pos
+
+
+class _CollisionM(StrictModel):
+    """Collision primitives per link (a link left out has none)."""
+
+    base_link: list[_ShapeM] = []
+    shoulder_link: list[_ShapeM] = []
+    upper_arm_link: list[_ShapeM] = []
+    forearm_link: list[_ShapeM] = []
+    wrist_1_link: list[_ShapeM] = []
+    wrist_2_link: list[_ShapeM] = []
+    wrist_3_link: list[_ShapeM] = []
+
+
+assert tuple(_MassesM.model_fields) == LINK_NAMES == tuple(_CollisionM.model_fields)
+assert tuple(_DhM.model_fields) == _DH_KEYS
+
+
+class _RobotM(StrictModel):
+    """A ``robot.yaml`` as written."""
+
+    units: _UnitsM
+    name: Name
+    description: Annotated[str, Field(strict=True)] = ""
+    dh: _DhM
+    joints: _JointsM
+    controller_rate: Pos
+    home: Vec6
+    masses: _MassesM
+    collision: _CollisionM
+    disabled_collision_pairs: list[Annotated[list[LinkName], Field(min_length=2, max_length=2)]] = []
+
+
+class _TcpM(StrictModel):
+    xyz: Vec3
+    rpy: Vec3
+
+
+class _ToolM(StrictModel):
+    """A tool YAML as written."""
+
+    units: _UnitsM
+    name: Name
+    description: Annotated[str, Field(strict=True)] = ""
+    tcp: _TcpM
+    collision: list[_ShapeM] | None = None
+
+
+def _vec(v: Sequence[float]) -> np.ndarray:
+    return readonly(np.array(v, dtype=float))
+
+
+def _shapes(items: Sequence[_ShapeM], link: str, loc: tuple, rep: Reporter) -> list[LinkShape]:
+    """Validated shapes -> :class:`LinkShape` (unique names, p0 != p1 for capsule/cylinder)."""
     out: list[LinkShape] = []
     names: set[str] = set()
-    for i, it in enumerate(items):
-        w = f"{where}[{i}]"
-        if not isinstance(it, Mapping):
-            raise RobotModelError(f"{src}: field '{w}' must be a mapping (name, type, radius, p0, p1)")
-        name = _get(it, "name", w, src)
-        if not isinstance(name, str) or not name or "/" in name:
-            raise RobotModelError(f"{src}: field '{w}.name' must be a non-empty string without '/'")
-        if name in names:
-            raise RobotModelError(f"{src}: field '{w}.name' duplicates shape name '{name}' in '{where}'")
-        names.add(name)
-        kind = _get(it, "type", w, src)
-        if kind not in _SHAPE_KINDS:
-            raise RobotModelError(f"{src}: field '{w}.type' is {kind!r}; valid: {', '.join(_SHAPE_KINDS)}")
-        r = _num(_get(it, "radius", w, src), f"{w}.radius", src, positive=True)
-        p0 = _vec(_get(it, "p0", w, src), 3, f"{w}.p0", src)
-        if kind == "sphere":
+    for i, s in enumerate(items):
+        here = (*loc, i)
+        if s.name in names:
+            raise rep.error(
+                (*here, "name"), f"duplicate shape name '{s.name}' in {keypath(loc)}", "unique names"
+            )
+        names.add(s.name)
+        p0 = _vec(s.p0)
+        if s.type == "sphere":
+            if s.p1 is not None and np.linalg.norm(_vec(s.p1) - p0) > 1e-9:
+                raise rep.error(
+                    (*here, "p1"), "a sphere is centred at p0 and has no p1", "omit p1, or use type: capsule"
+                )
             p1 = p0
         else:
-            p1 = _vec(_get(it, "p1", w, src), 3, f"{w}.p1", src)
+            if s.p1 is None:
+                raise rep.error((*here, "p1"), f"missing required key 'p1' (a {s.type} is the segment p0-p1)")
+            p1 = _vec(s.p1)
             if np.linalg.norm(p1 - p0) < 1e-9:
-                raise RobotModelError(f"{src}: field '{w}': {kind} needs p0 != p1 (use type: sphere)")
-        out.append(LinkShape(name=name, link=link, kind=kind, radius=r, p0=p0, p1=p1))
+                raise rep.error((*here, "p1"), f"a {s.type} needs p0 != p1 (use type: sphere for a ball)")
+        out.append(LinkShape(name=s.name, link=link, kind=s.type, radius=s.radius, p0=p0, p1=p1))
     return out
 
 
@@ -279,105 +349,71 @@ def read_robot_spec(path: str | Path) -> RobotSpec:
         path: path of the ``robot.yaml`` file.
 
     Raises:
-        RobotModelError: the file is unreadable or a field is missing, malformed or inconsistent
-            (the message names the file and the field).
+        RobotModelError: the file is unreadable, a key is unknown, missing, malformed or inconsistent.
+            One line: ``<file>: <key.path>: <problem> (valid: ...) [line N]``.
     """
-    path = Path(path)
-    src = str(path)
-    d = _read_yaml(path)
-    _check_units(d, src)
-    name = _get(d, "name", "", src)
-    if not isinstance(name, str) or not name:
-        raise RobotModelError(f"{src}: field 'name' must be a non-empty string")
-    desc = d.get("description", "")
-    dh_raw = _get(d, "dh", "", src)
-    if not isinstance(dh_raw, Mapping):
-        raise RobotModelError(f"{src}: field 'dh' must be a mapping with keys {', '.join(_DH_KEYS)}")
-    for k in _DH_KEYS:
-        _num(_get(dh_raw, k, "dh", src), f"dh.{k}", src)
-    dh = UrDH.from_mapping(dh_raw, source=f"{src}: field 'dh'")
+    data, rep = read_yaml(path, RobotModelError, "robot file")
+    m: _RobotM = validate(_RobotM, data, rep, "robot file")
 
-    joints = _get(d, "joints", "", src)
-    jn = _get(joints, "names", "joints", src)
-    if not isinstance(jn, list) or tuple(jn) != JOINT_NAMES:
-        raise RobotModelError(f"{src}: field 'joints.names' must be {list(JOINT_NAMES)}, got {jn!r}")
-    lower = _vec(_get(joints, "lower", "joints", src), 6, "joints.lower", src)
-    upper = _vec(_get(joints, "upper", "joints", src), 6, "joints.upper", src)
-    bad = np.flatnonzero(lower > upper)
-    if bad.size:
-        j = int(bad[0])
-        raise RobotModelError(
-            f"{src}: field 'joints.lower[{j}]' ({lower[j]}) > 'joints.upper[{j}]' ({upper[j]}) "
-            f"for {JOINT_NAMES[j]}"
+    if tuple(m.joints.names) != JOINT_NAMES:
+        raise rep.error(
+            ("joints", "names"),
+            f"must be the {len(JOINT_NAMES)} joint names in this order, got {m.joints.names}",
+            ", ".join(JOINT_NAMES),
         )
-    vel = _vec(_get(joints, "velocity", "joints", src), 6, "joints.velocity", src, positive=True)
-    acc = _vec(_get(joints, "acceleration", "joints", src), 6, "joints.acceleration", src, positive=True)
-    jerk = _vec(_get(joints, "jerk", "joints", src), 6, "joints.jerk", src, positive=True)
-    effort = _vec(_get(joints, "effort", "joints", src), 6, "joints.effort", src, positive=True)
-    rate = _num(_get(d, "controller_rate", "", src), "controller_rate", src, positive=True)
-    home = _vec(_get(d, "home", "", src), 6, "home", src)
-    if ((home < lower) | (home > upper)).any():
-        raise RobotModelError(f"{src}: field 'home' {home.tolist()} is outside joints.lower/upper")
+    for k in ("a2", "a3"):
+        if getattr(m.dh, k) == 0.0:
+            raise rep.error(("dh", k), "must be non-zero [m] (the closed-form IK divides by it)")
+    try:
+        dh = UrDH(**m.dh.model_dump())
+    except RobotModelError as err:
+        raise rep.error(("dh",), str(err)) from None
 
-    masses_raw = _get(d, "masses", "", src)
-    if not isinstance(masses_raw, Mapping):
-        raise RobotModelError(f"{src}: field 'masses' must be a mapping link -> kg")
-    masses: dict[str, float] = {}
-    for link in LINK_NAMES:
-        masses[link] = _num(_get(masses_raw, link, "masses", src), f"masses.{link}", src, positive=True)
-    unknown = sorted(set(masses_raw) - set(LINK_NAMES))
-    if unknown:
-        raise RobotModelError(f"{src}: unknown link(s) {unknown} in 'masses'; valid: {', '.join(LINK_NAMES)}")
-
-    coll = _get(d, "collision", "", src)
-    if not isinstance(coll, Mapping):
-        raise RobotModelError(f"{src}: field 'collision' must be a mapping link -> list of shapes")
-    unknown = sorted(set(coll) - set(LINK_NAMES))
-    if unknown:
-        raise RobotModelError(
-            f"{src}: unknown link(s) {unknown} in 'collision'; valid: {', '.join(LINK_NAMES)}"
+    lower, upper = _vec(m.joints.lower), _vec(m.joints.upper)
+    for j in np.flatnonzero(lower > upper):
+        raise rep.error(
+            ("joints", "lower", int(j)),
+            f"{lower[j]} > joints.upper[{j}] ({upper[j]}) for {JOINT_NAMES[j]}",
         )
+    home = _vec(m.home)
+    for j in np.flatnonzero((home < lower) | (home > upper)):
+        raise rep.error(
+            ("home", int(j)),
+            f"{home[j]} is outside joints.lower/upper [{lower[j]}, {upper[j]}] for {JOINT_NAMES[j]}",
+        )
+
     shapes: list[LinkShape] = []
     for link in LINK_NAMES:
-        if link in coll:
-            shapes += _parse_shapes(coll[link], link, f"collision.{link}", src)
+        shapes += _shapes(getattr(m.collision, link), link, ("collision", link), rep)
 
-    pairs_raw = d.get("disabled_collision_pairs", [])
-    if not isinstance(pairs_raw, list):
-        raise RobotModelError(f"{src}: field 'disabled_collision_pairs' must be a list of [link, link]")
     pairs: list[tuple[str, str]] = []
-    for i, p in enumerate(pairs_raw):
-        w = f"disabled_collision_pairs[{i}]"
-        if (
-            not isinstance(p, list | tuple)
-            or len(p) != 2
-            or not all(x in LINK_NAMES for x in p)
-            or p[0] == p[1]
-        ):
-            raise RobotModelError(
-                f"{src}: field '{w}' must be two different links of {', '.join(LINK_NAMES)}"
+    for i, (a, b) in enumerate(m.disabled_collision_pairs):
+        if a == b:
+            raise rep.error(
+                ("disabled_collision_pairs", i),
+                f"a pair needs two different links, got [{a}, {b}]",
+                ", ".join(LINK_NAMES),
             )
-        pairs.append((str(p[0]), str(p[1])))
+        pairs.append((a, b))
 
     return RobotSpec(
-        name=name,
-        path=path.resolve(),
-        description=str(desc),
+        name=m.name,
+        path=rep.source,
+        description=m.description,
         dh=dh,
         joint_names=JOINT_NAMES,
         lower=lower,
         upper=upper,
-        vel=vel,
-        acc=acc,
-        jerk=jerk,
-        effort=effort,
-        controller_rate=rate,
+        vel=_vec(m.joints.velocity),
+        acc=_vec(m.joints.acceleration),
+        jerk=_vec(m.joints.jerk),
+        effort=_vec(m.joints.effort),
+        controller_rate=m.controller_rate,
         home=home,
-        masses=masses,
+        masses={link: getattr(m.masses, link) for link in LINK_NAMES},
         shapes=tuple(shapes),
         disabled_pairs=tuple(pairs),
     )
-
 
 
 def resolve_model_file(name_or_path: str | Path, kind: str) -> Path:
@@ -419,7 +455,6 @@ def resolve_model_file(name_or_path: str | Path, kind: str) -> Path:
     )
 
 
-
 # --------------------------------------------------------------------------------------------------
 # tools
 
@@ -454,28 +489,23 @@ class Tool:
 def load_tool(name_or_path: str | Path) -> Tool:
     """Load a tool by bundled name (``"torch22"``, ``"flange"``) or by the path of its YAML file.
 
-    YAML keys: ``units``, ``name``, ``description``, ``tcp: {xyz: [m], rpy: [rad]}`` (URDF rpy, the
-    pose of the TCP in ``tool0``), ``collision: [shapes in tool0]`` (same shape format as robot links).
+    YAML keys: ``units``, ``name``, ``description`` (optional), ``tcp: {xyz: [m], rpy: [rad]}`` (URDF
+    rpy, the pose of the TCP in ``tool0``), ``collision: [shapes in tool0]`` (optional; same shape
+    format as robot links). Any other key is an error.
 
     Raises:
-        RobotModelError: unknown name (lists the bundled tools) or malformed file (names the field).
+        RobotModelError: unknown name (lists the bundled tools) or malformed file (one line naming the
+            file, the key path and the line).
     """
     path = resolve_model_file(name_or_path, "tool")
-    src = str(path)
-    d = _read_yaml(path)
-    _check_units(d, src)
-    name = _get(d, "name", "", src)
-    if not isinstance(name, str) or not name:
-        raise RobotModelError(f"{src}: field 'name' must be a non-empty string")
-    tcp = _get(d, "tcp", "", src)
-    xyz = _vec(_get(tcp, "xyz", "tcp", src), 3, "tcp.xyz", src)
-    rpy = _vec(_get(tcp, "rpy", "tcp", src), 3, "tcp.rpy", src)
-    shapes = _parse_shapes(d.get("collision", []) or [], "tool0", "collision", src)
+    data, rep = read_yaml(path, RobotModelError, "tool file")
+    m: _ToolM = validate(_ToolM, data, rep, "tool file")
+    shapes = _shapes(m.collision or [], "tool0", ("collision",), rep)
     return Tool(
-        name=name,
-        path=path.resolve(),
-        description=str(d.get("description", "")),
-        T_tool0_tcp=pose_xyz_rpy(xyz, rpy),
+        name=m.name,
+        path=rep.source,
+        description=m.description,
+        T_tool0_tcp=pose_xyz_rpy(_vec(m.tcp.xyz), _vec(m.tcp.rpy)),
         shapes=tuple(shapes),
     )
 
@@ -485,7 +515,6 @@ def robot_pairs(spec: RobotSpec) -> list[tuple[str, str]]:
     links = [ln for ln in LINK_NAMES if any(s.link == ln for s in spec.shapes)]
     off = {frozenset(p) for p in spec.disabled_pairs}
     return [(a, b) for i, a in enumerate(links) for b in links[i + 1 :] if frozenset((a, b)) not in off]
-
 
 
 __all__: Sequence[str] = (
