@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import start_held
 
 from pipeline.app import batch
 from pipeline.app.batch import (
@@ -373,16 +374,9 @@ def test_sigkill_mid_batch_then_rerun(tmp_path):
     coarse_copy("offset_tee", lib / "offset_tee.yaml")
     for i, p in enumerate(parts[1:]):
         coarse_copy("tee", lib / f"{p}.yaml", extra="#" * i + "\n")
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "pipeline", "batch", str(lib), "-o", str(out), "--jobs", "2", "--quiet"],
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.PIPE,
-    )
-    deadline = time.monotonic() + 180
-    while not (out.is_dir() and any(out.glob("*.mcap"))):
-        assert proc.poll() is None, proc.stderr.read()
-        assert time.monotonic() < deadline
-        time.sleep(0.05)
+    # a worker holds with tee3's MCAP complete in its temp file (test hook): killed mid-batch, whatever
+    # the machine's speed
+    proc = start_held(["batch", lib, "-o", out, "--jobs", "2", "--quiet"], "write:tee3.mcap")
     workers = _children(proc.pid)
     proc.send_signal(signal.SIGKILL)
     proc.wait()
@@ -419,19 +413,11 @@ def test_sigint_mid_batch_writes_summary_and_exits_130(tmp_path):
     parts = ("tee1", "tee2", "tee3", "tee4")
     for i, p in enumerate(parts):
         coarse_copy("tee", lib / f"{p}.yaml", extra="#" * i + "\n")
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "pipeline", "batch", str(lib), "-o", str(out), "--jobs", "2", "--quiet"],
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-    deadline = time.monotonic() + 180
-    while not (out.is_dir() and any(out.glob("*.hash"))):
-        assert proc.poll() is None, proc.stderr.read()
-        assert time.monotonic() < deadline
-        time.sleep(0.05)
+    # tee4's plan holds at its bridges stage (test hook) until the batch is interrupted
+    proc = start_held(["batch", lib, "-o", out, "--jobs", "2", "--quiet"], "plan:tee4:bridges")
     proc.send_signal(signal.SIGINT)  # the batch process only, as `kill -INT`
     _, err = proc.communicate(timeout=60)
+    err = err.decode()
     assert proc.returncode == 130, err
     assert err.strip().splitlines()[-1] == "seamplan: interrupted" and "Traceback" not in err
     js = json.loads((out / "summary.json").read_text())

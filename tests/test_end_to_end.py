@@ -4,14 +4,13 @@ Also: determinism, the default `seamplan plan` from an empty folder, and interru
 """
 
 import json
-import re
 import signal
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest
+from conftest import TEE, start_held
 
 from pipeline.app.job import run_plan
 from pipeline.app.planner import load_context
@@ -135,28 +134,26 @@ def test_default_plan_from_an_empty_folder(tmp_path):
     assert v.returncode == 0, v.stdout + v.stderr
 
 
-@pytest.mark.parametrize(("sig", "delay"), [(signal.SIGINT, 1.5), (signal.SIGKILL, 3.0)])
-def test_interrupted_plan_leaves_no_output_and_no_temp_file(tmp_path, sig, delay):
-    """The tee at 0.03 mm spacing (~6,400 waypoints) plans for ~7 s: interrupt it mid-way."""
-    spec = tmp_path / "fine.yaml"
-    text = (workpieces_dir() / "tee.yaml").read_text()
-    spec.write_text(re.sub(r"spacing: [0-9.]+", "spacing: 0.03", text))
-    assert "spacing: 0.03" in spec.read_text()
-    out = tmp_path / "o" / "fine.mcap"
+@pytest.mark.parametrize(
+    ("sig", "stage"),
+    [
+        (signal.SIGINT, "plan:tee:plan seam saddle"),  # mid-planning
+        (signal.SIGINT, "plan:tee:bridges"),
+        (signal.SIGKILL, "write:tee.mcap"),  # the MCAP complete in its temp file, not yet in place
+        (signal.SIGINT, "write:tee.mcap"),
+    ],
+)
+def test_interrupted_plan_leaves_no_output_and_no_temp_file(tmp_path, sig, stage):
+    """Interrupt the plan at a known stage (the process holds there until signalled: no timing guess)."""
+    out = tmp_path / "o" / "tee.mcap"
     out.parent.mkdir()
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "pipeline", "plan", str(spec), "-o", str(out), "--quiet"],
-        cwd=tmp_path,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-    )
-    time.sleep(delay)
+    proc = start_held(["plan", TEE, "-o", out, "--quiet"], stage, cwd=tmp_path)
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=120)
-    assert proc.returncode != 0, "the plan finished before the signal arrived"
+    assert proc.returncode == (130 if sig == signal.SIGINT else -signal.SIGKILL), err
     assert list(out.parent.iterdir()) == []
     if sig == signal.SIGINT:
-        assert proc.returncode == 130 and b"Traceback" not in err
+        assert b"Traceback" not in err and err.strip().splitlines()[-1] == b"seamplan: interrupted"
 
 
 def test_verify_catches_a_tampered_trajectory(tmp_path):

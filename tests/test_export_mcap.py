@@ -25,6 +25,8 @@ from pipeline.io.mcap_write import SEGMENT_JSON_SCHEMA, TfFrames, write_mcap
 from pipeline.io.scene import scene_box, scene_cylinder, scene_line, scene_mesh, scene_sphere
 from pipeline.motion.plan import BridgeSegment, Plan, TrackSegment
 from pipeline.motion.timing import build_trajectory
+from pipeline.testhooks import ENV as HOLD_ENV
+from pipeline.testhooks import MARKER as HOLD_MARKER
 
 NAMES = ("shoulder_pan", "shoulder_lift", "elbow", "wrist_1", "wrist_2", "wrist_3")
 VMAX = np.full(6, 3.0)
@@ -60,8 +62,9 @@ def fk_frames(Q):
     Ts[:, 1, 1, 1], Ts[:, 1, 1, 2], Ts[:, 1, 2, 1], Ts[:, 1, 2, 2] = c1, -s1, s1, c1
     Ts[:, 1, 2, 3] = 0.1
     T_world_base = make_T(rot_z(0.3), [0.5, -0.2, 0.8])
-    return TfFrames(("base_link", "link1"), ("link1", "link2"), Ts, ("world",), ("base_link",),
-                    T_world_base[None])
+    return TfFrames(
+        ("base_link", "link1"), ("link1", "link2"), Ts, ("world",), ("base_link",), T_world_base[None]
+    )
 
 
 def demo_scene():
@@ -84,9 +87,15 @@ def traj():
 @pytest.fixture(scope="module")
 def written(traj, tmp_path_factory):
     path = tmp_path_factory.mktemp("out") / "plan.mcap"
-    write_mcap(path, traj, urdf=URDF, tf_frames=fk_frames, scene=demo_scene(),
-               metadata={"robot": "ur5", "spec": "tee.yaml", "num_optimal": str(2**70)},
-               summary={"reconfigurations": 1, "cycle_time": float(traj.duration), "n": np.int64(3)})
+    write_mcap(
+        path,
+        traj,
+        urdf=URDF,
+        tf_frames=fk_frames,
+        scene=demo_scene(),
+        metadata={"robot": "ur5", "spec": "tee.yaml", "num_optimal": str(2**70)},
+        summary={"reconfigurations": 1, "cycle_time": float(traj.duration), "n": np.int64(3)},
+    )
     return path
 
 
@@ -119,8 +128,15 @@ def test_file_is_ros2_profile_with_expected_topics(written, traj):
         assert reader.get_header().profile == "ros2"
         summ = reader.get_summary()
     topics = {ch.topic: ch for ch in summ.channels.values()}
-    assert set(topics) == {"/robot_description", "/joint_trajectory", "/joint_states", "/tf", "/tf_static",
-                           "/seamplan/segments", "/seamplan/scene"}
+    assert set(topics) == {
+        "/robot_description",
+        "/joint_trajectory",
+        "/joint_states",
+        "/tf",
+        "/tf_static",
+        "/seamplan/segments",
+        "/seamplan/scene",
+    }
     for t in ("/robot_description", "/joint_trajectory", "/joint_states", "/tf", "/tf_static"):
         assert topics[t].message_encoding == "cdr"
         assert summ.schemas[topics[t].schema_id].encoding == "ros2msg"
@@ -171,8 +187,10 @@ def test_rosbags_decodes_tf(written, traj):
     want = fk_frames(traj.q)
     for k in (0, len(tf) // 3, len(tf) - 1):
         m = humble.deserialize_cdr(tf[k][2].data, "tf2_msgs/msg/TFMessage")
-        assert [(x.header.frame_id, x.child_frame_id) for x in m.transforms] == [("base_link", "link1"),
-                                                                                 ("link1", "link2")]
+        assert [(x.header.frame_id, x.child_frame_id) for x in m.transforms] == [
+            ("base_link", "link1"),
+            ("link1", "link2"),
+        ]
         for i, x in enumerate(m.transforms):
             r = x.transform.rotation
             R = Rotation.from_quat([r.x, r.y, r.z, r.w]).as_matrix()
@@ -182,8 +200,9 @@ def test_rosbags_decodes_tf(written, traj):
     ((_, _, st),) = messages(written, "/tf_static")
     m = humble.deserialize_cdr(st.data, "tf2_msgs/msg/TFMessage")
     assert (m.transforms[0].header.frame_id, m.transforms[0].child_frame_id) == ("world", "base_link")
-    assert np.allclose([m.transforms[0].transform.translation.x, m.transforms[0].transform.translation.z],
-                       [0.5, 0.8])
+    assert np.allclose(
+        [m.transforms[0].transform.translation.x, m.transforms[0].transform.translation.z], [0.5, 0.8]
+    )
 
 
 def test_mcap_ros2_decoder_reads_every_ros_message(written, traj):
@@ -198,8 +217,13 @@ def test_mcap_ros2_decoder_reads_every_ros_message(written, traj):
             n[ch.topic] = n.get(ch.topic, 0) + 1
             if ch.topic == "/joint_trajectory":
                 assert np.array_equal(np.array([p.accelerations for p in dec.points]), traj.qdd)
-    assert n == {"/joint_states": len(traj), "/tf": len(traj), "/tf_static": 1, "/joint_trajectory": 1,
-                 "/robot_description": 1}
+    assert n == {
+        "/joint_states": len(traj),
+        "/tf": len(traj),
+        "/tf_static": 1,
+        "/joint_trajectory": 1,
+        "/robot_description": 1,
+    }
 
 
 def test_scene_decodes_from_embedded_descriptor(written):
@@ -279,8 +303,13 @@ def test_quat_from_matrix_matches_scipy():
     R = Rotation.random(500, random_state=4).as_matrix()
     # include near-180-degree rotations, where the trace formula is ill-conditioned
     axes = rng.normal(size=(50, 3))
-    R = np.concatenate([R, Rotation.from_rotvec(axes / np.linalg.norm(axes, axis=1)[:, None] * (np.pi - 1e-9))
-                        .as_matrix(), np.eye(3)[None]])
+    R = np.concatenate(
+        [
+            R,
+            Rotation.from_rotvec(axes / np.linalg.norm(axes, axis=1)[:, None] * (np.pi - 1e-9)).as_matrix(),
+            np.eye(3)[None],
+        ]
+    )
     qx = quat_from_matrix(R)
     assert np.allclose(Rotation.from_quat(qx).as_matrix(), R, atol=1e-12)
     assert np.allclose(np.linalg.norm(qx, axis=1), 1.0) and np.all(qx[:, 3] >= 0)
@@ -341,22 +370,11 @@ def test_named_temp_fallback_cleans_stale_temps(traj, tmp_path, monkeypatch):
 
 _KILL_SCRIPT = textwrap.dedent(
     """
-    import sys, time
+    import sys
     import numpy as np
-    import mcap.writer
     from pipeline.io.mcap_write import write_mcap
     from pipeline.motion.trajectory import SegmentInfo, Trajectory
 
-    orig = mcap.writer.Writer.add_message
-    calls = [0]
-    def slow(self, *a, **k):
-        calls[0] += 1
-        if calls[0] == 20:
-            print("WRITING", flush=True)
-        if calls[0] >= 20:
-            time.sleep(0.005)
-        return orig(self, *a, **k)
-    mcap.writer.Writer.add_message = slow
     k = 4000
     t = np.arange(k) / 125.0
     q = np.zeros((k, 6))
@@ -370,18 +388,43 @@ _KILL_SCRIPT = textwrap.dedent(
 
 
 @pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGINT], ids=["SIGKILL", "SIGINT"])
-def test_killed_writer_leaves_no_file(tmp_path, sig):
+@pytest.mark.parametrize("named_temp", [False, True], ids=["O_TMPFILE", "named-temp"])
+def test_killed_writer_leaves_no_file(tmp_path, sig, named_temp):
+    """Killed with the file complete in its temp file but not yet renamed (held there by the test hook)."""
     out = tmp_path / "plan.mcap"
-    proc = subprocess.Popen([sys.executable, "-c", _KILL_SCRIPT, str(out)], cwd=REPO, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+    script = ("import os; del os.O_TMPFILE\n" if named_temp else "") + _KILL_SCRIPT
+    env = {**os.environ, HOLD_ENV: "write:plan.mcap"}
+    proc = subprocess.Popen(
+        [sys.executable, "-c", script, str(out)],
+        cwd=REPO,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+    )
     try:
-        assert proc.stdout.readline().strip() == "WRITING"
+        assert proc.stderr.readline().strip() == HOLD_MARKER + "write:plan.mcap"
+        if named_temp:
+            assert [p.name for p in tmp_path.iterdir()][0].endswith(".seamplan-tmp")  # really mid-write
         proc.send_signal(sig)
         proc.wait(timeout=30)
     finally:
         proc.kill()
     assert proc.returncode != 0
-    assert list(tmp_path.iterdir()) == []
+    if sig == signal.SIGKILL and named_temp:  # a named temp survives SIGKILL; the next write sweeps it
+        assert [p.suffix for p in tmp_path.iterdir()] == [".seamplan-tmp"]
+        proc = subprocess.run(
+            [sys.executable, "-c", script, str(out)],
+            cwd=REPO,
+            capture_output=True,
+            text=True,
+            env={**os.environ, HOLD_ENV: ""},
+            timeout=120,
+        )
+        assert proc.stdout.strip() == "FINISHED", proc.stderr
+        assert [p.name for p in tmp_path.iterdir()] == ["plan.mcap"]
+    else:
+        assert list(tmp_path.iterdir()) == []
 
 
 def test_unwritable_destinations(traj, tmp_path):

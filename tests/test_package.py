@@ -4,6 +4,7 @@ import importlib
 import pkgutil
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -142,3 +143,32 @@ def test_public_tntp_import_is_the_planning_code():
 
     assert solve_tntp is tntp.solve_tntp
     assert best_by_cost is cost.best_by_cost and random_greedy_stats is baselines.random_greedy_stats
+
+
+def test_every_module_is_in_a_layer_of_the_import_contract():
+    import tomllib
+
+    cfg = tomllib.loads((Path(__file__).resolve().parent.parent / "pyproject.toml").read_text())
+    (contract,) = [c for c in cfg["tool"]["importlinter"]["contracts"] if c["type"] == "layers"]
+    layers = [{m.strip() for m in row.split("|")} for row in contract["layers"]]
+    named = set().union(*layers)
+    assert len(layers) >= 5
+    for mod in MODULES:
+        if mod == "pipeline":
+            continue
+        top = ".".join(mod.split(".")[:2])
+        assert top in named, f"{mod} is in no layer of the import-linter contract"
+
+
+def test_readonly_copies_writable_input_and_freezes_the_result():
+    from pipeline.geometry.arrays import readonly
+
+    a = np.arange(6.0).reshape(2, 3)
+    r = readonly(a)
+    assert a.flags.writeable and not r.flags.writeable  # the caller's array is left alone
+    a[0, 0] = 99.0
+    assert r[0, 0] == 0.0
+    with pytest.raises(ValueError):
+        r[0, 0] = 1.0
+    assert readonly(r) is r  # already frozen: no copy
+    assert readonly(r, np.int64).dtype == np.int64 and readonly(a.T).flags.c_contiguous

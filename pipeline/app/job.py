@@ -29,6 +29,7 @@ from pipeline.io.scene import scene_box, scene_cylinder, scene_line, scene_mesh,
 from pipeline.motion.plan import Plan
 from pipeline.motion.timing import build_trajectory
 from pipeline.motion.trajectory import SegmentInfo, Trajectory
+from pipeline.testhooks import checkpoint
 
 TF_RATE = 50.0  # [Hz] /tf publishing rate (joint states go at the controller rate)
 
@@ -358,14 +359,19 @@ def run_plan(
     Raises:
         SeamplanError: any bad input, planning failure or unwritable output (one-line message).
     """
-    say = progress or (lambda _m: None)
+    report = progress or (lambda _m: None)
     t_all = time.perf_counter()
     timings: dict[str, float] = {}
-    say("spec")
+    report("spec")
     t0 = time.perf_counter()
     cell = load_spec(spec)
     timings["spec"] = time.perf_counter() - t0
     mcap = Path(out) if out is not None else default_output(cell)
+
+    def say(stage: str) -> None:
+        report(stage)
+        checkpoint(f"plan:{mcap.stem}:{stage}")
+
     ensure_dir(mcap.parent)
     check_writable(mcap)
     check_writable(plan_json_path(mcap))

@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import BinaryIO
 
 from pipeline.errors import ExportError
+from pipeline.testhooks import checkpoint
 
 
 def one_line(err: BaseException) -> str:
@@ -117,6 +118,7 @@ def write_atomic(path: str | os.PathLike, write: Callable[[BinaryIO], None]) -> 
         raise ExportError(f"{p}: cannot create a file in {p.parent} ({one_line(err)})") from None
     try:
         write(atomic.file)
+        checkpoint(f"write:{p.name}")
         atomic.commit()
     except ExportError:
         atomic.discard()

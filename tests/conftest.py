@@ -1,0 +1,101 @@
+"""Shared fixtures and helpers: the CLI as a user runs it, a planned tee, holding a process at a stage."""
+
+from __future__ import annotations
+
+import os
+import selectors
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from pipeline.app.job import JobResult, run_plan
+from pipeline.cli import main
+from pipeline.resources import workpieces_dir
+from pipeline.testhooks import ENV as HOLD_ENV
+from pipeline.testhooks import MARKER as HOLD_MARKER
+
+REPO = Path(__file__).resolve().parent.parent
+TEE = workpieces_dir() / "tee.yaml"
+
+
+def seamplan(*args, cwd=None, env=None, timeout: float = 300) -> subprocess.CompletedProcess:
+    """Run ``python -m pipeline ARGS`` in a subprocess (text output), as a user would run ``seamplan``."""
+    return subprocess.run(
+        [sys.executable, "-m", "pipeline", *map(str, args)],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        cwd=cwd,
+        env=None if env is None else {**os.environ, **env},
+    )
+
+
+def run_main(args, capsys, cwd=None) -> tuple[int, str, str]:
+    """Run the console entry point in this process; returns (exit code, stdout, stderr)."""
+    old = sys.argv, os.getcwd()
+    sys.argv = ["seamplan", *map(str, args)]
+    if cwd:
+        os.chdir(cwd)
+    try:
+        main()
+        code = 0
+    except SystemExit as e:
+        code = e.code if isinstance(e.code, int) else 1
+    finally:
+        sys.argv = old[0]
+        os.chdir(old[1])
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def assert_one_line_error(proc: subprocess.CompletedProcess, code: int, *needles) -> str:
+    """Exit ``code``, exactly one ``seamplan: error:`` line on stderr holding every needle, no traceback."""
+    assert proc.returncode == code, (proc.returncode, proc.stderr)
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    assert lines[0].startswith("seamplan: error: "), lines[0]
+    for n in needles:
+        assert str(n) in lines[0], (n, lines[0])
+    assert "Traceback" not in proc.stderr
+    return lines[0]
+
+
+def start_held(args, stage: str, *, cwd=None, timeout: float = 300) -> subprocess.Popen:
+    """Start ``python -m pipeline ARGS`` and return once it holds at ``stage`` (see pipeline.testhooks).
+
+    The process waits there until it gets a signal, so a test can interrupt it at a known point on a
+    machine of any speed. Fails if the process ends or ``timeout`` [s] passes before it gets there.
+    """
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "pipeline", *map(str, args)],
+        cwd=cwd,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        env={**os.environ, HOLD_ENV: stage},
+    )
+    sel = selectors.DefaultSelector()
+    sel.register(proc.stderr, selectors.EVENT_READ)
+    deadline = time.monotonic() + timeout
+    seen = b""
+    while HOLD_MARKER.encode() not in seen:
+        left = deadline - time.monotonic()
+        if left <= 0 or not sel.select(timeout=left):
+            proc.kill()
+            raise AssertionError(f"never reached stage {stage!r}; stderr so far: {seen.decode()}")
+        chunk = os.read(proc.stderr.fileno(), 65536)
+        if not chunk:
+            proc.wait()
+            raise AssertionError(f"ended (exit {proc.returncode}) before stage {stage!r}: {seen.decode()}")
+        seen += chunk
+    sel.close()
+    return proc
+
+
+@pytest.fixture(scope="session")
+def tee_job(tmp_path_factory) -> JobResult:
+    """The bundled tee planned once per test session, with its ``--candidates`` dump (``tee.npz``)."""
+    d = tmp_path_factory.mktemp("tee")
+    return run_plan(TEE, d / "tee.mcap", candidates=d / "tee.npz")
