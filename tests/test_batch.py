@@ -25,16 +25,8 @@ import pytest
 from conftest import start_held
 
 from pipeline.app import batch
-from pipeline.app.batch import (
-    EXIT_PART_FAILED,
-    BatchError,
-    Part,
-    PartResult,
-    content_hash,
-    discover_specs,
-    name_parts,
-    run_batch,
-)
+from pipeline.app.batch import EXIT_PART_FAILED, run_batch
+from pipeline.app.parts import BatchError, Part, PartResult, content_hash, discover_specs, name_parts
 from pipeline.cell.load import load_spec
 from pipeline.errors import SeamplanError
 from pipeline.io.mcap_read import read_mcap

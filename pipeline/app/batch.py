@@ -18,11 +18,7 @@ the :class:`~pipeline.errors.SeamplanError` message, or ``Type: message`` for an
 stale outputs of that part are removed so OUTDIR matches the summary), ``cancelled`` (the batch was
 interrupted before the part finished). A failing part never stops the batch.
 
-Content hash (``sha256:<hex>``): the spec file bytes, every workpiece mesh file (``Solid.file``), every
-obstacle mesh (the loaded :class:`~pipeline.cell.model.Cell` keeps no obstacle mesh path: its loaded
-vertices/faces are hashed, plus the file bytes found from the spec's ``obstacles[i].mesh.file``),
-the robot's ``robot.yaml`` and the URDF files next to it, the tool yaml, and the seamplan version.
-Code changes under an unchanged version are not seen: use ``force=True`` (``--force``) to re-plan.
+Which specs, their names, content hashes and the up-to-date check: :mod:`pipeline.app.parts`.
 
 Backends: a local :class:`concurrent.futures.ProcessPoolExecutor` (spawn context, ``jobs`` workers,
 default ``os.cpu_count()``; workers die with the batch process, even on SIGKILL); ``scheduler="tcp://host:port"``
@@ -43,8 +39,6 @@ writable, in use by another batch); 130 interrupted (summary written, unfinished
 from __future__ import annotations
 
 import csv
-import glob
-import hashlib
 import io
 import json
 import logging
@@ -53,33 +47,28 @@ import signal
 import sys
 import threading
 import time
-from collections.abc import Callable, Iterable
-from dataclasses import asdict, dataclass
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
+from pipeline.app.parts import (
+    COLUMNS,
+    STATUSES,
+    BatchError,
+    Part,
+    PartResult,
+    cached_result,
+    content_hash,
+    discover_specs,
+    name_parts,
+    previous_wall,
+    row_from_plan,
+)
 from pipeline.errors import ExportError, SeamplanError
 from pipeline.io.atomic import one_line, write_atomic
 
 #: Exit code of ``seamplan batch`` when at least one part failed.
 EXIT_PART_FAILED = 6
-#: Spec file suffixes picked up from a folder.
-SPEC_SUFFIXES = (".yaml", ".yml")
-#: Summary columns, in order.
-COLUMNS = (
-    "part",
-    "spec",
-    "status",
-    "reconfigurations",
-    "gaps",
-    "cycle_time",
-    "unreachable_length",
-    "wall_time",
-    "error",
-    "content_hash",
-    "mcap",
-    "plan_json",
-)
-STATUSES = ("ok", "skipped", "failed", "cancelled")
 LOCAL_CLUSTER = "local-cluster"
 #: Dask settings for ``local-cluster``: each worker plans one part at a time in a thread while its event
 #: loop shares the GIL, so its periodic chores are slowed down (defaults: profiler every 10 ms, loop tick
@@ -94,94 +83,11 @@ LOCAL_CLUSTER_CONFIG = {
 CONNECT_TIMEOUT = 15.0
 
 _PLAN_LOCK = threading.Lock()  # one plan at a time per process (OMPL seeds a process-global RNG)
-_GLOB_CHARS = set("*?[")
-
-
-class BatchError(SeamplanError):
-    """The batch itself cannot start: nothing to plan, a part-name clash, a bad backend choice."""
-
-    exit_code = 2
-
 
 class PartsFailed(SeamplanError):
     """Some parts failed (the batch finished the others); the CLI exits :data:`EXIT_PART_FAILED`."""
 
     exit_code = EXIT_PART_FAILED
-
-
-@dataclass(frozen=True)
-class Part:
-    """One spec of the library and where its outputs go.
-
-    Attributes:
-        name: part name (spec stem, made unique), the stem of every output file.
-        spec: the spec file (absolute, as found; not symlink-resolved).
-        out_dir: the output folder (absolute).
-    """
-
-    name: str
-    spec: Path
-    out_dir: Path
-
-    @property
-    def mcap(self) -> Path:
-        """``OUTDIR/<part>.mcap``."""
-        return self.out_dir / f"{self.name}.mcap"
-
-    @property
-    def plan_json(self) -> Path:
-        """``OUTDIR/<part>.plan.json``."""
-        return self.out_dir / f"{self.name}.plan.json"
-
-    @property
-    def hash_file(self) -> Path:
-        """``OUTDIR/<part>.hash`` (completion marker, written last)."""
-        return self.out_dir / f"{self.name}.hash"
-
-    def outputs(self) -> tuple[Path, Path, Path]:
-        """The three files of a complete part."""
-        return (self.mcap, self.plan_json, self.hash_file)
-
-
-@dataclass(frozen=True)
-class PartResult:
-    """One summary row.
-
-    Attributes:
-        part: part name.
-        spec: spec file path.
-        status: one of :data:`STATUSES`.
-        reconfigurations: total arm reconfigurations (None unless ok/skipped).
-        gaps: unreachable gaps in the seams (None unless ok/skipped).
-        cycle_time: trajectory duration [s] (None unless ok/skipped).
-        unreachable_length: seam length that cannot be welded [m] (None unless ok/skipped).
-        wall_time: time the part's planning took [s] (skipped: the run that produced the outputs).
-        error: one-line error message ("" unless failed/cancelled).
-        content_hash: ``sha256:<hex>`` of the inputs ("" if it could not be computed).
-        mcap: MCAP file name inside OUTDIR ("" unless ok/skipped).
-        plan_json: plan.json file name inside OUTDIR ("" unless ok/skipped).
-    """
-
-    part: str
-    spec: str
-    status: str
-    reconfigurations: int | None = None
-    gaps: int | None = None
-    cycle_time: float | None = None
-    unreachable_length: float | None = None
-    wall_time: float | None = None
-    error: str = ""
-    content_hash: str = ""
-    mcap: str = ""
-    plan_json: str = ""
-
-    def __post_init__(self) -> None:
-        if self.status not in STATUSES:
-            raise ValueError(f"PartResult.status must be one of {', '.join(STATUSES)}, got {self.status!r}")
-
-    def row(self) -> dict:
-        """The row as a JSON-ready dict (keys = :data:`COLUMNS`)."""
-        return asdict(self)
 
 
 @dataclass(frozen=True)
@@ -224,203 +130,6 @@ class BatchResult:
 # discovery and naming
 # ----------------------------------------------------------------------------------------------
 
-
-def discover_specs(source: str | os.PathLike, *, recursive: bool = False) -> list[Path]:
-    """The spec files of a folder (``*.yaml``/``*.yml``), a glob pattern, or a single spec file.
-
-    Args:
-        source: a folder, a glob (``**`` allowed) or one file.
-        recursive: also search sub-folders of a folder source.
-
-    Returns:
-        Absolute paths, sorted, without duplicates (same real file). Entries that are not directories
-        are kept even if unreadable (e.g. a symlink loop), so they are reported as failed parts.
-
-    Raises:
-        BatchError: nothing matched.
-    """
-    s = os.fspath(source)
-    p = Path(s).expanduser()
-    if p.is_dir():
-        pattern = "**/*" if recursive else "*"
-        found = [q for q in p.glob(pattern) if q.suffix.lower() in SPEC_SUFFIXES and not q.is_dir()]
-        if not found:
-            more = "" if recursive else " (add --recursive to search sub-folders)"
-            raise BatchError(
-                f"{p}: no spec files ({', '.join('*' + x for x in SPEC_SUFFIXES)}) in this folder{more}"
-            )
-    elif _GLOB_CHARS & set(s):
-        found = [Path(m) for m in glob.glob(os.path.expanduser(s), recursive=True) if not Path(m).is_dir()]
-        if not found:
-            raise BatchError(f"{s}: the glob matched no spec file (valid: a folder, a glob, or a spec file)")
-    elif p.is_file() or p.is_symlink():
-        found = [p]
-    else:
-        raise BatchError(
-            f"{s}: no such folder or file, and not a glob (valid: a folder, a glob, or a spec file)"
-        )
-    out: dict[str, Path] = {}
-    for q in sorted(found):  # of two names for one file, the first in sort order is kept
-        out.setdefault(os.path.realpath(q), Path(os.path.abspath(q)))
-    return sorted(out.values())
-
-
-def name_parts(specs: Iterable[Path], out_dir: str | os.PathLike) -> list[Part]:
-    """Give each spec a unique part name: its stem, or ``<parent dirs>__<stem>`` when stems collide.
-
-    Colliding stems (same stem in different folders) are prefixed with their folder path relative to
-    the colliding specs' common folder (``a/tee.yaml``, ``b/tee.yaml`` -> ``a__tee``, ``b__tee``).
-
-    Raises:
-        BatchError: two specs still map to one name (e.g. ``tee.yaml`` and ``tee.yml`` in one folder).
-    """
-    specs = list(specs)
-    out = Path(os.path.abspath(os.fspath(out_dir)))
-    by_stem: dict[str, list[Path]] = {}
-    for sp in specs:
-        by_stem.setdefault(sp.stem, []).append(sp)
-    names: dict[Path, str] = {}
-    for stem, group in by_stem.items():
-        if len(group) == 1:
-            names[group[0]] = stem
-            continue
-        common = Path(os.path.commonpath([str(g.parent) for g in group]))
-        for g in group:
-            rel = g.parent.relative_to(common).parts
-            names[g] = "__".join([*rel, stem])
-    seen: dict[str, Path] = {}
-    for sp in specs:
-        n = names[sp]
-        if n in seen:
-            raise BatchError(
-                f"{sp}: part name '{n}' is also the name of {seen[n]}; rename one of the spec files"
-            )
-        seen[n] = sp
-    return sorted((Part(names[sp], sp, out) for sp in specs), key=lambda p: p.name)
-
-
-# ----------------------------------------------------------------------------------------------
-# content hash
-# ----------------------------------------------------------------------------------------------
-
-
-def _robot_files(cell) -> list[Path]:
-    from pipeline.robot.description import resolve_model_file
-
-    robot_yaml = Path(resolve_model_file(cell.robot, "robot")).resolve()
-    files = [robot_yaml, *sorted(robot_yaml.parent.glob("*.urdf"))]
-    files.append(Path(resolve_model_file(cell.tool, "tool")).resolve())
-    return files
-
-
-def _obstacle_mesh_files(source: Path) -> list[Path]:
-    """Obstacle mesh files named in a (valid) spec, resolved as spec.py does (relative to the spec)."""
-    import yaml
-
-    data = yaml.safe_load(source.read_text(encoding="utf-8")) or {}
-    out = []
-    for o in data.get("obstacles") or []:
-        mesh = o.get("mesh") if isinstance(o, dict) else None
-        if isinstance(mesh, dict) and isinstance(mesh.get("file"), str):
-            p = Path(mesh["file"]).expanduser()
-            out.append((p if p.is_absolute() else source.parent / p).resolve())
-    return out
-
-
-def content_hash(spec: str | os.PathLike) -> str:
-    """``sha256:<hex>`` over everything a plan of ``spec`` depends on (see the module docstring).
-
-    Raises:
-        SeamplanError: the spec (or a file it names) cannot be loaded.
-    """
-    from pipeline import __version__
-    from pipeline.cell.load import load_spec
-
-    cell = load_spec(spec)
-    h = hashlib.sha256()
-
-    def add(tag: str, data: bytes) -> None:
-        h.update(tag.encode())
-        h.update(len(data).to_bytes(8, "little"))
-        h.update(data)
-
-    add("seamplan", __version__.encode())
-    add("spec", Path(cell.source).read_bytes())
-    for s in cell.solids:
-        if s.file is not None:
-            add(f"solid:{s.name}", Path(s.file).read_bytes())
-    for o in cell.obstacles:
-        if o.kind == "mesh":
-            add(f"obstacle:{o.name}", o.vertices.tobytes() + o.faces.tobytes())
-    for f in _obstacle_mesh_files(Path(cell.source)):
-        add(f"obstacle-file:{f.name}", f.read_bytes())
-    for f in _robot_files(cell):
-        add(f"model:{f.name}", f.read_bytes())
-    return "sha256:" + h.hexdigest()
-
-
-def _read_sidecar(part: Part) -> dict | None:
-    try:
-        d = json.loads(part.hash_file.read_text())
-    except (OSError, ValueError):
-        return None
-    return d if isinstance(d, dict) and isinstance(d.get("content_hash"), str) else None
-
-
-def _read_plan(part: Part) -> dict | None:
-    try:
-        d = json.loads(part.plan_json.read_text())
-    except (OSError, ValueError):
-        return None
-    return d if isinstance(d, dict) else None
-
-
-def _row_from_plan(part: Part, status: str, summary: dict, chash: str, wall: float | None) -> PartResult:
-    return PartResult(
-        part=part.name,
-        spec=str(part.spec),
-        status=status,
-        reconfigurations=int(summary["reconfigurations"]),
-        gaps=int(summary["gaps"]),
-        cycle_time=float(summary["cycle_time"]),
-        unreachable_length=float(summary["unreachable_length"]),
-        wall_time=None if wall is None else round(float(wall), 4),
-        content_hash=chash,
-        mcap=part.mcap.name,
-        plan_json=part.plan_json.name,
-    )
-
-
-def _previous_wall(part: Part) -> float:
-    side = _read_sidecar(part)
-    w = side.get("wall_time") if side else None
-    return float(w) if isinstance(w, int | float) else float("inf")
-
-
-def cached_result(part: Part) -> PartResult | None:
-    """The ``skipped`` row of a part whose outputs are complete and up to date, else None.
-
-    Never raises: any doubt (missing file, unreadable sidecar, spec that no longer loads) means
-    "re-plan".
-    """
-    if not all(f.is_file() for f in part.outputs()):
-        return None
-    side = _read_sidecar(part)
-    summary = _read_plan(part)
-    if side is None or summary is None:
-        return None
-    try:
-        now = content_hash(part.spec)
-        if now != side["content_hash"]:
-            return None
-        return _row_from_plan(part, "skipped", summary, now, side.get("wall_time"))
-    except Exception:  # noqa: BLE001 - e.g. a spec that became invalid: the worker reports it
-        return None
-
-
-# ----------------------------------------------------------------------------------------------
-# the task (runs in a worker process: pool or Dask)
-# ----------------------------------------------------------------------------------------------
 
 _PR_SET_PDEATHSIG = 1
 
@@ -490,7 +199,7 @@ def plan_part(part: Part, parent_pid: int | None = None) -> PartResult:
             side = {"content_hash": chash, "spec": str(part.spec), "wall_time": round(wall, 4)}
             text = (json.dumps(side, indent=2) + "\n").encode()
             write_atomic(part.hash_file, lambda f: f.write(text))
-            return _row_from_plan(part, "ok", result.summary, chash, wall)
+            return row_from_plan(part, "ok", result.summary, chash, wall)
         except SeamplanError as err:
             msg = str(err)
         except Exception as err:  # noqa: BLE001 - a failing part never stops the batch
@@ -786,7 +495,7 @@ def _run_locked(parts, out, source, jobs, scheduler, force, on_start, on_row, ta
             cached.append(r)
     # longest first (wall time of the previous plan, from a sidecar left by an earlier run; unknown
     # counts as longest): a shorter tail when the workers run out of parts
-    todo.sort(key=lambda p: -_previous_wall(p))
+    todo.sort(key=lambda p: -previous_wall(p))
     if on_start is not None:
         on_start(len(parts), len(cached))
     for r in cached:
@@ -828,20 +537,11 @@ def _run_locked(parts, out, source, jobs, scheduler, force, on_start, on_row, ta
 
 
 __all__ = [
-    "COLUMNS",
     "EXIT_PART_FAILED",
     "LOCAL_CLUSTER",
-    "STATUSES",
-    "BatchError",
     "BatchResult",
-    "Part",
-    "PartResult",
     "PartsFailed",
-    "cached_result",
-    "content_hash",
-    "discover_specs",
     "lock_out_dir",
-    "name_parts",
     "plan_part",
     "prepare_out_dir",
     "run_batch",
