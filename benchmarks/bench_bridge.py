@@ -20,7 +20,8 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from pipeline.geometry.transforms import make_T, rot_x, rot_y  # noqa: E402
-from pipeline.motion.bridge import bridge, plan_joint_path  # noqa: E402
+from pipeline.motion.bridge import bridge
+from pipeline.motion.transfer import plan_joint_path
 from pipeline.robot.ik import UrDH, ik_branches  # noqa: E402
 
 D = np.array([0.089159, 0.0, 0.0, 0.10915, 0.09465, 0.0823])

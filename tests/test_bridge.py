@@ -1,4 +1,4 @@
-"""Tests for pipeline/motion/bridge.py: OMPL joint paths, lift-off/landing on one IK branch, bridges.
+"""pipeline.motion (paths, transfer, lift, bridge): OMPL joint paths, lift-off/landing on one branch, bridges.
 
 Oracles are independent of the code under test: a standard-DH UR5 forward kinematics written here,
 ``ur_analytic_ik.ur5`` (verified against that FK below) as the IK, and validity functions defined here
@@ -11,20 +11,13 @@ import numpy as np
 import pytest
 import ur_analytic_ik
 
-import pipeline.motion.bridge as bridge_mod
+import pipeline.motion.transfer as transfer_mod
 from pipeline.errors import PlanningError
 from pipeline.geometry.transforms import make_T, rot_x, rot_y
-from pipeline.motion.bridge import (
-    Bridge,
-    approach,
-    bridge,
-    densify,
-    first_invalid_segment,
-    landing_path,
-    liftoff_path,
-    plan_joint_path,
-    retreat,
-)
+from pipeline.motion.bridge import Bridge, approach, bridge, retreat
+from pipeline.motion.lift import landing_path, liftoff_path
+from pipeline.motion.paths import DEFAULT_RESOLUTION, densify, first_invalid_segment
+from pipeline.motion.transfer import plan_joint_path
 
 # ---------------------------------------------------------------------------------------------
 # Oracles
@@ -123,7 +116,7 @@ def test_straight_line_when_free_skips_ompl(monkeypatch):
     def boom(*args, **kwargs):
         raise AssertionError("OMPL must not be called for a free straight line")
 
-    monkeypatch.setattr(bridge_mod, "_ompl_plan", boom)
+    monkeypatch.setattr(transfer_mod, "_ompl_plan", boom)
     Q = plan_joint_path(Q_A, Q_B, lambda q: True, LOWER, UPPER, seed=0)
     assert Q.shape == (2, 6)
     assert np.array_equal(Q[0], Q_A) and np.array_equal(Q[1], Q_B)
@@ -131,7 +124,7 @@ def test_straight_line_when_free_skips_ompl(monkeypatch):
 
 
 def test_path_valid_and_exact_ends():
-    res = bridge_mod.DEFAULT_RESOLUTION
+    res = DEFAULT_RESOLUTION
     for seed in range(4):
         Q = plan_joint_path(Q_A, Q_B, slab_valid, LOWER, UPPER, seed=seed, time_budget=2.0)
         assert len(Q) >= 3  # the straight line is blocked, a detour is needed
@@ -440,11 +433,6 @@ def test_approach_and_retreat():
     assert np.array_equal(r.liftoff[0], Q_TO) and np.array_equal(r.transfer[-1], home)
     for b in (a, r):
         assert not wall_hits(own_dense(b.path(), 0.002), TEST_RADIUS).any()
-
-
-def test_all_names_resolve():
-    for name in bridge_mod.__all__:
-        assert hasattr(bridge_mod, name), name
 
 
 def test_liftoff_with_pipeline_ik_dh_object():

@@ -20,14 +20,8 @@ from pipeline.cell.model import Cell
 from pipeline.cell.workpiece import Workpiece, build_workpiece
 from pipeline.errors import PlanningError
 from pipeline.geometry.transforms import inv_T, rot_z
-from pipeline.motion.bridge import (
-    DEFAULT_RESOLUTION,
-    Bridge,
-    approach,
-    bridge,
-    first_invalid_segment,
-    retreat,
-)
+from pipeline.motion.bridge import Bridge, approach, bridge, retreat
+from pipeline.motion.paths import DEFAULT_RESOLUTION, first_invalid_segment
 from pipeline.motion.plan import BridgeSegment, Plan, TrackSegment
 from pipeline.planning.baselines import min_distance_ladder, nearest_ik_greedy, random_greedy_stats
 from pipeline.planning.candidates import Candidates, compute_candidates, tool_spins
