@@ -12,14 +12,8 @@ from typer.testing import CliRunner
 
 from pipeline import tntp
 from pipeline.app import planner
-from pipeline.app.compare import (
-    METHODS,
-    compare_seam,
-    cycle_time_model,
-    path_metrics,
-    random_greedy_path,
-    straight_moves,
-)
+from pipeline.app.compare import METHODS, compare_seam, path_metrics, random_greedy_path, straight_moves
+from pipeline.app.planner import cycle_time_model
 from pipeline.cell.load import load_spec
 from pipeline.cli import app
 from pipeline.resources import workpieces_dir

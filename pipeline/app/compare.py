@@ -52,6 +52,8 @@ from pathlib import Path
 
 import numpy as np
 
+from pipeline.app.planner import cycle_time_model, load_context, plan_seam
+from pipeline.cell.load import load_spec
 from pipeline.errors import PlanningError
 from pipeline.planning.baselines import RandomGreedyStats, random_greedy_stats
 from pipeline.planning.cost import CandidatePath, CycleTimeModel, evaluate_path
@@ -310,17 +312,6 @@ def box_dict(box: np.ndarray) -> dict:
 # metrics
 
 
-def cycle_time_model(ctx, states) -> CycleTimeModel:
-    """The planner's cycle-time model for a seam's (refined) waypoints (same as ``plan_seam``)."""
-    from pipeline.app.planner import LIFT_TIME
-
-    return CycleTimeModel(
-        track_dt=np.diff(states.s) / ctx.cell.process.travel_speed,
-        vmax=ctx.robot.vel,
-        bridge_overhead=LIFT_TIME,
-    )
-
-
 def straight_moves(q0: np.ndarray, q1: np.ndarray, max_step: float) -> tuple[np.ndarray, np.ndarray]:
     """Dense samples of straight joint-space moves q0[k] -> q1[k], both ends included.
 
@@ -540,17 +531,14 @@ def compare_spec(
     Raises:
         SeamplanError: bad spec, robot or planning failure (one-line message).
     """
-    from pipeline.app import planner
-    from pipeline.cell.load import load_spec
-
     say = progress or (lambda _m: None)
     say("spec")
     cell = load_spec(spec)
-    ctx = planner.load_context(cell, progress=say)
+    ctx = load_context(cell, progress=say)
     seams = []
     for seam in ctx.seams:
         say(f"plan seam {seam.name}")
-        sp = planner.plan_seam(ctx, seam)
+        sp = plan_seam(ctx, seam)
         say(f"compare seam {seam.name}")
         seams.append(compare_seam(ctx, sp, seed=seed, max_step=max_step))
     return Comparison(
@@ -574,7 +562,6 @@ __all__ = [
     "box_dict",
     "compare_seam",
     "compare_spec",
-    "cycle_time_model",
     "path_metrics",
     "random_greedy_path",
     "straight_moves",

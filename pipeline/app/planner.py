@@ -154,6 +154,15 @@ def _candidates_fn(ctx: Context) -> Callable[[np.ndarray], Candidates]:
     return compute
 
 
+def cycle_time_model(ctx: Context, states: States) -> CycleTimeModel:
+    """The cycle-time model of a seam's (refined) waypoints: travel speed, joint speeds, lift time."""
+    return CycleTimeModel(
+        track_dt=np.diff(states.s) / ctx.cell.process.travel_speed,
+        vmax=ctx.robot.vel,
+        bridge_overhead=LIFT_TIME,
+    )
+
+
 def plan_seam(ctx: Context, seam: Seam) -> SeamPlan:
     """Candidates → states (with resampling) → min reconfigurations → min estimated time → baselines."""
     timings: dict[str, float] = {}
@@ -172,11 +181,7 @@ def plan_seam(ctx: Context, seam: Seam) -> SeamPlan:
     timings["tntp"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     c = states.candidates
-    model = CycleTimeModel(
-        track_dt=np.diff(states.s) / ctx.cell.process.travel_speed,
-        vmax=ctx.robot.vel,
-        bridge_overhead=LIFT_TIME,
-    )
+    model = cycle_time_model(ctx, states)
     if not solution.parts:  # nothing reachable: reported (unreachable ranges), nothing to weld
         n = c.n_waypoints
         best = CandidatePath(np.full(n, -1), 0, 0, 0, 0.0, 0.0, 0.0, 0.0, ())
@@ -334,4 +339,5 @@ def build_plan(ctx: Context, seam_plans: list[SeamPlan], progress: Progress | No
     return Plan(tuple(segments), ctx.robot.joint_names, robot=ctx.robot.name)
 
 
-__all__ = ["Context", "SeamPlan", "build_plan", "compute_baselines", "load_context", "plan_seam"]
+__all__ = [
+    "cycle_time_model","Context", "SeamPlan", "build_plan", "compute_baselines", "load_context", "plan_seam"]
