@@ -6,6 +6,7 @@ The import package is ``pipeline``; the distribution and the command are ``seamp
 from importlib.metadata import PackageNotFoundError, version
 
 from pipeline.errors import (
+    ExitCode,
     ExportError,
     MeshError,
     PlanningError,
@@ -20,6 +21,7 @@ except PackageNotFoundError:  # running from a source tree that is not installed
     __version__ = "0+unknown"
 
 __all__ = [
+    "ExitCode",
     "ExportError",
     "MeshError",
     "PlanningError",

@@ -64,11 +64,11 @@ from pipeline.app.parts import (
     previous_wall,
     row_from_plan,
 )
-from pipeline.errors import ExportError, SeamplanError
+from pipeline.errors import ExitCode, ExportError, SeamplanError
 from pipeline.io.atomic import one_line, write_atomic
 
 #: Exit code of ``seamplan batch`` when at least one part failed.
-EXIT_PART_FAILED = 6
+EXIT_PART_FAILED = ExitCode.PARTS_FAILED
 LOCAL_CLUSTER = "local-cluster"
 #: Dask settings for ``local-cluster``: each worker plans one part at a time in a thread while its event
 #: loop shares the GIL, so its periodic chores are slowed down (defaults: profiler every 10 ms, loop tick

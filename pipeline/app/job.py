@@ -22,7 +22,7 @@ from pipeline.app import planner
 from pipeline.app.planner import Context, Progress, SeamPlan
 from pipeline.cell.load import load_spec
 from pipeline.cell.model import Cell
-from pipeline.errors import ExportError, SpecError
+from pipeline.errors import ExitCode, ExportError, SpecError
 from pipeline.io.atomic import check_writable, write_atomic
 from pipeline.io.mcap_write import TfFrames, write_mcap
 from pipeline.io.scene import scene_box, scene_cylinder, scene_line, scene_mesh, scene_sphere
@@ -316,7 +316,7 @@ def write_json(path: Path, data: dict) -> Path:
     return write_atomic(path, lambda f: f.write(text + b"\n"))
 
 
-NOTHING_REACHABLE_EXIT = 7
+NOTHING_REACHABLE_EXIT = ExitCode.NOTHING_REACHABLE
 """Exit code of ``seamplan plan`` when every seam waypoint is unreachable (files are still written)."""
 
 

@@ -21,7 +21,7 @@ from collections.abc import Iterable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-from pipeline.errors import SeamplanError
+from pipeline.errors import ExitCode, SeamplanError
 
 #: Spec file suffixes picked up from a folder.
 SPEC_SUFFIXES = (".yaml", ".yml")
@@ -47,7 +47,7 @@ _GLOB_CHARS = set("*?[")
 class BatchError(SeamplanError):
     """The batch itself cannot start: nothing to plan, a part-name clash, a bad backend choice."""
 
-    exit_code = 2
+    exit_code = ExitCode.BAD_INPUT
 
 
 @dataclass(frozen=True)

@@ -1,9 +1,7 @@
 """The ``seamplan`` command line (typer). One module per command; ``main`` is the entry point.
 
-Exit codes: 0 success; 1 unexpected internal error; 2 bad input (spec, mesh, robot/tool files,
-usage); 3 planning failed; 4 output could not be written/read; 5 ``verify`` found violations;
-130 interrupted (Ctrl-C). Errors print one line on stderr, no traceback (``SEAMPLAN_DEBUG=1``
-shows it).
+Exit codes: :class:`pipeline.errors.ExitCode`. Errors print one line on stderr, no traceback
+(``SEAMPLAN_DEBUG=1`` shows it).
 """
 
 from __future__ import annotations
@@ -16,7 +14,7 @@ import sys
 import typer
 
 from pipeline.cli.app import app
-from pipeline.errors import SeamplanError
+from pipeline.errors import ExitCode, SeamplanError
 
 # Importing the command modules (every ``cmd_*.py`` here) registers their commands on `app`.
 for _mod in sorted(m.name for m in pkgutil.iter_modules(__path__) if m.name.startswith("cmd_")):
@@ -29,7 +27,7 @@ def main() -> None:
         # Non-standalone typer *returns* the exit code of `typer.Exit(n)` and of Ctrl-C (130).
         rc = app(standalone_mode=False)
         if isinstance(rc, int) and rc:
-            if rc == 130:
+            if rc == ExitCode.INTERRUPTED:
                 print("seamplan: interrupted", file=sys.stderr)
             sys.exit(rc)
     except SeamplanError as err:
@@ -39,12 +37,12 @@ def main() -> None:
         sys.exit(err.exit_code)
     except KeyboardInterrupt:
         print("seamplan: interrupted", file=sys.stderr)
-        sys.exit(130)
+        sys.exit(ExitCode.INTERRUPTED)
     except typer.Exit as e:
         sys.exit(e.exit_code)
     except typer.Abort:
         print("seamplan: aborted", file=sys.stderr)
-        sys.exit(130)
+        sys.exit(ExitCode.INTERRUPTED)
     except Exception as e:  # usage errors: typer vendors its own click, so accept both classes
         import click
         from typer._click.exceptions import ClickException as TyperClickException

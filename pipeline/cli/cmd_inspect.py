@@ -13,18 +13,17 @@ from rich.markup import escape
 from rich.table import Table
 
 from pipeline.cli.app import app
-
-EXIT_BAD_INPUT = 2
+from pipeline.errors import ExitCode
 
 
 def require_file(path: Path, what: str = "an .mcap file") -> Path:
     """Exit 2 with a one-line message naming ``path`` unless it is an existing regular file."""
     if not path.exists():
         typer.echo(f"seamplan: error: {path}: no such file", err=True)
-        raise typer.Exit(EXIT_BAD_INPUT)
+        raise typer.Exit(ExitCode.BAD_INPUT)
     if not path.is_file():
         typer.echo(f"seamplan: error: {path}: not a regular file (expected {what})", err=True)
-        raise typer.Exit(EXIT_BAD_INPUT)
+        raise typer.Exit(ExitCode.BAD_INPUT)
     return path
 
 

@@ -11,8 +11,7 @@ from rich.console import Console
 from rich.table import Table
 
 from pipeline.cli.app import app
-
-EXIT_VIOLATIONS = 5
+from pipeline.errors import ExitCode
 
 
 @app.command("verify")
@@ -65,4 +64,4 @@ def verify_cmd(
             )
         Console().print(table)
     if not res.ok:
-        raise typer.Exit(EXIT_VIOLATIONS)
+        raise typer.Exit(ExitCode.VIOLATIONS)
