@@ -149,23 +149,29 @@ def check_duplicate_keys(node: yaml.Node | None, source: Path, path: str = "", c
 
 
 def read_yaml(
-    path: str | Path, cls: type[SeamplanError] = SpecError, what: str = "file"
+    path: str | Path, cls: type[SeamplanError] = SpecError, what: str = "file", *, text: str | None = None
 ) -> tuple[Any, Reporter]:
     """Read a YAML file: (data, reporter with the node tree for line numbers).
+
+    With ``text`` the YAML is that text (e.g. a copy stored in a plan file) and ``path`` only names it
+    in messages; the file system is not touched.
 
     Raises ``cls`` (one line) for an unreadable file, a YAML syntax error (with line and column) and a
     duplicate key (YAML itself keeps the last one silently).
     """
-    try:
-        source = Path(path).expanduser().resolve()
-    except (RuntimeError, OSError) as e:  # e.g. a symlink loop
-        raise cls(f"{path}: cannot resolve the {what} path ({e})") from None
-    try:
-        text = source.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise cls(f"{source}: file not found") from None
-    except (OSError, UnicodeDecodeError) as e:
-        raise cls(f"{source}: cannot read: {e}") from None
+    if text is not None:
+        source = Path(path)
+    else:
+        try:
+            source = Path(path).expanduser().resolve()
+        except (RuntimeError, OSError) as e:  # e.g. a symlink loop
+            raise cls(f"{path}: cannot resolve the {what} path ({e})") from None
+        try:
+            text = source.read_text(encoding="utf-8")
+        except FileNotFoundError:
+            raise cls(f"{source}: file not found") from None
+        except (OSError, UnicodeDecodeError) as e:
+            raise cls(f"{source}: cannot read: {e}") from None
     try:
         root = yaml.compose(text, Loader=yaml.SafeLoader)
         data = yaml.safe_load(text)

@@ -39,8 +39,17 @@ def test_plan_then_verify_has_zero_violations(planned):
     name, result, out, _ = planned
     loaded = read_mcap(out)
     ctx = load_context(load_spec(workpieces_dir() / f"{name}.yaml"))
+    pr = ctx.cell.process
+    # against the seam extractor's own curves (not the file's record): an independent reference
     res = verify_trajectory(
-        loaded.trajectory, ctx.robot, ctx.tool, ctx.world, {s.name: s.poses_at for s in ctx.seams}
+        loaded.trajectory,
+        ctx.robot,
+        ctx.tool,
+        ctx.world,
+        {s.name: s.poses_at for s in ctx.seams},
+        free_spin=ctx.cell.planner.tool_spin is not None,
+        pos_tol=pr.path_tolerance,
+        ang_tol=pr.angle_tolerance,
     )
     bad = [c for c in res.checks if not c.ok]
     assert res.ok, f"{name}: {bad}"
@@ -199,7 +208,7 @@ def test_verify_flags_collisions_with_an_intruding_obstacle(tmp_path):
     p_wrist = ctx.robot.fk(tr.q[k], "wrist_3_link")[:3, 3]  # put a ball on the wrist mid-weld
     ball = Shape("intruder", "sphere", make_T(p=p_wrist), radius=0.03)
     world = CollisionWorld(ctx.robot, ctx.tool, (*ctx.workpiece.shapes, *ctx.cell.obstacles, ball))
-    res = verify_trajectory(tr, ctx.robot, ctx.tool, world)
+    res = verify_trajectory(tr, ctx.robot, ctx.tool, world, pos_tol=5e-4, ang_tol=0.01)
     coll = next(c for c in res.checks if c.name.startswith("collision"))
     assert not res.ok and coll.violations > 0
 

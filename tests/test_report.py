@@ -9,9 +9,11 @@ import numpy as np
 import pytest
 from matplotlib.image import imread
 
+from pipeline.app.figures import seam_speed, tcp_speed
 from pipeline.app.job import run_plan
-from pipeline.app.report import make_report, seam_speed, state_bars, state_lanes, tcp_speed
+from pipeline.app.report import make_report
 from pipeline.errors import ExportError
+from pipeline.planning.chart import state_bars, state_lanes
 from pipeline.resources import workpieces_dir
 from pipeline.robot.ik import wrap_to_pi
 

@@ -276,7 +276,7 @@ def test_build_trajectory_joins_continuously():
             assert np.all((tr.s[own] >= seg.s[0]) & (tr.s[own] <= seg.s[-1]))
         else:
             assert not np.any(tr.on_seam[own]) and np.all(np.isnan(tr.s[own]))
-            assert info.label == seg.kind and info.detail == seg.reason
+            assert info.label == seg.kind and info.reason == seg.reason
     assert np.allclose(tr.q[-1], np.zeros(6), atol=1e-12)
     assert tr.segments[-1].k1 == len(tr) and tr.segments[-1].t1 == pytest.approx(tr.t[-1])
     for name in ("t", "q", "qd", "qdd", "segment", "on_seam", "s"):

@@ -7,8 +7,6 @@ into place), so an interrupted run leaves nothing partial behind.
 
 from __future__ import annotations
 
-import io
-import json
 import math
 import platform
 import time
@@ -20,11 +18,14 @@ import numpy as np
 
 from pipeline.app import planner
 from pipeline.app.planner import Context, Progress, SeamPlan
+from pipeline.app.recorded import record_of_plan
 from pipeline.cell.load import load_spec
 from pipeline.cell.model import Cell
-from pipeline.errors import ExitCode, ExportError, SpecError
-from pipeline.io.atomic import check_writable, write_atomic
+from pipeline.errors import ExitCode, ExportError
+from pipeline.io.atomic import check_writable
 from pipeline.io.mcap_write import TfFrames, write_mcap
+from pipeline.io.npz import write_npz
+from pipeline.io.plan_json import plan_json_path, without_timings, write_json
 from pipeline.io.scene import scene_box, scene_cylinder, scene_line, scene_mesh, scene_sphere
 from pipeline.motion.plan import Plan
 from pipeline.motion.timing import build_trajectory
@@ -72,27 +73,6 @@ def ensure_dir(folder: Path) -> None:
         folder.mkdir(parents=True, exist_ok=True)
     except OSError as err:
         raise ExportError(f"{folder}: cannot create the output folder ({err.strerror or err})") from None
-
-
-def recorded_spec(loaded, mcap: str | Path, spec: str | Path | None = None) -> Path:
-    """The spec to re-check or re-plan an MCAP file with: ``spec`` if given, else its ``spec_file`` metadata.
-
-    Raises:
-        SpecError: no override and the recorded spec file no longer exists.
-    """
-    if spec is not None:
-        return Path(spec)
-    path = loaded.metadata.get("spec_file", "")
-    if path and Path(path).is_file():
-        return Path(path)
-    raise SpecError(
-        f"{mcap}: the spec it was planned from ({path or 'unknown'}) is not found; pass --spec SPEC"
-    )
-
-
-def plan_json_path(mcap: Path) -> Path:
-    """``<OUT stem>.plan.json`` next to the MCAP file."""
-    return mcap.with_name(mcap.stem + ".plan.json")
 
 
 def _ranges(sp: SeamPlan) -> list[dict]:
@@ -176,7 +156,7 @@ def build_summary(ctx: Context, seam_plans: list[SeamPlan], traj: Trajectory, ti
         if info.kind == "track":
             d.update(seam=info.seam, s0=_fin(info.s0), s1=_fin(info.s1), i0=info.i0, i1=info.i1)
         else:
-            d["reason"] = info.detail
+            d["reason"] = info.reason
         segments.append(d)
     welded = sum(seg.s1 - seg.s0 for seg in traj.segments if seg.kind == "track")
     return {
@@ -302,18 +282,7 @@ def write_candidates(path: Path, ctx: Context, seam_plans: list[SeamPlan]) -> Pa
         "counts": np.concatenate(full),
     }
 
-    def write(f) -> None:
-        buf = io.BytesIO()
-        np.savez_compressed(buf, **arrays)
-        f.write(buf.getvalue())
-
-    return write_atomic(path, write)
-
-
-def write_json(path: Path, data: dict) -> Path:
-    """Write ``data`` as indented JSON, atomically."""
-    text = json.dumps(data, indent=2, sort_keys=False).encode()
-    return write_atomic(path, lambda f: f.write(text + b"\n"))
+    return write_npz(path, arrays)
 
 
 NOTHING_REACHABLE_EXIT = ExitCode.NOTHING_REACHABLE
@@ -323,7 +292,7 @@ NOTHING_REACHABLE_EXIT = ExitCode.NOTHING_REACHABLE
 def hold_trajectory(q: np.ndarray, joint_names, rate: float) -> Trajectory:
     """A one-sample trajectory that holds ``q`` (6,) [rad]: the plan when nothing can be welded."""
     info = SegmentInfo(
-        kind="bridge", t0=0.0, t1=0.0, label="hold at home", detail="nothing reachable", k0=0, k1=1
+        kind="bridge", t0=0.0, t1=0.0, label="hold at home", reason="nothing reachable", k0=0, k1=1
     )
     q = np.asarray(q, dtype=float)[None]
     z = np.zeros_like(q)
@@ -434,7 +403,8 @@ def run_plan(
         tf_frames=_tf(ctx),
         scene=_scene(ctx, seam_plans),
         metadata=metadata,
-        summary=summary,
+        summary=without_timings(summary),  # plan.json minus wall-clock times: the MCAP stays deterministic
+        record=record_of_plan(ctx, seam_plans),
         tf_max_rate=TF_RATE,
     )
     if candidates is not None:
@@ -451,9 +421,6 @@ __all__ = [
     "JobResult",
     "build_summary",
     "default_output",
-    "plan_json_path",
-    "recorded_spec",
     "run_plan",
     "write_candidates",
-    "write_json",
 ]

@@ -13,16 +13,17 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
+from pipeline.app.recorded import PlannedCell, planned_cell
 from pipeline.geometry.transforms import rotation_angle
+from pipeline.io.mcap_read import read_mcap
 
 # tolerances
 LIMIT_TOL = 1e-6  # [rad], [rad/s], [rad/s^2]
 FD_TOL = 0.05  # relative slack on finite-difference velocity/acceleration (sampling at the control rate)
-SEAM_POS_TOL = 5e-4  # [m] default TCP position tolerance while tracking (spec: process.path_tolerance)
-SEAM_ANG_TOL = 0.5 * np.pi / 180  # [rad] default orientation tolerance (spec: process.angle_tolerance)
 
 
 @dataclass(frozen=True)
@@ -101,8 +102,8 @@ def verify_trajectory(
     seam_poses: Mapping[str, Callable[[np.ndarray], np.ndarray]] | None = None,
     *,
     free_spin: bool = False,
-    pos_tol: float = SEAM_POS_TOL,
-    ang_tol: float = SEAM_ANG_TOL,
+    pos_tol: float,
+    ang_tol: float,
 ) -> Verification:
     """Check a :class:`~pipeline.motion.trajectory.Trajectory` sample by sample.
 
@@ -114,8 +115,8 @@ def verify_trajectory(
         seam_poses: per seam name, a function arc length (K,) [m] -> TCP poses (K, 4, 4); without it
             the seam-deviation checks are skipped.
         free_spin: the torch may spin about z_tcp (``planner.tool_spin``): compare only the torch axis.
-        pos_tol: allowed TCP position deviation while tracking [m].
-        ang_tol: allowed TCP orientation deviation while tracking [rad].
+        pos_tol: allowed TCP position deviation while tracking [m] (the spec's ``process.path_tolerance``).
+        ang_tol: allowed TCP orientation deviation while tracking [rad] (``process.angle_tolerance``).
 
     Returns:
         The table of checks.
@@ -163,4 +164,28 @@ def verify_trajectory(
     return Verification(tuple(checks), len(t), float(t[-1]))
 
 
-__all__ = ["Check", "Verification", "verify_trajectory"]
+def verify_file(mcap: str | Path, spec: str | Path | None = None) -> tuple[Verification, PlannedCell]:
+    """Verify a trajectory file against the cell it was planned for (its plan record), or ``spec``.
+
+    The tolerances are the cell's (``process.path_tolerance`` / ``angle_tolerance`` of the spec the file
+    was planned from, or of ``spec``).
+
+    Raises:
+        ExportError: the file cannot be read. SpecError: ``spec`` is invalid (or needed and missing).
+    """
+    loaded = read_mcap(mcap)
+    cell = planned_cell(loaded, mcap, spec)
+    res = verify_trajectory(
+        loaded.trajectory,
+        cell.robot,
+        cell.tool,
+        cell.world,
+        cell.seam_poses(),
+        free_spin=cell.free_spin,
+        pos_tol=cell.path_tolerance,
+        ang_tol=cell.angle_tolerance,
+    )
+    return res, cell
+
+
+__all__ = ["Check", "Verification", "verify_file", "verify_trajectory"]

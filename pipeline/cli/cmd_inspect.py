@@ -110,7 +110,7 @@ def inspect_mcap(path: str | Path) -> dict:
         if info.kind == "track":
             d.update(seam=info.seam, s0=_fin(info.s0), s1=_fin(info.s1), i0=info.i0, i1=info.i1)
         else:
-            d["detail"] = info.detail
+            d["reason"] = info.reason
         segs.append(d)
     return {
         "file": str(p),
@@ -150,7 +150,7 @@ def print_inspection(d: dict, console: Console) -> None:
         f"reconfigurations {d['reconfigurations']}, optimal branch sequences {d['num_optimal']}"
     )
     t = Table(title="segments", title_justify="left")
-    for col in ("#", "kind", "label", "t0 [s]", "t1 [s]", "seam", "s [mm]", "waypoints", "detail"):
+    for col in ("#", "kind", "label", "t0 [s]", "t1 [s]", "seam", "s [mm]", "waypoints", "reason"):
         t.add_column(escape(col))
     for k, s in enumerate(d["segments"]):
         track = s["kind"] == "track"
@@ -164,7 +164,7 @@ def print_inspection(d: dict, console: Console) -> None:
             escape(s.get("seam", "")) if track else "",
             srange,
             f"{s['i0']}..{s['i1']}" if track else "",
-            escape(s.get("detail", "")),
+            escape(s.get("reason", "")),
         )
     console.print(t)
     t = Table(title=f"topics ({d['messages']} messages)", title_justify="left")

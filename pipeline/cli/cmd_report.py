@@ -18,14 +18,14 @@ def report_cmd(
     out: Annotated[Path, typer.Option("-o", "--out", help="Output folder (created if missing).")],
     spec: Annotated[
         Path | None,
-        typer.Option("--spec", help="Spec to re-plan from (default: the one recorded in the file)."),
+        typer.Option("--spec", help="Re-plan the seams from this spec (default: the plan in the file)."),
     ] = None,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress display.")] = False,
 ) -> None:
     """Draw the state chart (paper Fig. 4), joint and TCP-speed plots and a 3D view into OUT/index.html.
 
-    The candidates and continuity states are recomputed from the spec the file was planned from
-    (deterministic); a mismatch with the file's tracks is reported as a warning.
+    Everything comes from the file (its plan record holds the cell, the seams and their state charts);
+    with --spec the seams are re-planned from that spec and a mismatch with the file's tracks is a warning.
     """
     import os
 

@@ -19,30 +19,24 @@ def verify_cmd(
     mcap: Annotated[Path, typer.Argument(help="Trajectory file written by `seamplan plan`.")],
     spec: Annotated[
         Path | None,
-        typer.Option("--spec", help="Spec to verify against (default: the one recorded in the file)."),
+        typer.Option(
+            "--spec",
+            help="Verify against this spec's cell and tolerances (default: the cell stored in the file).",
+        ),
     ] = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print the checks as JSON.")] = False,
 ) -> None:
     """Check every sample: joint limits, collisions, TCP on the seam while tracking. Exit 5 on violations."""
-    from pipeline.app.job import recorded_spec
-    from pipeline.app.planner import load_context
-    from pipeline.app.verify import verify_trajectory
-    from pipeline.cell.load import load_spec
-    from pipeline.io.mcap_read import read_mcap
+    from pipeline.app.verify import verify_file
 
-    loaded = read_mcap(mcap)
-    cell = load_spec(recorded_spec(loaded, mcap, spec))
-    ctx = load_context(cell)
-    seams = {s.name: s.poses_at for s in ctx.seams}
-    res = verify_trajectory(
-        loaded.trajectory, ctx.robot, ctx.tool, ctx.world, seams, free_spin=cell.planner.tool_spin is not None
-    )
+    res, cell = verify_file(mcap, spec)
     if as_json:
         typer.echo(
             json.dumps(
                 {
                     "ok": res.ok,
                     "samples": res.samples,
+                    "cell": cell.source,
                     "duration": res.duration,
                     "checks": [c.__dict__ | {"ok": c.ok} for c in res.checks],
                 },
@@ -50,7 +44,8 @@ def verify_cmd(
             )
         )
     else:
-        table = Table(title=f"verify {mcap} ({res.samples} samples, {res.duration:.2f} s)")
+        title = f"verify {mcap} ({res.samples} samples, {res.duration:.2f} s)"
+        table = Table(title=title, caption=f"against the cell of {cell.source}")
         for col in ("check", "worst", "limit", "violations", "at t [s]", ""):
             table.add_column(col)
         for c in res.checks:

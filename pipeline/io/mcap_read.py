@@ -16,6 +16,7 @@ import numpy as np
 from pipeline.errors import ExportError
 from pipeline.io.atomic import one_line
 from pipeline.io.mcap_write import ARC_ATTACHMENT
+from pipeline.io.record import PlanRecord, decode_record
 from pipeline.io.ros2 import CdrReader, decode_joint_trajectory
 from pipeline.motion.trajectory import SegmentInfo, Slowdown, Trajectory
 
@@ -29,12 +30,14 @@ class LoadedPlan:
         urdf: The robot description (URDF text), '' if absent.
         metadata: The ``seamplan`` metadata record (string facts).
         summary: The summary dict written with the file.
+        record: The plan record (:mod:`pipeline.io.record`), None in files written without one.
     """
 
     trajectory: Trajectory
     urdf: str
     metadata: dict[str, str]
     summary: dict[str, Any]
+    record: PlanRecord | None = None
 
 
 
@@ -57,7 +60,7 @@ def _segment_from_json(d: Mapping) -> SegmentInfo:
         i0=-1 if d["i0"] is None else int(d["i0"]),
         i1=-1 if d["i1"] is None else int(d["i1"]),
         label=d.get("label", ""),
-        detail=d.get("detail", ""),
+        reason=d.get("reason", d.get("detail", "")),  # "detail": files of seamplan 0.1
         k0=int(d["k0"]),
         k1=int(d["k1"]),
     )
@@ -84,10 +87,9 @@ def read_mcap(path: str | os.PathLike) -> LoadedPlan:
         with open(p, "rb") as f:
             reader = make_reader(f)
             meta = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
-            arc = None
-            for att in reader.iter_attachments():
-                if att.name == ARC_ATTACHMENT:
-                    arc = np.load(io.BytesIO(att.data), allow_pickle=False)
+            attachments = {att.name: att.data for att in reader.iter_attachments()}
+            arc = attachments.get(ARC_ATTACHMENT)
+            arc = None if arc is None else np.load(io.BytesIO(arc), allow_pickle=False)
             urdf, jt, segs = "", None, []
             for _schema, channel, message in reader.iter_messages(
                 topics=["/robot_description", "/joint_trajectory", "/seamplan/segments"]
@@ -144,7 +146,10 @@ def read_mcap(path: str | os.PathLike) -> LoadedPlan:
         raise
     except Exception as err:
         raise ExportError(f"{p}: seamplan content is inconsistent ({one_line(err)})") from None
-    return LoadedPlan(trajectory=traj, urdf=urdf, metadata=meta.get("seamplan", {}), summary=summary)
+    record = decode_record(attachments, str(p))
+    return LoadedPlan(
+        trajectory=traj, urdf=urdf, metadata=meta.get("seamplan", {}), summary=summary, record=record
+    )
 
 
 

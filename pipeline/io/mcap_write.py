@@ -22,8 +22,8 @@ default keeps files byte-identical for identical plans). ``time_from_start`` in 
 Metadata records: ``seamplan`` (the caller's string facts: spec, robot, versions, solver statistics),
 ``seamplan.trajectory`` (format version, rate, joint names, sample count, epoch, slowdowns as JSON),
 ``seamplan.summary`` (the caller's summary dict as JSON under key ``json``). The per-sample arc length
-is stored as the attachment ``seamplan/arc_length.npy`` so :func:`read_mcap` restores it exactly.
-
+is stored as the attachment ``seamplan/arc_length.npy`` so :func:`read_mcap` restores it exactly; the
+plan record (cell, seams, state charts) as the ``seamplan/record*`` attachments (:mod:`pipeline.io.record`).
 
 The file is written through :func:`pipeline.io.atomic.write_atomic` (complete or not at all). Message
 encoding lives in :mod:`pipeline.io.ros2` and :mod:`pipeline.io.scene`; :mod:`pipeline.io.mcap_read`
@@ -45,6 +45,7 @@ import numpy as np
 
 from pipeline.errors import ExportError
 from pipeline.io.atomic import write_atomic
+from pipeline.io.record import PlanRecord, encode_record
 from pipeline.io.ros2 import (
     MSGDEF_JOINT_STATE,
     MSGDEF_JOINT_TRAJECTORY,
@@ -76,7 +77,7 @@ SEGMENT_JSON_SCHEMA: dict[str, Any] = {
         "i0": {"type": ["integer", "null"], "description": "first waypoint index (tracks)"},
         "i1": {"type": ["integer", "null"], "description": "last waypoint index, inclusive (tracks)"},
         "label": {"type": "string"},
-        "detail": {"type": "string", "description": "bridge reason"},
+        "reason": {"type": "string", "description": "why the bridge is there (bridges)"},
         "k0": {"type": "integer", "description": "first sample index owned"},
         "k1": {"type": "integer", "description": "one past the last sample index owned"},
     },
@@ -169,7 +170,7 @@ def _segment_json(k: int, info: SegmentInfo) -> bytes:
         "i0": info.i0 if track else None,
         "i1": info.i1 if track else None,
         "label": info.label,
-        "detail": info.detail,
+        "reason": info.reason,
         "k0": info.k0,
         "k1": info.k1,
     }
@@ -187,6 +188,7 @@ def _write(
     summary: Mapping[str, Any],
     start_time_ns: int,
     tf_max_rate: float,
+    record: PlanRecord | None,
 ):
     from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
     from mcap.writer import CompressionType
@@ -273,6 +275,9 @@ def _write(
     arc = io.BytesIO()
     np.save(arc, np.asarray(traj.s, dtype="<f8"), allow_pickle=False)
     w.add_attachment(0, t0, ARC_ATTACHMENT, "application/x-npy", arc.getvalue())
+    if record is not None:
+        for name, media_type, data in encode_record(record):
+            w.add_attachment(0, t0, name, media_type, data)
     w.add_metadata("seamplan", {str(k): str(v) for k, v in metadata.items()})
     w.add_metadata(
         "seamplan.trajectory",
@@ -300,6 +305,7 @@ def write_mcap(
     scene_frame: str = "world",
     metadata: Mapping[str, str] | None = None,
     summary: Mapping[str, Any] | None = None,
+    record: PlanRecord | None = None,
     start_time_ns: int = 0,
     tf_max_rate: float = 125.0,
 ) -> Path:
@@ -317,6 +323,8 @@ def write_mcap(
         scene_frame: Frame id of the scene entities.
         metadata: String facts for the ``seamplan`` metadata record (spec, robot, versions, statistics).
         summary: Summary dict (JSON-serialisable; numpy scalars/arrays allowed) stored with the file.
+        record: The plan record (cell, seams, state charts; :mod:`pipeline.io.record`) stored as
+            attachments, so that verify and report need nothing but the file.
         start_time_ns: Epoch [ns] that trajectory time t = 0 maps to.
         tf_max_rate: Highest /tf publishing rate [Hz]; /tf uses every ceil(rate / tf_max_rate)-th sample
             (plus the last one).
@@ -341,6 +349,7 @@ def write_mcap(
             summary or {},
             int(start_time_ns),
             float(tf_max_rate),
+            record,
         )
 
     return write_atomic(path, write)

@@ -541,7 +541,7 @@ def build_trajectory(
             on_seam[sl] = False
             infos.append(
                 SegmentInfo(
-                    kind="bridge", t0=k0 / rate, t1=k1 / rate, label=seg.kind, detail=seg.reason, k0=k0, k1=k1
+                    kind="bridge", t0=k0 / rate, t1=k1 / rate, label=seg.kind, reason=seg.reason, k0=k0, k1=k1
                 )
             )
         k0 = k1

@@ -31,7 +31,7 @@ class SegmentInfo:
         i0: First waypoint index of a track (-1 for bridges).
         i1: Last waypoint index of a track, inclusive (-1 for bridges).
         label: Human-readable label: ``'track saddle[0..999]'`` or the bridge kind.
-        detail: Bridge reason (e.g. ``'reconfiguration at s=0.123 m on saddle'``); ``''`` for tracks.
+        reason: Bridge reason (e.g. ``'reconfiguration at s=0.123 m on saddle'``); ``''`` for tracks.
         k0: First sample index owned by the segment.
         k1: One past the last sample index owned by the segment (``k0 == k1``: owns none).
     """
@@ -45,7 +45,7 @@ class SegmentInfo:
     i0: int = -1
     i1: int = -1
     label: str = ""
-    detail: str = ""
+    reason: str = ""
     k0: int = 0
     k1: int = 0
 

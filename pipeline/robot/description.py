@@ -342,17 +342,18 @@ class RobotSpec:
         return T_BASE_LINK_BASE
 
 
-def read_robot_spec(path: str | Path) -> RobotSpec:
+def read_robot_spec(path: str | Path, *, text: str | None = None) -> RobotSpec:
     """Read and validate a ``robot.yaml``.
 
     Args:
         path: path of the ``robot.yaml`` file.
+        text: the file's content, if it comes from elsewhere (a plan file); ``path`` then only names it.
 
     Raises:
         RobotModelError: the file is unreadable, a key is unknown, missing, malformed or inconsistent.
             One line: ``<file>: <key.path>: <problem> (valid: ...) [line N]``.
     """
-    data, rep = read_yaml(path, RobotModelError, "robot file")
+    data, rep = read_yaml(path, RobotModelError, "robot file", text=text)
     m: _RobotM = validate(_RobotM, data, rep, "robot file")
 
     if tuple(m.joints.names) != JOINT_NAMES:
@@ -486,8 +487,11 @@ class Tool:
         object.__setattr__(self, "shapes", tuple(self.shapes))
 
 
-def load_tool(name_or_path: str | Path) -> Tool:
+def load_tool(name_or_path: str | Path, *, text: str | None = None) -> Tool:
     """Load a tool by bundled name (``"torch22"``, ``"flange"``) or by the path of its YAML file.
+
+    With ``text`` (the YAML content, e.g. from a plan file) nothing is looked up: ``name_or_path``
+    only names it.
 
     YAML keys: ``units``, ``name``, ``description`` (optional), ``tcp: {xyz: [m], rpy: [rad]}`` (URDF
     rpy, the pose of the TCP in ``tool0``), ``collision: [shapes in tool0]`` (optional; same shape
@@ -497,8 +501,8 @@ def load_tool(name_or_path: str | Path) -> Tool:
         RobotModelError: unknown name (lists the bundled tools) or malformed file (one line naming the
             file, the key path and the line).
     """
-    path = resolve_model_file(name_or_path, "tool")
-    data, rep = read_yaml(path, RobotModelError, "tool file")
+    path = Path(name_or_path) if text is not None else resolve_model_file(name_or_path, "tool")
+    data, rep = read_yaml(path, RobotModelError, "tool file", text=text)
     m: _ToolM = validate(_ToolM, data, rep, "tool file")
     shapes = _shapes(m.collision or [], "tool0", ("collision",), rep)
     return Tool(

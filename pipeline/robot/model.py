@@ -272,6 +272,18 @@ def load_robot(name_or_path: str | Path) -> Robot:
             )
     else:
         urdf_path = None
+    return robot_from_spec(spec, urdf_path=urdf_path, urdf_text=text)
+
+
+def robot_from_spec(spec: RobotSpec, *, urdf_path: Path | None = None, urdf_text: str | None = None) -> Robot:
+    """A :class:`Robot` from a validated description (pinocchio model of its generated URDF).
+
+    Args:
+        spec: the description (e.g. :func:`~pipeline.robot.description.read_robot_spec` of a stored text).
+        urdf_path: the checked-in URDF it matches, if any (informational).
+        urdf_text: the URDF generated from ``spec`` if already at hand.
+    """
+    text = urdf_from_spec(spec) if urdf_text is None else urdf_text
     model, data, fids = _build_model(text, str(urdf_path or spec.path))
     links = frozenset(f.name for f in model.frames if f.type == pin.FrameType.BODY)
     kw = {f: getattr(spec, f) for f in RobotSpec.__dataclass_fields__}
@@ -287,5 +299,4 @@ def load_robot(name_or_path: str | Path) -> Robot:
     )
 
 
-
-__all__: Sequence[str] = ("Robot", "load_robot")
+__all__: Sequence[str] = ("Robot", "load_robot", "robot_from_spec")

@@ -1,0 +1,197 @@
+"""The cell a trajectory file was planned for, rebuilt from the file's plan record (or from a spec).
+
+``seamplan verify`` and ``seamplan report`` work from the MCAP alone: :func:`record_of_plan` is what
+``seamplan plan`` stores (:class:`~pipeline.io.record.PlanRecord`), :func:`cell_from_record` turns it
+back into a robot (its stored ``robot.yaml``; FK by pinocchio on the URDF generated from it), a tool, the
+full collision world, the seams' reference poses and the state charts. :func:`cell_from_spec` builds the
+same thing from a spec instead (``--spec``), so both paths are checked by the same code.
+
+A seam's reference pose between waypoints is a not-a-knot cubic spline of the waypoint positions and a
+slerp of their orientations over arc length (error O(h^4) for a smooth seam with spacing h: below 1e-9 m
+for the bundled parts); :mod:`pipeline.seams` is not needed, so a changed seam extractor cannot change
+what a stored plan is checked against.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from pipeline.app.planner import Context, SeamPlan, load_context, plan_seam
+from pipeline.cell.load import load_spec
+from pipeline.errors import SpecError
+from pipeline.geometry.shapes import Shape
+from pipeline.geometry.spline import CubicSpline, Slerp, linear_spline
+from pipeline.io.mcap_read import LoadedPlan
+from pipeline.io.record import PlanRecord, SeamRecord
+from pipeline.planning.chart import StateChart, state_chart
+from pipeline.robot.collision import CollisionWorld
+from pipeline.robot.description import Tool, load_tool, read_robot_spec
+from pipeline.robot.model import Robot, robot_from_spec
+
+
+@dataclass(frozen=True, eq=False)
+class SeamView:
+    """A seam's waypoints and torch frames, with smooth reference poses between them.
+
+    Attributes:
+        record: the stored waypoints (``s`` (N,) [m], ``Ts_world_tcp`` (N, 4, 4), ``points`` (P, 3)).
+    """
+
+    record: SeamRecord
+
+    @property
+    def name(self) -> str:
+        """Seam name."""
+        return self.record.name
+
+    @property
+    def points(self) -> np.ndarray:
+        """(P, 3) seam polyline [m]."""
+        return self.record.points
+
+    def poses_at(self, s_query) -> np.ndarray:
+        """Reference torch frames (K, 4, 4) at arc lengths ``s_query`` (K,) [m] inside the waypoint span."""
+        r = self.record
+        s = np.atleast_1d(np.asarray(s_query, dtype=float))
+        if r.s.shape[0] < 2:
+            return np.repeat(r.Ts_world_tcp[:1], s.shape[0], axis=0)
+        sq = np.clip(s, r.s[0], r.s[-1])
+        P = r.Ts_world_tcp[:, :3, 3]
+        pos = CubicSpline(r.s, P)(sq) if r.s.shape[0] >= 4 else linear_spline(r.s, P)(sq)
+        out = np.repeat(np.eye(4)[None], s.shape[0], axis=0)
+        out[:, :3, :3] = Slerp(r.s, r.Ts_world_tcp[:, :3, :3])(sq)
+        out[:, :3, 3] = pos
+        return out
+
+
+@dataclass(frozen=True, eq=False)
+class PlannedCell:
+    """Everything verify and report need about the cell of a plan.
+
+    Attributes:
+        name: cell name.
+        source: where it came from (``"<file.mcap> (plan record)"`` or the spec path).
+        robot: robot model (limits, pinocchio FK).
+        tool: tool (TCP, collision primitives).
+        world: the full collision world (robot, tool, part, obstacles; the plan's margin).
+        part_vertices: (V, 3) part mesh [m] (V = 0: no part).
+        part_faces: (F, 3) part triangles.
+        obstacles: obstacle shapes.
+        travel_speed: [m/s].
+        path_tolerance: allowed TCP position deviation while welding [m].
+        angle_tolerance: allowed TCP orientation deviation while welding [rad].
+        free_spin: orientation about z_tcp is free (``planner.tool_spin``).
+        seams: the seams' reference poses.
+        charts: state charts of the seams with a reachable waypoint.
+    """
+
+    name: str
+    source: str
+    robot: Robot
+    tool: Tool
+    world: CollisionWorld
+    part_vertices: np.ndarray
+    part_faces: np.ndarray
+    obstacles: tuple[Shape, ...]
+    travel_speed: float
+    path_tolerance: float
+    angle_tolerance: float
+    free_spin: bool
+    seams: tuple[SeamView, ...]
+    charts: tuple[StateChart, ...]
+
+    def seam_poses(self) -> dict:
+        """Seam name -> ``poses_at(s)`` (what :func:`~pipeline.app.verify.verify_trajectory` takes)."""
+        return {s.name: s.poses_at for s in self.seams}
+
+
+def _part_shapes(vertices: np.ndarray, faces: np.ndarray) -> tuple[Shape, ...]:
+    if faces.shape[0] == 0:
+        return ()
+    return (Shape(name="part", kind="mesh", vertices=vertices, faces=faces),)  # as Workpiece.shape
+
+
+def record_of_plan(ctx: Context, seam_plans: list[SeamPlan] | tuple[SeamPlan, ...]) -> PlanRecord:
+    """The plan record ``seamplan plan`` stores in the MCAP."""
+    cell, wp = ctx.cell, ctx.workpiece
+    charts = tuple(
+        state_chart(sp.seam.name, sp.states, sp.chosen, sp.best, sp.solution)
+        for sp in seam_plans
+        if sp.solution.parts
+    )
+    return PlanRecord(
+        cell=cell.name,
+        robot=ctx.robot.name,
+        robot_yaml=Path(ctx.robot.path).read_text(encoding="utf-8"),
+        tool=ctx.tool.name,
+        tool_yaml=Path(ctx.tool.path).read_text(encoding="utf-8"),
+        part_vertices=wp.vertices,
+        part_faces=wp.faces,
+        obstacles=cell.obstacles,
+        margin=cell.planner.margin,
+        travel_speed=cell.process.travel_speed,
+        path_tolerance=cell.process.path_tolerance,
+        angle_tolerance=cell.process.angle_tolerance,
+        free_spin=cell.planner.tool_spin is not None,
+        seams=tuple(
+            SeamRecord(sp.seam.name, sp.states.s, sp.states.Ts_world_tcp, sp.seam.points) for sp in seam_plans
+        ),
+        charts=charts,
+    )
+
+
+def cell_from_record(rec: PlanRecord, source: str) -> PlannedCell:
+    """Rebuild the planned cell from a stored record (no file other than the MCAP is read)."""
+    robot = robot_from_spec(read_robot_spec(f"{source}: stored robot.yaml", text=rec.robot_yaml))
+    tool = load_tool(f"{source}: stored tool file", text=rec.tool_yaml)
+    shapes = (*_part_shapes(rec.part_vertices, rec.part_faces), *rec.obstacles)
+    return PlannedCell(
+        name=rec.cell,
+        source=f"{source} (plan record)",
+        robot=robot,
+        tool=tool,
+        world=CollisionWorld(robot, tool, shapes, margin=rec.margin),
+        part_vertices=rec.part_vertices,
+        part_faces=rec.part_faces,
+        obstacles=rec.obstacles,
+        travel_speed=rec.travel_speed,
+        path_tolerance=rec.path_tolerance,
+        angle_tolerance=rec.angle_tolerance,
+        free_spin=rec.free_spin,
+        seams=tuple(SeamView(s) for s in rec.seams),
+        charts=rec.charts,
+    )
+
+
+def cell_from_spec(spec: str | Path) -> PlannedCell:
+    """Plan the seams of ``spec`` (no bridges, no timing) and build the same view from it."""
+    ctx = load_context(load_spec(spec))
+    rec = record_of_plan(ctx, [plan_seam(ctx, seam) for seam in ctx.seams])
+    return replace(cell_from_record(rec, str(ctx.cell.source)), source=str(ctx.cell.source))
+
+
+def planned_cell(loaded: LoadedPlan, mcap: str | Path, spec: str | Path | None = None) -> PlannedCell:
+    """The cell of a loaded file: ``spec`` if given, else the file's own plan record.
+
+    A file without a record (written by seamplan 0.1) falls back to the spec named in its metadata.
+
+    Raises:
+        SpecError: no ``spec``, no record, and the recorded spec file is gone: pass --spec.
+    """
+    if spec is not None:
+        return cell_from_spec(spec)
+    if loaded.record is not None:
+        return cell_from_record(loaded.record, str(mcap))
+    path = loaded.metadata.get("spec_file", "")
+    if path and Path(path).is_file():
+        return cell_from_spec(path)
+    raise SpecError(
+        f"{mcap}: the file holds no plan record (an older seamplan wrote it) and its spec "
+        f"({path or 'unknown'}) is not found; pass --spec SPEC"
+    )
+
+
+__all__ = ["PlannedCell", "SeamView", "cell_from_record", "cell_from_spec", "planned_cell", "record_of_plan"]
