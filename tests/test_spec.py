@@ -342,3 +342,17 @@ def test_zero_axis(tmp_path):
 def test_missing_spec_file(tmp_path):
     with pytest.raises(SpecError, match="file not found"):
         load_spec(tmp_path / "nope.yaml")
+
+
+@pytest.mark.parametrize(
+    ("text", "value"), [("2e-3", 2e-3), ("2E-3", 2e-3), ("+2e-3", 2e-3), ("0.002", 2e-3)]
+)
+def test_exponent_numbers_without_a_dot_are_numbers(tmp_path, text, value):
+    """YAML 1.1 (PyYAML) reads ``2e-3`` as a string; users write it: it must be the number."""
+    cell = load_spec(write(tmp_path, TEE.replace("spacing: 2}", f"spacing: 2, path_tolerance: {text}}}")))
+    assert cell.process.path_tolerance == pytest.approx(value * 1e-3)  # mm -> m
+
+
+def test_quoted_exponent_stays_a_string(tmp_path):
+    msg = bad(tmp_path, TEE.replace("spacing: 2}", 'spacing: 2, path_tolerance: "2e-3"}'))
+    assert "process.path_tolerance" in msg and "valid number" in msg

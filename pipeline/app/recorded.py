@@ -6,10 +6,11 @@ back into a robot (its stored ``robot.yaml``; FK by pinocchio on the URDF genera
 full collision world, the seams' reference poses and the state charts. :func:`cell_from_spec` builds the
 same thing from a spec instead (``--spec``), so both paths are checked by the same code.
 
-A seam's reference pose between waypoints is a not-a-knot cubic spline of the waypoint positions and a
-slerp of their orientations over arc length (error O(h^4) for a smooth seam with spacing h: below 1e-9 m
-for the bundled parts); :mod:`pipeline.seams` is not needed, so a changed seam extractor cannot change
-what a stored plan is checked against.
+A seam's reference pose between waypoints is a not-a-knot cubic spline over arc length of the waypoint
+positions and of their unit quaternions (normalised): O(h^4) for a smooth seam with spacing h. Measured
+on the tee at 1 mm against the seam extractor's own curve: below 1e-7 m and 2e-5 rad (the extractor's
+frames are themselves smoothed, 0.2 % of the default 0.5 deg tolerance). :mod:`pipeline.seams` is not
+needed, so a changed seam extractor cannot change what a stored plan is checked against.
 """
 
 from __future__ import annotations
@@ -22,8 +23,9 @@ import numpy as np
 from pipeline.app.planner import Context, SeamPlan, load_context, plan_seam
 from pipeline.cell.load import load_spec
 from pipeline.errors import SpecError
+from pipeline.geometry.quaternions import matrix_from_quat, quat_from_matrix
 from pipeline.geometry.shapes import Shape
-from pipeline.geometry.spline import CubicSpline, Slerp, linear_spline
+from pipeline.geometry.spline import CubicSpline, linear_spline
 from pipeline.io.mcap_read import LoadedPlan
 from pipeline.io.record import PlanRecord, SeamRecord
 from pipeline.planning.chart import StateChart, state_chart
@@ -59,11 +61,15 @@ class SeamView:
         if r.s.shape[0] < 2:
             return np.repeat(r.Ts_world_tcp[:1], s.shape[0], axis=0)
         sq = np.clip(s, r.s[0], r.s[-1])
-        P = r.Ts_world_tcp[:, :3, 3]
-        pos = CubicSpline(r.s, P)(sq) if r.s.shape[0] >= 4 else linear_spline(r.s, P)(sq)
+        q = quat_from_matrix(r.Ts_world_tcp[:, :3, :3])
+        sign = np.cumprod(np.where(np.einsum("ij,ij->i", q[1:], q[:-1]) < 0, -1.0, 1.0))
+        q[1:] *= sign[:, None]  # one hemisphere along the seam: a smooth curve of unit quaternions
+        Y = np.concatenate([r.Ts_world_tcp[:, :3, 3], q], axis=1)  # (N, 7)
+        f = CubicSpline(r.s, Y) if r.s.shape[0] >= 4 else linear_spline(r.s, Y)
+        y = f(sq)
         out = np.repeat(np.eye(4)[None], s.shape[0], axis=0)
-        out[:, :3, :3] = Slerp(r.s, r.Ts_world_tcp[:, :3, :3])(sq)
-        out[:, :3, 3] = pos
+        out[:, :3, :3] = matrix_from_quat(y[:, 3:])  # normalises
+        out[:, :3, 3] = y[:, :3]
         return out
 
 
