@@ -55,6 +55,7 @@ import numpy as np
 from pipeline.app.planner import cycle_time_model, load_context, plan_seam
 from pipeline.cell.load import load_spec
 from pipeline.errors import PlanningError
+from pipeline.geometry.arrays import readonly
 from pipeline.planning.baselines import RandomGreedyStats, random_greedy_stats
 from pipeline.planning.cost import CandidatePath, CycleTimeModel, evaluate_path
 
@@ -72,12 +73,6 @@ DEFAULT_MAX_STEP = 0.02
 """Largest joint step [rad] between samples of a reconfiguration move."""
 
 Progress = Callable[[str], None]
-
-
-def _ro(a: np.ndarray) -> np.ndarray:
-    a = np.array(a, dtype=float)
-    a.setflags(write=False)
-    return a
 
 
 @dataclass(frozen=True)
@@ -129,7 +124,7 @@ class PathMetrics:
 
     def __post_init__(self) -> None:
         for k in ("tcp_bbox", "robot_bbox"):
-            a = _ro(getattr(self, k))
+            a = readonly(getattr(self, k), float)
             if a.shape != (2, 3):
                 raise ValueError(f"PathMetrics.{k} must be (2, 3), got {a.shape}")
             object.__setattr__(self, k, a)

@@ -15,6 +15,7 @@ import numpy as np
 
 from pipeline.cell.model import Cell, Solid
 from pipeline.errors import MeshError, SpecError
+from pipeline.geometry.arrays import readonly
 from pipeline.geometry.shapes import Shape
 
 
@@ -39,13 +40,11 @@ class Workpiece:
     manifold: m3d.Manifold | None = field(default=None, compare=False, repr=False)
 
     def __post_init__(self) -> None:
-        v = np.array(self.vertices, dtype=float).reshape(-1, 3)
-        f = np.array(self.faces, dtype=np.int64).reshape(-1, 3)
-        ts = np.array(self.tri_solid, dtype=np.int64).reshape(-1)
+        v = readonly(np.reshape(self.vertices, (-1, 3)), float)
+        f = readonly(np.reshape(self.faces, (-1, 3)), np.int64)
+        ts = readonly(np.reshape(self.tri_solid, -1), np.int64)
         if ts.shape[0] != f.shape[0]:
             raise ValueError("Workpiece: tri_solid must have one entry per face")
-        for a in (v, f, ts):
-            a.setflags(write=False)
         object.__setattr__(self, "vertices", v)
         object.__setattr__(self, "faces", f)
         object.__setattr__(self, "tri_solid", ts)

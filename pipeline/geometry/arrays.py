@@ -1,4 +1,7 @@
-"""The one read-only-array helper: stages exchange frozen dataclasses whose arrays cannot be written."""
+"""The one home of read-only arrays: stages exchange frozen dataclasses whose arrays cannot be written.
+
+:func:`readonly` copies what the caller may still write; :func:`freeze` flags arrays a stage owns.
+"""
 
 from __future__ import annotations
 
@@ -27,4 +30,10 @@ def readonly(a, dtype=None) -> np.ndarray:
     return out
 
 
-__all__ = ["readonly"]
+def freeze(*arrays: np.ndarray) -> None:
+    """Make arrays read-only in place (no copy): for arrays a stage created itself and hands over."""
+    for arr in arrays:
+        arr.setflags(write=False)
+
+
+__all__ = ["freeze", "readonly"]

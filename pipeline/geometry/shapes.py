@@ -12,6 +12,8 @@ from typing import Literal
 
 import numpy as np
 
+from pipeline.geometry.arrays import readonly
+
 ShapeKind = Literal["box", "sphere", "cylinder", "capsule", "halfspace", "mesh"]
 
 
@@ -42,20 +44,17 @@ class Shape:
     faces: np.ndarray | None = None
 
     def __post_init__(self) -> None:
-        T = np.array(self.T_world_shape, dtype=float)
+        T = readonly(self.T_world_shape, float)
         if T.shape != (4, 4):
             raise ValueError(f"Shape {self.name}: T_world_shape must be (4, 4), got {T.shape}")
-        T.setflags(write=False)
         object.__setattr__(self, "T_world_shape", T)
         if self.kind == "mesh":
             if self.vertices is None or self.faces is None:
                 raise ValueError(f"Shape {self.name}: a mesh needs vertices and faces")
-            v = np.array(self.vertices, dtype=float)
-            f = np.array(self.faces, dtype=np.int64)
+            v = readonly(self.vertices, float)
+            f = readonly(self.faces, np.int64)
             if v.ndim != 2 or v.shape[1] != 3 or f.ndim != 2 or f.shape[1] != 3:
                 raise ValueError(f"Shape {self.name}: vertices (V, 3) and faces (F, 3) expected")
-            v.setflags(write=False)
-            f.setflags(write=False)
             object.__setattr__(self, "vertices", v)
             object.__setattr__(self, "faces", f)
 

@@ -44,6 +44,7 @@ from typing import Any
 import numpy as np
 
 from pipeline.errors import ExportError
+from pipeline.geometry.arrays import freeze
 from pipeline.io.atomic import write_atomic
 from pipeline.io.record import PlanRecord, encode_record
 from pipeline.io.ros2 import (
@@ -127,8 +128,7 @@ class TfFrames:
         S = np.zeros((0, 4, 4)) if self.Ts_static is None else np.array(self.Ts_static, dtype=float)
         if S.shape != (m, 4, 4):
             raise ExportError(f"TfFrames.Ts_static: shape {S.shape}, expected ({m}, 4, 4)")
-        T.setflags(write=False)
-        S.setflags(write=False)
+        freeze(T, S)
         object.__setattr__(self, "parents", tuple(map(str, self.parents)))
         object.__setattr__(self, "children", tuple(map(str, self.children)))
         object.__setattr__(self, "static_parents", tuple(map(str, self.static_parents)))

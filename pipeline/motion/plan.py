@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from pipeline.errors import PlanningError
+from pipeline.geometry.arrays import readonly
 
 BRIDGE_KINDS = ("liftoff", "transfer", "landing", "approach", "return")
 
@@ -24,7 +25,7 @@ BRIDGE_KINDS = ("liftoff", "transfer", "landing", "approach", "return")
 def _frozen(name: str, value, shape: tuple, *, what: str) -> np.ndarray:
     """Copy ``value`` to a read-only float64 array and check its shape (None = any length)."""
     try:
-        arr = np.array(value, dtype=float)
+        arr = readonly(value, float)
     except (TypeError, ValueError) as err:
         raise PlanningError(f"{what}.{name}: not a numeric array ({err})") from None
     if arr.ndim != len(shape) or any(s is not None and s != n for s, n in zip(shape, arr.shape, strict=True)):
@@ -32,7 +33,6 @@ def _frozen(name: str, value, shape: tuple, *, what: str) -> np.ndarray:
         raise PlanningError(f"{what}.{name}: shape {arr.shape}, expected {want}")
     if not np.all(np.isfinite(arr)):
         raise PlanningError(f"{what}.{name}: contains NaN or inf")
-    arr.setflags(write=False)
     return arr
 
 

@@ -50,6 +50,7 @@ import numpy as np
 import ruckig
 
 from pipeline.errors import PlanningError
+from pipeline.geometry.arrays import readonly
 from pipeline.geometry.spline import CubicSpline
 from pipeline.motion.plan import Plan, TrackSegment
 from pipeline.motion.trajectory import SegmentInfo, Slowdown, Trajectory
@@ -91,9 +92,7 @@ class TimedSegment:
         for name in ("t", "q", "qd", "qdd", "s", "sd"):
             arr = getattr(self, name)
             if arr is not None:
-                arr = np.asarray(arr, dtype=float)
-                arr.setflags(write=False)
-                object.__setattr__(self, name, arr)
+                object.__setattr__(self, name, readonly(arr, float))
 
 
 def _limits(name: str, value, n: int) -> np.ndarray:

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pipeline.errors import PlanningError
+from pipeline.geometry.arrays import readonly
 
 
 @dataclass(frozen=True)
@@ -79,10 +80,9 @@ class Slowdown:
 
 
 def _ro(name: str, value, shape: tuple, dtype=float) -> np.ndarray:
-    arr = np.array(value, dtype=dtype)
+    arr = readonly(value, dtype)
     if arr.shape != shape:
         raise PlanningError(f"Trajectory.{name}: shape {arr.shape}, expected {shape}")
-    arr.setflags(write=False)
     return arr
 
 

@@ -23,6 +23,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from pipeline.geometry.arrays import freeze
 from pipeline.geometry.transforms import inv_T, rot_z
 from pipeline.robot.ik import expand_shifts, ik_branches
 
@@ -32,11 +33,6 @@ if TYPE_CHECKING:  # only types: keeps Candidates importable without the collisi
     from pipeline.robot.model import Robot
 
 REASONS_FIXED = ("no_ik", "limits", "singular", "self_collision")
-
-
-def _readonly(*arrays: np.ndarray) -> None:
-    for a in arrays:
-        a.setflags(write=False)
 
 
 @dataclass(frozen=True)
@@ -77,7 +73,7 @@ class Candidates:
             raise ValueError("Candidates.counts must be (N, R)")
         starts = np.searchsorted(self.waypoint, np.arange(self.n_waypoints + 1))
         object.__setattr__(self, "_starts", starts)
-        _readonly(self.q, self.waypoint, self.branch, self.spin, self.manipulability, self.counts, starts)
+        freeze(self.q, self.waypoint, self.branch, self.spin, self.manipulability, self.counts, starts)
 
     def slice_of(self, i: int) -> slice:
         """Index range of waypoint ``i``'s candidates in the flat arrays."""

@@ -19,12 +19,6 @@ from pipeline.errors import PlanningError
 I64_SAFE = 2**62
 
 
-def readonly(a: np.ndarray) -> np.ndarray:
-    a = np.ascontiguousarray(a)
-    a.setflags(write=False)
-    return a
-
-
 def concat_ranges(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     """Concatenation of ``range(lo[j], hi[j])`` for all j (int64), vectorised."""
     n = hi - lo

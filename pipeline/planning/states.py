@@ -31,6 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pipeline.errors import PlanningError
+from pipeline.geometry.arrays import freeze
 from pipeline.planning.candidates import Candidates, merge_candidates
 
 
@@ -62,8 +63,7 @@ class States:
             raise ValueError("States: s, Ts_world_tcp and candidates disagree on N")
         if self.state.shape != (self.candidates.q.shape[0],):
             raise ValueError("States.state must be (M,)")
-        for a in (self.s, self.Ts_world_tcp, self.state):
-            a.setflags(write=False)
+        freeze(self.s, self.Ts_world_tcp, self.state)
 
     def state_sets(self) -> list[np.ndarray]:
         """Per waypoint, the state labels present (list of N int arrays): the input of solve_tntp.

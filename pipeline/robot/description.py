@@ -60,9 +60,8 @@ SI_UNITS = {"length": "m", "angle": "rad", "time": "s"}
 _DH_KEYS = ("d1", "a2", "a3", "d4", "d5", "d6")
 _SHAPE_KINDS = ("capsule", "cylinder", "sphere")
 
-T_BASE_LINK_BASE = make_T(rot_z(np.pi))
+T_BASE_LINK_BASE = readonly(make_T(rot_z(np.pi)))
 """``base`` in ``base_link``: Rz(pi) (ur_description ``base_link-base_fixed_joint``)."""
-T_BASE_LINK_BASE.setflags(write=False)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -479,10 +478,9 @@ class Tool:
     shapes: tuple[LinkShape, ...] = ()
 
     def __post_init__(self) -> None:
-        T = np.array(self.T_tool0_tcp, dtype=float)
+        T = readonly(self.T_tool0_tcp, float)
         if T.shape != (4, 4):
             raise RobotModelError(f"{self.path}: T_tool0_tcp must be (4, 4), got {T.shape}")
-        T.setflags(write=False)
         object.__setattr__(self, "T_tool0_tcp", T)
         object.__setattr__(self, "shapes", tuple(self.shapes))
 

@@ -58,6 +58,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from pipeline.errors import RobotModelError
+from pipeline.geometry.arrays import freeze
 
 TWO_PI = 2.0 * np.pi
 
@@ -558,7 +559,7 @@ class IkSolutions:
         for f in fields(self):
             v = getattr(self, f.name)
             if isinstance(v, np.ndarray):
-                v.setflags(write=False)
+                freeze(v)
 
     @property
     def n_phys(self) -> int:

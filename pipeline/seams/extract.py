@@ -48,6 +48,7 @@ import numpy as np
 from pipeline.cell.model import Cell, SeamSpec, Solid
 from pipeline.cell.workpiece import Workpiece
 from pipeline.errors import SpecError
+from pipeline.geometry.arrays import readonly
 from pipeline.geometry.spline import CubicSpline, PchipInterpolator, Slerp, linear_spline
 from pipeline.geometry.transforms import rot_x, rot_y
 
@@ -90,15 +91,13 @@ class Seam:
     def __post_init__(self) -> None:
         n = len(self.s)
         for k, shape in (("s", (n,)), ("T_world_tcp", (n, 4, 4)), ("points", (n, 3))):
-            a = np.array(getattr(self, k), dtype=float)
+            a = readonly(getattr(self, k), float)
             if a.shape != shape:
                 raise ValueError(f"Seam {self.name}: {k} must be {shape}, got {a.shape}")
-            a.setflags(write=False)
             object.__setattr__(self, k, a)
-        nr = np.array(self.normals, dtype=float)
+        nr = readonly(self.normals, float)
         if nr.shape not in ((n, 3), (n, 2, 3)):
             raise ValueError(f"Seam {self.name}: normals must be (N, 3) or (N, 2, 3), got {nr.shape}")
-        nr.setflags(write=False)
         object.__setattr__(self, "normals", nr)
 
     @property
