@@ -84,6 +84,7 @@ CONNECT_TIMEOUT = 15.0
 
 _PLAN_LOCK = threading.Lock()  # one plan at a time per process (OMPL seeds a process-global RNG)
 
+
 class PartsFailed(SeamplanError):
     """Some parts failed (the batch finished the others); the CLI exits :data:`EXIT_PART_FAILED`."""
 

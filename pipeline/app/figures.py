@@ -35,7 +35,6 @@ REASON_COLORS = {
 COLLISION_COLORS = ("#8c564b", "#c98b5a", "#6b3e26", "#e0a96d", "#a0522d")
 
 
-
 def _figure(w: float, h: float, **margins):
     """A Figure with fixed margins (fractions; a layout engine would cost ~0.5 s per figure)."""
     from matplotlib.figure import Figure
@@ -472,7 +471,6 @@ def scene_figure(cell, traj):
         fontsize=8,
     )
     return fig
-
 
 
 __all__ = [

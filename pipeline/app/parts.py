@@ -125,7 +125,6 @@ class PartResult:
         return asdict(self)
 
 
-
 def discover_specs(source: str | os.PathLike, *, recursive: bool = False) -> list[Path]:
     """The spec files of a folder (``*.yaml``/``*.yml``), a glob pattern, or a single spec file.
 

@@ -340,4 +340,11 @@ def build_plan(ctx: Context, seam_plans: list[SeamPlan], progress: Progress | No
 
 
 __all__ = [
-    "cycle_time_model","Context", "SeamPlan", "build_plan", "compute_baselines", "load_context", "plan_seam"]
+    "cycle_time_model",
+    "Context",
+    "SeamPlan",
+    "build_plan",
+    "compute_baselines",
+    "load_context",
+    "plan_seam",
+]

@@ -60,7 +60,7 @@ class Solid:
     def __post_init__(self) -> None:
         T = readonly(self.T_world_solid, float)
         if T.shape != (4, 4):
-            raise ValueError(f"Solid {self.name}: T_world_solid must be (4, 4)")
+            raise ValueError(f"pipeline.cell.model.Solid {self.name}: T_world_solid must be (4, 4)")
         object.__setattr__(self, "T_world_solid", T)
         if self.vertices is not None:
             object.__setattr__(self, "vertices", readonly(self.vertices, float))
@@ -215,7 +215,7 @@ class Cell:
     def __post_init__(self) -> None:
         T = readonly(self.T_world_part, float)
         if T.shape != (4, 4):
-            raise ValueError("Cell: T_world_part must be (4, 4)")
+            raise ValueError("pipeline.cell.model.Cell: T_world_part must be (4, 4)")
         object.__setattr__(self, "T_world_part", T)
 
     def solid(self, name: str) -> Solid:

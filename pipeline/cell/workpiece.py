@@ -44,7 +44,7 @@ class Workpiece:
         f = readonly(np.reshape(self.faces, (-1, 3)), np.int64)
         ts = readonly(np.reshape(self.tri_solid, -1), np.int64)
         if ts.shape[0] != f.shape[0]:
-            raise ValueError("Workpiece: tri_solid must have one entry per face")
+            raise ValueError("pipeline.cell.workpiece.Workpiece: tri_solid must have one entry per face")
         object.__setattr__(self, "vertices", v)
         object.__setattr__(self, "faces", f)
         object.__setattr__(self, "tri_solid", ts)

@@ -46,15 +46,21 @@ class Shape:
     def __post_init__(self) -> None:
         T = readonly(self.T_world_shape, float)
         if T.shape != (4, 4):
-            raise ValueError(f"Shape {self.name}: T_world_shape must be (4, 4), got {T.shape}")
+            raise ValueError(
+                f"pipeline.geometry.shapes.Shape {self.name}: T_world_shape must be (4, 4), got {T.shape}"
+            )
         object.__setattr__(self, "T_world_shape", T)
         if self.kind == "mesh":
             if self.vertices is None or self.faces is None:
-                raise ValueError(f"Shape {self.name}: a mesh needs vertices and faces")
+                raise ValueError(
+                    f"pipeline.geometry.shapes.Shape {self.name}: a mesh needs vertices and faces"
+                )
             v = readonly(self.vertices, float)
             f = readonly(self.faces, np.int64)
             if v.ndim != 2 or v.shape[1] != 3 or f.ndim != 2 or f.shape[1] != 3:
-                raise ValueError(f"Shape {self.name}: vertices (V, 3) and faces (F, 3) expected")
+                raise ValueError(
+                    f"pipeline.geometry.shapes.Shape {self.name}: vertices (V, 3) and faces (F, 3) expected"
+                )
             object.__setattr__(self, "vertices", v)
             object.__setattr__(self, "faces", f)
 

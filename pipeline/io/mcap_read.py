@@ -40,7 +40,6 @@ class LoadedPlan:
     record: PlanRecord | None = None
 
 
-
 # ----------------------------------------------------------------------------------------------
 # Reader
 # ----------------------------------------------------------------------------------------------
@@ -150,7 +149,6 @@ def read_mcap(path: str | os.PathLike) -> LoadedPlan:
     return LoadedPlan(
         trajectory=traj, urdf=urdf, metadata=meta.get("seamplan", {}), summary=summary, record=record
     )
-
 
 
 __all__ = ["LoadedPlan", "read_mcap"]

@@ -121,13 +121,20 @@ class TfFrames:
     def __post_init__(self):
         n, m = len(self.parents), len(self.static_parents)
         if len(self.children) != n or len(self.static_children) != m:
-            raise ExportError("TfFrames: parents/children or static_parents/static_children differ in length")
+            raise ExportError(
+                "pipeline.io.mcap_write.TfFrames: parents/children or static_parents/static_children "
+                "differ in length"
+            )
         T = np.array(self.Ts_parent_child, dtype=float)
         if T.ndim != 4 or T.shape[1:] != (n, 4, 4):
-            raise ExportError(f"TfFrames.Ts_parent_child: shape {T.shape}, expected (K, {n}, 4, 4)")
+            raise ExportError(
+                f"pipeline.io.mcap_write.TfFrames.Ts_parent_child: shape {T.shape}, expected (K, {n}, 4, 4)"
+            )
         S = np.zeros((0, 4, 4)) if self.Ts_static is None else np.array(self.Ts_static, dtype=float)
         if S.shape != (m, 4, 4):
-            raise ExportError(f"TfFrames.Ts_static: shape {S.shape}, expected ({m}, 4, 4)")
+            raise ExportError(
+                f"pipeline.io.mcap_write.TfFrames.Ts_static: shape {S.shape}, expected ({m}, 4, 4)"
+            )
         freeze(T, S)
         object.__setattr__(self, "parents", tuple(map(str, self.parents)))
         object.__setattr__(self, "children", tuple(map(str, self.children)))
@@ -135,7 +142,6 @@ class TfFrames:
         object.__setattr__(self, "static_children", tuple(map(str, self.static_children)))
         object.__setattr__(self, "Ts_parent_child", T)
         object.__setattr__(self, "Ts_static", S)
-
 
 
 # ----------------------------------------------------------------------------------------------
@@ -353,7 +359,6 @@ def write_mcap(
         )
 
     return write_atomic(path, write)
-
 
 
 __all__ = ["ARC_ATTACHMENT", "FORMAT_VERSION", "SEGMENT_JSON_SCHEMA", "TOPICS", "TfFrames", "write_mcap"]

@@ -58,7 +58,9 @@ class SeamRecord:
         object.__setattr__(self, "points", readonly(self.points, float))
         n = self.s.shape[0]
         if self.s.ndim != 1 or self.Ts_world_tcp.shape != (n, 4, 4) or self.points.ndim != 2:
-            raise ValueError(f"SeamRecord {self.name}: s (N,), Ts_world_tcp (N, 4, 4), points (P, 3)")
+            raise ValueError(
+                f"pipeline.io.record.SeamRecord {self.name}: s (N,), Ts_world_tcp (N, 4, 4), points (P, 3)"
+            )
 
 
 @dataclass(frozen=True, eq=False)

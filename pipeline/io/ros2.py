@@ -322,7 +322,6 @@ def decode_joint_trajectory(data: bytes):
     return names, tns, *arrays
 
 
-
 def encode_tf(parents, children, ns: np.ndarray, Ts: np.ndarray) -> np.ndarray:
     """All TFMessage messages as a (K, L) uint8 array; Ts (K, n, 4, 4)."""
     n = len(parents)
@@ -346,7 +345,6 @@ def encode_tf(parents, children, ns: np.ndarray, Ts: np.ndarray) -> np.ndarray:
         _put(msgs, o_stamps[i] + 4, nsec[:, None])
         _put(msgs, o_tr[i], np.ascontiguousarray(vals[:, i, :]))
     return msgs
-
 
 
 __all__ = [

@@ -55,7 +55,6 @@ def scene_cylinder(id: str, radius: float, length: float, T_world=None, color=(0
     }
 
 
-
 # ----------------------------------------------------------------------------------------------
 # Scene (foxglove.SceneUpdate protobuf)
 # ----------------------------------------------------------------------------------------------
@@ -153,7 +152,6 @@ def encode_scene_update(scene: Sequence[Mapping], frame_id: str, stamp_ns: int) 
             cyl.bottom_scale = cyl.top_scale = 1.0
             _color(cyl.color, color)
     return upd.SerializeToString()
-
 
 
 __all__ = [

@@ -59,7 +59,7 @@ class TrackSegment:
     state: int = -1
 
     def __post_init__(self):
-        what = f"TrackSegment(seam={self.seam!r})"
+        what = f"pipeline.motion.plan.TrackSegment(seam={self.seam!r})"
         i0, i1 = int(self.i0), int(self.i1)
         if i0 < 0 or i1 < i0:
             raise PlanningError(f"{what}.i0/i1: need 0 <= i0 <= i1, got i0={i0}, i1={i1}")
@@ -108,7 +108,7 @@ class BridgeSegment:
     s_to: float = math.nan
 
     def __post_init__(self):
-        what = f"BridgeSegment(kind={self.kind!r})"
+        what = f"pipeline.motion.plan.BridgeSegment(kind={self.kind!r})"
         if self.kind not in BRIDGE_KINDS:
             raise PlanningError(f"{what}.kind: {self.kind!r} is not one of {', '.join(BRIDGE_KINDS)}")
         q = np.array(self.q, dtype=float)
@@ -142,17 +142,23 @@ class Plan:
         segs = tuple(self.segments)
         names = tuple(str(n) for n in self.joint_names)
         if not segs:
-            raise PlanningError("Plan.segments: empty, need at least one track or bridge segment")
+            raise PlanningError(
+                "pipeline.motion.plan.Plan.segments: empty, need at least one track or bridge segment"
+            )
         if len(set(names)) != len(names) or not names:
-            raise PlanningError(f"Plan.joint_names: must be non-empty and unique, got {names}")
+            raise PlanningError(
+                f"pipeline.motion.plan.Plan.joint_names: must be non-empty and unique, got {names}"
+            )
         for k, seg in enumerate(segs):
             if not isinstance(seg, TrackSegment | BridgeSegment):
                 raise PlanningError(
-                    f"Plan.segments[{k}]: {type(seg).__name__} is not a TrackSegment or BridgeSegment"
+                    f"pipeline.motion.plan.Plan.segments[{k}]: {type(seg).__name__} is not a "
+                    "TrackSegment or BridgeSegment"
                 )
             if seg.q.shape[1] != len(names):
                 raise PlanningError(
-                    f"Plan.segments[{k}].q: {seg.q.shape[1]} columns but {len(names)} joint_names"
+                    f"pipeline.motion.plan.Plan.segments[{k}].q: {seg.q.shape[1]} columns but "
+                    f"{len(names)} joint_names"
                 )
         object.__setattr__(self, "segments", segs)
         object.__setattr__(self, "joint_names", names)

@@ -98,14 +98,16 @@ class TimedSegment:
 def _limits(name: str, value, n: int) -> np.ndarray:
     arr = np.array(value, dtype=float).reshape(-1)
     if arr.shape != (n,) or not np.all(np.isfinite(arr)) or not np.all(arr > 0.0):
-        raise PlanningError(f"timing: {name} must be {n} finite positive values, got {np.asarray(value)}")
+        raise PlanningError(
+            f"pipeline.motion.timing: {name} must be {n} finite positive values, got {np.asarray(value)}"
+        )
     return arr
 
 
 def _positive(name: str, value) -> float:
     v = float(value)
     if not (math.isfinite(v) and v > 0.0):
-        raise PlanningError(f"timing: {name} must be finite and > 0, got {value}")
+        raise PlanningError(f"pipeline.motion.timing: {name} must be finite and > 0, got {value}")
     return v
 
 
@@ -213,7 +215,8 @@ def _ruckig_1d(p0, v0, p1, v1, vmax, amax, jmax) -> ruckig.Trajectory:
     res = otg.calculate(inp, traj)
     if res != ruckig.Result.Working:
         raise PlanningError(
-            f"timing: ruckig failed ({res}) on the path from s={p0:.6g} m (v={v0:.3g}) to s={p1:.6g} m "
+            f"pipeline.motion.timing: ruckig failed ({res}) on the path from s={p0:.6g} m "
+            f"(v={v0:.3g}) to s={p1:.6g} m "
             f"(v={v1:.3g}) with limits v={vmax:.3g}, a={amax:.3g}, j={jmax:.3g}"
         )
     return traj
@@ -251,7 +254,10 @@ def joint_path(seg: TrackSegment) -> CubicSpline:
         lengths s [m]; it reproduces ``seg.q`` at ``seg.s``.
     """
     if seg.s.shape[0] == 1:
-        raise PlanningError(f"joint_path: track on {seg.seam!r} has one waypoint: nothing to interpolate")
+        raise PlanningError(
+            f"pipeline.motion.timing.joint_path: track on {seg.seam!r} has one waypoint: nothing to "
+            "interpolate"
+        )
     return CubicSpline(seg.s, seg.q, axis=0, bc_type="not-a-knot")
 
 
@@ -403,7 +409,10 @@ def time_bridge(q_via, vmax, amax, jmax, rate: float) -> TimedSegment:
     """
     q_via = np.asarray(q_via, dtype=float)
     if q_via.ndim != 2 or q_via.shape[0] < 1 or not np.all(np.isfinite(q_via)):
-        raise PlanningError(f"time_bridge: q_via must be a finite (V, n_dof) array, got shape {q_via.shape}")
+        raise PlanningError(
+            "pipeline.motion.timing.time_bridge: q_via must be a finite (V, n_dof) array, got shape "
+            f"{q_via.shape}"
+        )
     n_dof = q_via.shape[1]
     vmax = _limits("vmax", vmax, n_dof) * (1.0 - _LIMIT_SHRINK)
     amax = _limits("amax", amax, n_dof) * (1.0 - _LIMIT_SHRINK)
@@ -421,7 +430,9 @@ def time_bridge(q_via, vmax, amax, jmax, rate: float) -> TimedSegment:
         try:
             legs.append(_ruckig_1d(0.0, 0.0, 1.0, 0.0, vu, au, ju))
         except PlanningError as err:
-            raise PlanningError(f"time_bridge: between via {k} and via {k + 1}: {err}") from None
+            raise PlanningError(
+                f"pipeline.motion.timing.time_bridge: between via {k} and via {k + 1}: {err}"
+            ) from None
     starts = np.cumsum([0.0] + [tr.duration for tr in legs])
     duration = float(starts[-1])
     n = _n_periods(duration, rate)
@@ -488,7 +499,8 @@ def build_trajectory(
             gap = float(np.max(np.abs(prev.q[-1] - seg.q[0])))
             if gap > join_tol:
                 raise PlanningError(
-                    f"Plan.segments[{k}] ({type(seg).__name__}) starts {gap:.3g} rad away from the end of "
+                    f"pipeline.motion.plan.Plan.segments[{k}] ({type(seg).__name__}) starts {gap:.3g} "
+                    "rad away from the end of "
                     f"segments[{k - 1}] ({type(prev).__name__}); allowed {join_tol:g} rad"
                 )
         if isinstance(seg, TrackSegment):

@@ -52,9 +52,11 @@ class SegmentInfo:
 
     def __post_init__(self):
         if self.kind not in ("track", "bridge"):
-            raise PlanningError(f"SegmentInfo.kind: {self.kind!r} is not one of track, bridge")
+            raise PlanningError(
+                f"pipeline.motion.trajectory.SegmentInfo.kind: {self.kind!r} is not one of track, bridge"
+            )
         if not self.t1 >= self.t0:
-            raise PlanningError(f"SegmentInfo.t1: {self.t1} < t0 {self.t0}")
+            raise PlanningError(f"pipeline.motion.trajectory.SegmentInfo.t1: {self.t1} < t0 {self.t0}")
 
 
 @dataclass(frozen=True)
@@ -82,7 +84,9 @@ class Slowdown:
 def _ro(name: str, value, shape: tuple, dtype=float) -> np.ndarray:
     arr = readonly(value, dtype)
     if arr.shape != shape:
-        raise PlanningError(f"Trajectory.{name}: shape {arr.shape}, expected {shape}")
+        raise PlanningError(
+            f"pipeline.motion.trajectory.Trajectory.{name}: shape {arr.shape}, expected {shape}"
+        )
     return arr
 
 
@@ -120,13 +124,16 @@ class Trajectory:
     def __post_init__(self):
         k = int(np.shape(self.t)[0]) if np.ndim(self.t) == 1 else -1
         if k < 1:
-            raise PlanningError(f"Trajectory.t: shape {np.shape(self.t)}, expected (K,) with K >= 1")
+            raise PlanningError(
+                f"pipeline.motion.trajectory.Trajectory.t: shape {np.shape(self.t)}, expected (K,) "
+                "with K >= 1"
+            )
         names = tuple(str(n) for n in self.joint_names)
         n = len(names)
         object.__setattr__(self, "joint_names", names)
         object.__setattr__(self, "rate", float(self.rate))
         if not self.rate > 0.0:
-            raise PlanningError(f"Trajectory.rate: {self.rate} Hz, must be > 0")
+            raise PlanningError(f"pipeline.motion.trajectory.Trajectory.rate: {self.rate} Hz, must be > 0")
         object.__setattr__(self, "t", _ro("t", self.t, (k,)))
         for name in ("q", "qd", "qdd"):
             object.__setattr__(self, name, _ro(name, getattr(self, name), (k, n)))
@@ -137,7 +144,9 @@ class Trajectory:
         object.__setattr__(self, "segments", segs)
         object.__setattr__(self, "slowdowns", tuple(self.slowdowns))
         if k and (self.segment.min() < 0 or self.segment.max() >= len(segs)):
-            raise PlanningError(f"Trajectory.segment: indices outside 0..{len(segs) - 1}")
+            raise PlanningError(
+                f"pipeline.motion.trajectory.Trajectory.segment: indices outside 0..{len(segs) - 1}"
+            )
 
     @property
     def duration(self) -> float:

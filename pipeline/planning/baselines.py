@@ -166,7 +166,7 @@ def random_greedy_stats(state_sets: Sequence, *, exact: bool = False) -> RandomG
     Raises:
         PlanningError: bad input, or no waypoint is reachable.
     """
-    where = f"{WHERE}: random_greedy_stats"
+    where = f"{WHERE}.random_greedy_stats"
     wp, st, n, _ = flatten_state_sets(state_sets, where)
     runs = build_runs(wp, st, n, elements=False, dedupe=True, where=where)
     if runs.part_first.size == 0:
@@ -215,7 +215,7 @@ def nearest_ik_greedy(waypoint, state, q, q_home, model: CycleTimeModel) -> Cand
 
     Complexity: O(M log M) + O(M_t) per jump (jumps only happen at run ends).
     """
-    where = f"{WHERE}: nearest_ik_greedy"
+    where = f"{WHERE}.nearest_ik_greedy"
     n = model.num_waypoints
     wp, st, qq, offsets = check_candidates(waypoint, state, q, n, model.vmax.size, where)
     qh = np.asarray(q_home, dtype=float)
@@ -256,7 +256,7 @@ def min_distance_ladder(waypoint, state, q, model: CycleTimeModel) -> CandidateP
 
     Complexity: O(sum_i M_i * M_{i+1} * D), memory O(max M_i * M_{i+1} * D) per transition.
     """
-    where = f"{WHERE}: min_distance_ladder"
+    where = f"{WHERE}.min_distance_ladder"
     n = model.num_waypoints
     wp, st, qq, offsets = check_candidates(waypoint, state, q, n, model.vmax.size, where)
     reach = np.flatnonzero(offsets[1:] > offsets[:-1])

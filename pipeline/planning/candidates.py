@@ -191,7 +191,7 @@ def merge_candidates(parts: list[Candidates], order: np.ndarray) -> Candidates:
     """
     reasons = parts[0].reasons
     if any(p.reasons != reasons or p.spins != parts[0].spins for p in parts):
-        raise ValueError("merge_candidates: parts disagree on reasons or spins")
+        raise ValueError("pipeline.planning.candidates.merge_candidates: parts disagree on reasons or spins")
     offsets = np.cumsum([0] + [p.n_waypoints for p in parts])
     new_of_old = np.empty(offsets[-1], dtype=np.int64)
     new_of_old[order] = np.arange(offsets[-1])

@@ -136,7 +136,10 @@ class StateChart:
         object.__setattr__(self, "counts", readonly(self.counts, np.int64))
         n = self.s.shape[0]
         if self.path_lane.shape != (n,) or self.counts.shape != (n, len(self.reasons)):
-            raise ValueError(f"StateChart {self.seam}: path_lane (N,) and counts (N, R) must match s (N,)")
+            raise ValueError(
+                f"pipeline.planning.chart.StateChart {self.seam}: path_lane (N,) and counts (N, R) "
+                "must match s (N,)"
+            )
 
     @property
     def n_waypoints(self) -> int:

@@ -52,7 +52,7 @@ class CycleTimeModel:
     joint_limited_tracking: bool = True
 
     def __post_init__(self) -> None:
-        w = f"{WHERE}: CycleTimeModel"
+        w = f"{WHERE}.CycleTimeModel"
         dt = np.array(self.track_dt, dtype=float)  # copies: the caller keeps a writable array
         v = np.array(self.vmax, dtype=float)
         if dt.ndim != 1 or not np.all(np.isfinite(dt)) or np.any(dt < 0):
@@ -167,7 +167,7 @@ def evaluate_path(waypoint, state, q, model: CycleTimeModel, candidate) -> Candi
     Raises:
         PlanningError: a choice is missing, out of range or at the wrong waypoint.
     """
-    where = f"{WHERE}: evaluate_path"
+    where = f"{WHERE}.evaluate_path"
     n = model.num_waypoints
     wp, st, qq, offsets = check_candidates(waypoint, state, q, n, model.vmax.size, where)
     c = np.asarray(candidate)
@@ -325,7 +325,7 @@ def best_by_cost(waypoint, state, q, model: CycleTimeModel, q_home=None) -> Cand
     (layer-(k+1) candidates at i+1); pairs are evaluated in batches of ``_PAIR_CHUNK`` (bounded memory).
     One Python iteration per layer.
     """
-    where = f"{WHERE}: best_by_cost"
+    where = f"{WHERE}.best_by_cost"
     n = model.num_waypoints
     wp, st, qq, offsets = check_candidates(waypoint, state, q, n, model.vmax.size, where)
     home = None if q_home is None else np.asarray(q_home, dtype=float)

@@ -60,7 +60,7 @@ class States:
     def __post_init__(self) -> None:
         n = self.s.shape[0]
         if self.Ts_world_tcp.shape != (n, 4, 4) or self.candidates.n_waypoints != n:
-            raise ValueError("States: s, Ts_world_tcp and candidates disagree on N")
+            raise ValueError("pipeline.planning.states.States: s, Ts_world_tcp and candidates disagree on N")
         if self.state.shape != (self.candidates.q.shape[0],):
             raise ValueError("States.state must be (M,)")
         freeze(self.s, self.Ts_world_tcp, self.state)
@@ -317,7 +317,9 @@ def label_states(cands: Candidates, links: Links) -> tuple[np.ndarray, int]:
         np.bincount(links.src, minlength=m).max(initial=0) > 1
         or np.bincount(links.dst, minlength=m).max(initial=0) > 1
     ):
-        raise ValueError("label_states: links are not a matching (unresolved rule-3 ambiguity)")
+        raise ValueError(
+            "pipeline.planning.states.label_states: links are not a matching (unresolved rule-3 ambiguity)"
+        )
     root = np.arange(m)
     root[links.dst] = links.src
     while True:

@@ -397,7 +397,7 @@ def solve_tntp(state_sets: Sequence) -> Solution:
     Complexity: O(K log K) for K = total labels (one sort), plus O(R log R) and a few numpy calls per
     layer (layers = longest minimal list, <= N). The optimal lists are never materialised.
     """
-    where = f"{WHERE}: solve_tntp"
+    where = f"{WHERE}.solve_tntp"
     wp, st, n, sizes = flatten_state_sets(state_sets, where)
     dedupe = not all(isinstance(s, (set, frozenset)) for s in state_sets)
     runs = build_runs(wp, st, n, elements=False, dedupe=dedupe, where=where, counts=sizes)
@@ -415,7 +415,7 @@ def solve_tntp_flat(waypoint, state, num_waypoints: int) -> Solution:
     Returns:
         The :class:`Solution`.
     """
-    where = f"{WHERE}: solve_tntp_flat"
+    where = f"{WHERE}.solve_tntp_flat"
     wp, st = _check_flat(waypoint, state, num_waypoints, where)
     runs = build_runs(wp, st, int(num_waypoints), elements=False, dedupe=True, where=where)
     return solve_runs(runs)

@@ -156,13 +156,17 @@ class CollisionWorld:
         """
         for nm, v in (("margin", margin), ("self_margin", self_margin)):
             if not np.isfinite(v) or v < 0:
-                raise SpecError(f"CollisionWorld: '{nm}' must be a finite clearance >= 0 [m], got {v}")
+                raise SpecError(
+                    f"pipeline.robot.collision.CollisionWorld: '{nm}' must be a finite clearance >= 0 "
+                    f"[m], got {v}"
+                )
         shapes = tuple(shapes)
         names = [s.name for s in shapes]
         dup = sorted({n for n in names if names.count(n) > 1})
         if dup:
             raise SpecError(
-                f"CollisionWorld: duplicate environment shape name(s) {dup}; names must be unique"
+                f"pipeline.robot.collision.CollisionWorld: duplicate environment shape name(s) {dup}; "
+                "names must be unique"
             )
         self.robot = robot
         self.tool = tool
@@ -329,7 +333,10 @@ class CollisionWorld:
         if Qa.ndim == 1:
             Qa = Qa[None]
         if Qa.ndim != 2 or Qa.shape[1] != 6:
-            raise ValueError(f"CollisionWorld: configurations must have shape (M, 6), got {np.shape(Q)}")
+            raise ValueError(
+                "pipeline.robot.collision.CollisionWorld: configurations must have shape (M, 6), got "
+                f"{np.shape(Q)}"
+            )
         return Qa
 
     def check(self, Q: Any) -> np.ndarray:
@@ -353,7 +360,9 @@ class CollisionWorld:
         """True (a Python ``bool``) if configuration q (6,) [rad] is collision-free."""
         qa = np.ascontiguousarray(q, dtype=float)
         if qa.shape != (6,):
-            raise ValueError(f"CollisionWorld.is_free: q must have shape (6,), got {qa.shape}")
+            raise ValueError(
+                f"pipeline.robot.collision.CollisionWorld.is_free: q must have shape (6,), got {qa.shape}"
+            )
         return not bool(pin.computeCollisions(self._model, self._data, self._bp, qa, True))
 
     def classify(self, Q: Any) -> np.ndarray:
@@ -387,7 +396,10 @@ class CollisionWorld:
         """Names of ALL colliding geometry pairs at q (6,) [rad] (diagnostics; no early exit)."""
         qa = np.ascontiguousarray(q, dtype=float)
         if qa.shape != (6,):
-            raise ValueError(f"CollisionWorld.colliding_pairs: q must have shape (6,), got {qa.shape}")
+            raise ValueError(
+                "pipeline.robot.collision.CollisionWorld.colliding_pairs: q must have shape (6,), "
+                f"got {qa.shape}"
+            )
         pin.computeCollisions(self._model, self._data, self._gm, self._gd, qa, False)
         go = self._gm.geometryObjects
         out = []

@@ -96,13 +96,17 @@ class UrDH:
             try:
                 fv = float(v)
             except (TypeError, ValueError):
-                raise RobotModelError(f"UrDH: field '{f.name}' must be a number [m], got {v!r}") from None
+                raise RobotModelError(
+                    f"pipeline.robot.ik.UrDH: field '{f.name}' must be a number [m], got {v!r}"
+                ) from None
             if not np.isfinite(fv):
-                raise RobotModelError(f"UrDH: field '{f.name}' must be finite [m], got {v!r}")
+                raise RobotModelError(
+                    f"pipeline.robot.ik.UrDH: field '{f.name}' must be finite [m], got {v!r}"
+                )
             object.__setattr__(self, f.name, fv)
         if self.a2 == 0.0 or self.a3 == 0.0:
             raise RobotModelError(
-                f"UrDH: fields 'a2' and 'a3' must be non-zero [m], got {self.a2}, {self.a3}"
+                f"pipeline.robot.ik.UrDH: fields 'a2' and 'a3' must be non-zero [m], got {self.a2}, {self.a3}"
             )
 
     @classmethod
@@ -546,7 +550,9 @@ class IkSolutions:
         M = q.shape[0] if q.ndim == 2 else -1
         P = qp.shape[0] if qp.ndim == 2 else -1
         if q.ndim != 2 or q.shape[1] != 6 or qp.ndim != 2 or qp.shape[1] != 6:
-            raise ValueError(f"IkSolutions: 'q'/'q_phys' must be (M, 6)/(P, 6), got {q.shape}/{qp.shape}")
+            raise ValueError(
+                f"pipeline.robot.ik.IkSolutions: 'q'/'q_phys' must be (M, 6)/(P, 6), got {q.shape}/{qp.shape}"
+            )
         for name, arr, ln in (
             ("pose", self.pose, M),
             ("branch", self.branch, M),
@@ -555,7 +561,9 @@ class IkSolutions:
             ("branch_phys", self.branch_phys, P),
         ):
             if arr.shape != (ln,):
-                raise ValueError(f"IkSolutions: '{name}' must have shape ({ln},), got {arr.shape}")
+                raise ValueError(
+                    f"pipeline.robot.ik.IkSolutions: '{name}' must have shape ({ln},), got {arr.shape}"
+                )
         for f in fields(self):
             v = getattr(self, f.name)
             if isinstance(v, np.ndarray):

@@ -252,7 +252,6 @@ def _build_model(urdf_text: str, src: str) -> tuple[Any, Any, dict[str, int]]:
     return model, model.createData(), fids
 
 
-
 def load_robot(name_or_path: str | Path) -> Robot:
     """Load a robot by bundled name (``"ur5"``) or by the path of a ``robot.yaml`` (or its folder).
 

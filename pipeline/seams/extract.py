@@ -93,11 +93,16 @@ class Seam:
         for k, shape in (("s", (n,)), ("T_world_tcp", (n, 4, 4)), ("points", (n, 3))):
             a = readonly(getattr(self, k), float)
             if a.shape != shape:
-                raise ValueError(f"Seam {self.name}: {k} must be {shape}, got {a.shape}")
+                raise ValueError(
+                    f"pipeline.seams.extract.Seam {self.name}: {k} must be {shape}, got {a.shape}"
+                )
             object.__setattr__(self, k, a)
         nr = readonly(self.normals, float)
         if nr.shape not in ((n, 3), (n, 2, 3)):
-            raise ValueError(f"Seam {self.name}: normals must be (N, 3) or (N, 2, 3), got {nr.shape}")
+            raise ValueError(
+                f"pipeline.seams.extract.Seam {self.name}: normals must be (N, 3) or (N, 2, 3), got "
+                f"{nr.shape}"
+            )
         object.__setattr__(self, "normals", nr)
 
     @property
@@ -118,7 +123,7 @@ class Seam:
     def sample(self, s_query) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """TCP frames (K, 4, 4), curve points (K, 3) [m] and normals at arc lengths (K,) [m]."""
         if self._curve is None:
-            raise ValueError(f"Seam {self.name}: no curve attached")
+            raise ValueError(f"pipeline.seams.extract.Seam {self.name}: no curve attached")
         s = np.atleast_1d(np.asarray(s_query, dtype=float))
         return self._curve.evaluate(s)
 
