@@ -1,6 +1,6 @@
 """Benchmark for pipeline/app/batch.py: 20 parts, ``--jobs 1`` vs ``--jobs 2`` vs a Dask local cluster.
 
-Targets (issue 6): jobs 2 at least 1.8x faster than jobs 1; the Dask local cluster (2 workers) within
+Targets: jobs 2 at least 1.8x faster than jobs 1; the Dask local cluster (2 workers) within
 15 % of the process pool (jobs 2).
 
 Parts: copies of the bundled tee, offset_tee, rib_fillet and sphere_ring specs (with their meshes),
@@ -9,7 +9,7 @@ temp folder. Every run starts from an empty OUTDIR (so it includes starting the 
 are interleaved (pool 1, pool 2, Dask, then again) so load from other processes hits them alike.
 Prints each wall time, medians and the ratios; no asserts.
 
-Run: cd /work/main && /work/venv/bin/python benchmarks/bench_batch.py [--parts 20] [--repeat 1]
+Run from the repository root: python benchmarks/bench_batch.py [--parts 20] [--repeat 1]
      [--spacing MM] (coarser spacing = faster parts; default: the bundled 1 mm).
 """
 

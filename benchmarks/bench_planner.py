@@ -1,9 +1,9 @@
 """Benchmarks for the planner stages and the `seamplan plan` command (prints medians; no asserts).
 
 Targets:
-- issue 4: candidate generation for the tee demo <= 30 us per physical branch checked (IK + limits +
+- candidate generation for the tee demo <= 30 us per physical branch checked (IK + limits +
   manipulability + collision); states + DP + second cost for 1,000 waypoints x 256 candidates <= 100 ms.
-- issue 5: `seamplan plan` on the tee demo, wall clock including interpreter start and imports <= 1.5 s;
+- `seamplan plan` on the tee demo, wall clock including interpreter start and imports <= 1.5 s;
   a 1,000-waypoint seam <= 2 s; peak RSS <= 600 MB for 5,000 waypoints. Per-stage breakdown printed.
 
 Run: python benchmarks/bench_planner.py

@@ -1,6 +1,6 @@
 """Benchmark: ruckig timing + MCAP export of a 1,000-waypoint track with 3 bridges.
 
-Run: ``cd /work/main && /work/venv/bin/python benchmarks/bench_timing.py [--repeat 5]``.
+Run from the repository root: ``python benchmarks/bench_timing.py [--repeat 5]``.
 Prints median wall-clock times [ms] per stage, sample counts and the file size.
 """
 

@@ -1,6 +1,6 @@
 """Benchmarks for pipeline/planning/tntp.py (prints medians; no asserts).
 
-Targets (issue 4): solve_tntp on 10,000 waypoints x 64 states <= 50 ms; DP + second cost on
+Targets: solve_tntp on 10,000 waypoints x 64 states <= 50 ms; DP + second cost on
 1,000 waypoints x 256 candidates <= 100 ms.
 
 Instances: W "slots" are present at every waypoint; at each waypoint each slot's state is replaced by a
@@ -8,7 +8,7 @@ new one with probability 1/L (mean run length L). L = 1 is the degenerate worst 
 all: every label lives one waypoint, the minimal list has one run per waypoint). Candidate joint values
 follow a random walk per slot (0.01 rad steps) and jump when the state changes.
 
-Run: cd /work/main && /work/venv/bin/python benchmarks/bench_tntp.py
+Run from the repository root: python benchmarks/bench_tntp.py
 """
 
 import math
