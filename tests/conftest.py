@@ -51,15 +51,23 @@ def run_main(args, capsys, cwd=None) -> tuple[int, str, str]:
     return code, out.out, out.err
 
 
-def assert_one_line_error(proc: subprocess.CompletedProcess, code: int, *needles) -> str:
-    """Exit ``code``, exactly one ``seamplan: error:`` line on stderr holding every needle, no traceback."""
-    assert proc.returncode == code, (proc.returncode, proc.stderr)
-    lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1, proc.stderr
+def assert_one_line_error(result, code: int, *needles) -> str:
+    """Exit ``code``, exactly one ``seamplan: error:`` line on stderr holding every needle, no traceback.
+
+    ``result`` is what :func:`seamplan` returns (a ``CompletedProcess``) or the ``(code, stdout, stderr)``
+    of :func:`run_main`. Returns the error line.
+    """
+    if isinstance(result, subprocess.CompletedProcess):
+        rc, err = result.returncode, result.stderr
+    else:
+        rc, _out, err = result
+    assert rc == code, (rc, err)
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
     assert lines[0].startswith("seamplan: error: "), lines[0]
     for n in needles:
         assert str(n) in lines[0], (n, lines[0])
-    assert "Traceback" not in proc.stderr
+    assert "Traceback" not in err
     return lines[0]
 
 

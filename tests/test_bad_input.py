@@ -8,14 +8,11 @@ subprocess to check what a shell user sees.
 import os
 import re
 import struct
-import subprocess
-import sys
 from pathlib import Path
 
-from pipeline.cli import main
-from pipeline.resources import robots_dir, tools_dir, workpieces_dir
+from conftest import assert_one_line_error, run_main, seamplan
 
-TEE = (workpieces_dir() / "tee.yaml").read_text()
+from pipeline.resources import robots_dir, tools_dir, workpieces_dir
 
 MINIMAL = """\
 units: {length: mm, angle: deg}
@@ -32,32 +29,6 @@ process: {travel_speed: 8, standoff: 15, spacing: 2}
 """
 
 
-def run_cli(args, capsys, cwd=None):
-    """Run the console entry point; returns (exit code, stdout, stderr)."""
-    old = sys.argv, os.getcwd()
-    sys.argv = ["seamplan", *map(str, args)]
-    if cwd:
-        os.chdir(cwd)
-    try:
-        main()
-        code = 0
-    except SystemExit as e:
-        code = e.code if isinstance(e.code, int) else 1
-    finally:
-        sys.argv = old[0]
-        os.chdir(old[1])
-    out = capsys.readouterr()
-    return code, out.out, out.err
-
-
-def one_line_error(err: str) -> str:
-    lines = [ln for ln in err.strip().splitlines() if ln.strip()]
-    assert "Traceback" not in err
-    assert len(lines) == 1, err
-    assert lines[0].startswith("seamplan: error: ")
-    return lines[0]
-
-
 def write(tmp_path: Path, text: str, name: str = "spec.yaml") -> Path:
     p = tmp_path / name
     p.write_text(text)
@@ -66,9 +37,7 @@ def write(tmp_path: Path, text: str, name: str = "spec.yaml") -> Path:
 
 def plan_fails(tmp_path, capsys, spec: Path, code: int, *patterns: str):
     out_dir = tmp_path / "out"
-    rc, _, err = run_cli(["plan", spec, "-o", out_dir / "x.mcap", "--quiet"], capsys)
-    line = one_line_error(err)
-    assert rc == code, line
+    line = assert_one_line_error(run_main(["plan", spec, "-o", out_dir / "x.mcap", "--quiet"], capsys), code)
     for p in patterns:
         assert re.search(p, line), f"{p!r} not in {line!r}"
     assert not out_dir.exists() or list(out_dir.iterdir()) == []
@@ -289,27 +258,22 @@ def test_non_manifold_mesh(tmp_path, capsys):
 def test_output_directory_under_a_regular_file(tmp_path, capsys):
     blocker = tmp_path / "file"
     blocker.write_text("x")
-    rc, _, err = run_cli(["plan", "-o", blocker / "sub" / "x.mcap", "--quiet"], capsys)
-    line = one_line_error(err)
-    assert rc == 4 and "file" in line
+    assert_one_line_error(run_main(["plan", "-o", blocker / "sub" / "x.mcap", "--quiet"], capsys), 4, "file")
     assert blocker.read_text() == "x"
 
 
 def test_output_path_is_a_directory(tmp_path, capsys):
     d = tmp_path / "isdir.mcap"
     d.mkdir()
-    rc, _, err = run_cli(["plan", "-o", d, "--quiet"], capsys)
-    line = one_line_error(err)
-    assert rc == 4 and "isdir.mcap" in line and "directory" in line
+    assert_one_line_error(run_main(["plan", "-o", d, "--quiet"], capsys), 4, "isdir.mcap", "directory")
     assert list(d.iterdir()) == []
 
 
 def test_candidates_path_is_a_directory_fails_before_planning(tmp_path, capsys):
     d = tmp_path / "c.npz"
     d.mkdir()
-    rc, _, err = run_cli(["plan", "-o", tmp_path / "o" / "x.mcap", "--candidates", d, "--quiet"], capsys)
-    line = one_line_error(err)
-    assert rc == 4 and "c.npz" in line
+    args = ["plan", "-o", tmp_path / "o" / "x.mcap", "--candidates", d, "--quiet"]
+    assert_one_line_error(run_main(args, capsys), 4, "c.npz")
     assert list((tmp_path / "o").iterdir()) == []
 
 
@@ -327,9 +291,7 @@ def test_disk_full_while_writing_leaves_nothing(tmp_path, capsys, monkeypatch):
 
     monkeypatch.setattr(ex, "_write", full)
     out = tmp_path / "o" / "x.mcap"
-    rc, _, err = run_cli(["plan", "-o", out, "--quiet"], capsys)
-    line = one_line_error(err)
-    assert rc == 4 and "No space left" in line and "x.mcap" in line
+    assert_one_line_error(run_main(["plan", "-o", out, "--quiet"], capsys), 4, "No space left", "x.mcap")
     assert list(out.parent.iterdir()) == []
     assert real is not full
 
@@ -340,7 +302,7 @@ def test_disk_full_while_writing_leaves_nothing(tmp_path, capsys, monkeypatch):
 def test_fully_unreachable_seam_writes_the_report_and_exits_7(tmp_path, capsys):
     spec = write(tmp_path, MINIMAL.replace("xyz: [460, 0, 0]", "xyz: [3000, 0, 0]"))
     out = tmp_path / "o" / "far.mcap"
-    rc, _, err = run_cli(["plan", spec, "-o", out, "--quiet"], capsys)
+    rc, _, err = run_main(["plan", spec, "-o", out, "--quiet"], capsys)
     assert rc == 7 and "Traceback" not in err and "unreachable" in err
     import json
 
@@ -356,7 +318,7 @@ def test_tool_inside_the_part_at_every_waypoint(tmp_path, capsys):
         tmp_path, MINIMAL + "obstacles:\n  - {box: {size: [400, 400, 400], center: [460, 0, 120]}}\n"
     )
     out = tmp_path / "o" / "x.mcap"
-    rc, _, err = run_cli(["plan", spec, "-o", out, "--quiet"], capsys)
+    rc, _, err = run_main(["plan", spec, "-o", out, "--quiet"], capsys)
     assert rc == 7 and "Traceback" not in err
     import json
 
@@ -369,16 +331,13 @@ def test_tool_inside_the_part_at_every_waypoint(tmp_path, capsys):
 
 
 def test_unknown_command_and_option_are_usage_errors(capsys):
-    rc, _, err = run_cli(["plann"], capsys)
+    rc, _, err = run_main(["plann"], capsys)
     assert rc == 2 and "Traceback" not in err
-    rc, _, err = run_cli(["plan", "--bogus"], capsys)
+    rc, _, err = run_main(["plan", "--bogus"], capsys)
     assert rc == 2 and "Traceback" not in err and "--bogus" in err
 
 
 def test_verify_corrupt_file_subprocess(tmp_path):
     bad = tmp_path / "bad.mcap"
     bad.write_bytes(b"\x89MCAP0\r\n" + os.urandom(500))
-    r = subprocess.run([sys.executable, "-m", "pipeline", "verify", str(bad)], capture_output=True, text=True)
-    assert r.returncode == 4
-    line = one_line_error(r.stderr)
-    assert "bad.mcap" in line
+    assert_one_line_error(seamplan("verify", bad), 4, "bad.mcap")

@@ -16,13 +16,12 @@ import re
 import shutil
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import start_held
+from conftest import REPO, assert_one_line_error, seamplan, start_held
 
 from pipeline.app import batch
 from pipeline.app.batch import EXIT_PART_FAILED, run_batch
@@ -56,22 +55,9 @@ def mtimes(d: Path, parts) -> dict[str, int]:
     return {f"{p}{ext}": (d / f"{p}{ext}").stat().st_mtime_ns for p in parts for ext in PART_FILES}
 
 
-def run_cli(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "pipeline", "batch", *args],
-        capture_output=True,
-        text=True,
-        timeout=timeout,
-        cwd=Path(__file__).resolve().parent.parent,
-    )
-
-
-def assert_one_line_error(proc: subprocess.CompletedProcess, code: int, needle: str) -> None:
-    assert proc.returncode == code, proc.stderr
-    lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1, proc.stderr
-    assert lines[0].startswith("seamplan: error: ") and needle in lines[0], lines[0]
-    assert "Traceback" not in proc.stderr
+def batch_cli(*args) -> subprocess.CompletedProcess:
+    """``seamplan batch ARGS`` in a subprocess, run from the repository root."""
+    return seamplan("batch", *args, cwd=REPO)
 
 
 @pytest.fixture(scope="module")
@@ -155,7 +141,7 @@ def test_pool_run_results_files_and_summary(pool_run, library):
 def test_cli_failed_part_exit_code_and_json(pool_run, library, tmp_path):
     _, out, _ = pool_run
     shutil.copytree(out, tmp_path / "out")
-    proc = run_cli(str(library), "-o", str(tmp_path / "out"), "--json")
+    proc = batch_cli(str(library), "-o", str(tmp_path / "out"), "--json")
     assert proc.returncode == EXIT_PART_FAILED, proc.stderr
     assert "Traceback" not in proc.stderr
     js = json.loads(proc.stdout)
@@ -384,7 +370,7 @@ def test_sigkill_mid_batch_then_rerun(tmp_path):
     complete = {p for p in parts if {f"{p}{e}" for e in PART_FILES} <= names}
     assert complete != set(parts)  # really killed mid-batch (4 parts, 2 workers, first output seen)
 
-    rerun = run_cli(str(lib), "-o", str(out), "--jobs", "2", "--quiet")
+    rerun = batch_cli(str(lib), "-o", str(out), "--jobs", "2", "--quiet")
     assert rerun.returncode == 0, rerun.stderr
     assert rerun.stdout == rerun.stderr == ""  # --quiet: nothing but errors
     assert listing(out) == expected_files(parts)
@@ -496,7 +482,7 @@ def test_second_batch_on_same_outdir_is_refused(library, tmp_path):
     fd = os.open(out, os.O_RDONLY | os.O_DIRECTORY)
     try:
         fcntl.flock(fd, fcntl.LOCK_EX)  # as a running batch holds it
-        assert_one_line_error(run_cli(str(library), "-o", str(out)), 4, "another seamplan batch")
+        assert_one_line_error(batch_cli(str(library), "-o", str(out)), 4, "another seamplan batch")
     finally:
         os.close(fd)
     assert listing(out) == set()
@@ -505,18 +491,20 @@ def test_second_batch_on_same_outdir_is_refused(library, tmp_path):
 def test_bad_batch_input_one_line_errors(library, tmp_path):
     empty = tmp_path / "empty"
     empty.mkdir()
-    assert_one_line_error(run_cli(str(empty), "-o", str(tmp_path / "o1")), 2, "no spec files")
+    assert_one_line_error(batch_cli(str(empty), "-o", str(tmp_path / "o1")), 2, "no spec files")
     assert_one_line_error(
-        run_cli(str(tmp_path / "nothing*.yaml"), "-o", str(tmp_path / "o2")), 2, "matched no"
+        batch_cli(str(tmp_path / "nothing*.yaml"), "-o", str(tmp_path / "o2")), 2, "matched no"
     )
-    assert_one_line_error(run_cli(str(tmp_path / "missing"), "-o", str(tmp_path / "o3")), 2, "no such folder")
+    assert_one_line_error(
+        batch_cli(str(tmp_path / "missing"), "-o", str(tmp_path / "o3")), 2, "no such folder"
+    )
     assert not any((tmp_path / o).exists() for o in ("o1", "o2", "o3"))  # nothing created
     a_file = tmp_path / "file.txt"
     a_file.write_text("x")
-    assert_one_line_error(run_cli(str(library), "-o", str(a_file)), 4, "is an existing file")
-    assert_one_line_error(run_cli(str(library), "-o", str(a_file / "out")), 4, "a parent is a file")
+    assert_one_line_error(batch_cli(str(library), "-o", str(a_file)), 4, "is an existing file")
+    assert_one_line_error(batch_cli(str(library), "-o", str(a_file / "out")), 4, "a parent is a file")
     assert a_file.read_text() == "x"
     assert_one_line_error(
-        run_cli(str(library), "-o", str(tmp_path / "o4"), "--scheduler", "nowhere"), 2, "valid: tcp://"
+        batch_cli(str(library), "-o", str(tmp_path / "o4"), "--scheduler", "nowhere"), 2, "valid: tcp://"
     )
     assert not (tmp_path / "o4").exists()

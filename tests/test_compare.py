@@ -1,32 +1,26 @@
 """``seamplan compare`` (paper Table II) on the bundled tee, checked against independent computations."""
 
 import json
-import subprocess
-import sys
 from fractions import Fraction
 from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from conftest import TEE, assert_one_line_error, seamplan
 from typer.testing import CliRunner
 
 from pipeline import tntp
-from pipeline.app import planner
 from pipeline.app.compare import METHODS, compare_seam, path_metrics, random_greedy_path, straight_moves
 from pipeline.app.planner import cycle_time_model
-from pipeline.cell.load import load_spec
 from pipeline.cli import app
-from pipeline.resources import workpieces_dir
 
-TEE = workpieces_dir() / "tee.yaml"
 BASELINES = ("nearest_ik", "ladder", "random_greedy_sample")
 
 
 @pytest.fixture(scope="module")
-def planned():
-    cell = load_spec(TEE)
-    ctx = planner.load_context(cell)
-    sp = planner.plan_seam(ctx, ctx.seams[0])
+def planned(tee_job):
+    """The session's planned tee: its context, its (only) seam plan and that seam's comparison."""
+    ctx, sp = tee_job.context, tee_job.seam_plans[0]
     return ctx, sp, compare_seam(ctx, sp)
 
 
@@ -165,12 +159,7 @@ def test_single_run_has_efficiency_one(planned):
 
 def test_cli_json_has_documented_keys(planned):
     _ctx, _sp, sc = planned
-    r = subprocess.run(
-        [sys.executable, "-m", "pipeline", "compare", str(TEE), "--json"],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    r = seamplan("compare", TEE, "--json")
     assert r.returncode == 0, r.stderr
     d = json.loads(r.stdout)
     assert {"name", "spec", "robot", "tool", "max_step", "seams"} <= set(d)
@@ -208,13 +197,4 @@ def test_cli_text_table():
 
 def test_cli_missing_spec_is_one_line_exit_2(tmp_path):
     missing = tmp_path / "nope.yaml"
-    r = subprocess.run(
-        [sys.executable, "-m", "pipeline", "compare", str(missing)],
-        capture_output=True,
-        text=True,
-        timeout=60,
-    )
-    assert r.returncode == 2
-    lines = r.stderr.strip().splitlines()
-    assert len(lines) == 1 and str(missing) in lines[0]
-    assert "Traceback" not in r.stderr
+    assert_one_line_error(seamplan("compare", missing), 2, missing)

@@ -5,12 +5,10 @@ Also: determinism, the default `seamplan plan` from an empty folder, and interru
 
 import json
 import signal
-import subprocess
-import sys
 
 import numpy as np
 import pytest
-from conftest import TEE, start_held
+from conftest import TEE, seamplan, start_held
 
 from pipeline.app.job import run_plan
 from pipeline.app.planner import load_context
@@ -29,6 +27,9 @@ def test_there_are_bundled_workpieces():
 
 @pytest.fixture(scope="module", params=WORKPIECES)
 def planned(request, tmp_path_factory):
+    if request.param == "tee":  # planned once per session, with the same --candidates dump
+        job = request.getfixturevalue("tee_job")
+        return "tee", job, job.mcap, job.mcap.with_suffix(".npz")
     out = tmp_path_factory.mktemp(request.param) / f"{request.param}.mcap"
     npz = out.with_suffix(".npz")
     result = run_plan(workpieces_dir() / f"{request.param}.yaml", out, candidates=npz)
@@ -105,20 +106,17 @@ def test_tracks_weld_at_travel_speed_and_segments_are_ordered(planned):
     assert s["welded_length"] + s["unreachable_length"] <= s["seam_length"] + 1e-9
 
 
-def test_same_spec_and_seed_give_identical_trajectory(tmp_path):
-    spec = workpieces_dir() / "tee.yaml"
-    a = run_plan(spec, tmp_path / "a.mcap")
-    b = run_plan(spec, tmp_path / "b.mcap")
-    ta, tb = read_mcap(tmp_path / "a.mcap").trajectory, read_mcap(tmp_path / "b.mcap").trajectory
+def test_same_spec_and_seed_give_identical_trajectory(tee_job, tmp_path):
+    a = tee_job  # planned earlier in this session
+    b = run_plan(TEE, tmp_path / "b.mcap")
+    ta, tb = read_mcap(a.mcap).trajectory, read_mcap(tmp_path / "b.mcap").trajectory
     for k in ("t", "q", "qd", "qdd"):
         assert np.array_equal(getattr(ta, k), getattr(tb, k))
     assert a.summary["num_optimal"] == b.summary["num_optimal"]
 
 
 def test_default_plan_from_an_empty_folder(tmp_path):
-    out = subprocess.run(
-        [sys.executable, "-m", "pipeline", "plan", "--quiet"], cwd=tmp_path, capture_output=True, text=True
-    )
+    out = seamplan("plan", "--quiet", cwd=tmp_path)
     assert out.returncode == 0, out.stderr
     assert (tmp_path / "outputs" / "tee.mcap").is_file()
     summary = json.loads((tmp_path / "outputs" / "tee.plan.json").read_text())
@@ -134,12 +132,7 @@ def test_default_plan_from_an_empty_folder(tmp_path):
         "timings",
     } <= set(summary)
     assert isinstance(summary["num_optimal"], str) and int(summary["num_optimal"]) >= 1
-    v = subprocess.run(
-        [sys.executable, "-m", "pipeline", "verify", "outputs/tee.mcap"],
-        cwd=tmp_path,
-        capture_output=True,
-        text=True,
-    )
+    v = seamplan("verify", "outputs/tee.mcap", cwd=tmp_path)
     assert v.returncode == 0, v.stdout + v.stderr
 
 
@@ -165,14 +158,13 @@ def test_interrupted_plan_leaves_no_output_and_no_temp_file(tmp_path, sig, stage
         assert b"Traceback" not in err and err.strip().splitlines()[-1] == b"seamplan: interrupted"
 
 
-def test_verify_catches_a_tampered_trajectory(tmp_path):
+def test_verify_catches_a_tampered_trajectory(tee_job, tmp_path):
     """Shift one joint by 50 mrad mid-track (positions only, qd left as planned): verify must exit 5."""
     from dataclasses import replace
 
     from pipeline.io.mcap_write import write_mcap
 
-    out = tmp_path / "tee.mcap"
-    run_plan(workpieces_dir() / "tee.yaml", out)
+    out = tee_job.mcap  # only read; the tampered copy goes to tmp_path
     loaded = read_mcap(out)
     tr = loaded.trajectory
     track = next(seg for seg in tr.segments if seg.kind == "track")
@@ -181,29 +173,23 @@ def test_verify_catches_a_tampered_trajectory(tmp_path):
     q[k:, 1] += 0.05  # a step: TCP off the seam and a huge finite-difference velocity at k
     bad = tmp_path / "bad.mcap"
     write_mcap(bad, replace(tr, q=q), urdf=loaded.urdf, metadata=loaded.metadata, summary=loaded.summary)
-    v = subprocess.run(
-        [sys.executable, "-m", "pipeline", "verify", str(bad), "--json"], capture_output=True, text=True
-    )
+    v = seamplan("verify", bad, "--json")
     assert v.returncode == 5, v.stdout + v.stderr
     checks = {c["name"]: c for c in json.loads(v.stdout)["checks"]}
     assert not checks["TCP position off the seam"]["ok"]
     assert not checks["velocity by finite differences"]["ok"]
     assert checks["joint velocity"]["ok"]  # the file's own qd column was left as planned
-    good = subprocess.run(
-        [sys.executable, "-m", "pipeline", "verify", str(out)], capture_output=True, text=True
-    )
+    good = seamplan("verify", out)
     assert good.returncode == 0
 
 
-def test_verify_flags_collisions_with_an_intruding_obstacle(tmp_path):
+def test_verify_flags_collisions_with_an_intruding_obstacle(tee_job):
     from pipeline.geometry.shapes import Shape
     from pipeline.geometry.transforms import make_T
     from pipeline.robot.collision import CollisionWorld
 
-    out = tmp_path / "tee.mcap"
-    run_plan(workpieces_dir() / "tee.yaml", out)
-    tr = read_mcap(out).trajectory
-    ctx = load_context(load_spec(workpieces_dir() / "tee.yaml"))
+    tr = read_mcap(tee_job.mcap).trajectory
+    ctx = tee_job.context
     k = int(np.flatnonzero(tr.on_seam)[len(np.flatnonzero(tr.on_seam)) // 2])
     p_wrist = ctx.robot.fk(tr.q[k], "wrist_3_link")[:3, 3]  # put a ball on the wrist mid-weld
     ball = Shape("intruder", "sphere", make_T(p=p_wrist), radius=0.03)
@@ -224,9 +210,5 @@ def test_tool_spin_plans_and_verifies(tmp_path):
     assert spun.seam_plans[0].states.candidates.spins == pytest.approx((-np.pi / 2, 0.0, np.pi / 2))
     # more freedom can only remove reconfigurations (the spin-0 candidates are still there)
     assert spun.summary["reconfigurations"] <= plain.summary["reconfigurations"]
-    v = subprocess.run(
-        [sys.executable, "-m", "pipeline", "verify", str(tmp_path / "spin.mcap")],
-        capture_output=True,
-        text=True,
-    )
+    v = seamplan("verify", tmp_path / "spin.mcap")
     assert v.returncode == 0, v.stdout + v.stderr

@@ -2,12 +2,11 @@
 
 import importlib
 import pkgutil
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import seamplan
 from scipy.spatial.transform import Rotation
 
 import pipeline
@@ -79,9 +78,9 @@ def test_inv_T_and_rotation_angle():
 
 
 def test_cli_help_and_version_subprocess():
-    out = subprocess.run([sys.executable, "-m", "pipeline", "--help"], capture_output=True, text=True)
+    out = seamplan("--help")
     assert out.returncode == 0 and "plan" in out.stdout
-    out = subprocess.run([sys.executable, "-m", "pipeline", "--version"], capture_output=True, text=True)
+    out = seamplan("--version")
     assert out.returncode == 0 and out.stdout.startswith("seamplan ")
 
 

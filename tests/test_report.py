@@ -7,34 +7,30 @@ import sys
 
 import numpy as np
 import pytest
+from conftest import assert_one_line_error, seamplan
 from matplotlib.image import imread
 
 from pipeline.app.figures import seam_speed, tcp_speed
-from pipeline.app.job import run_plan
 from pipeline.app.report import make_report
 from pipeline.errors import ExportError
 from pipeline.planning.chart import state_bars, state_lanes
-from pipeline.resources import workpieces_dir
 from pipeline.robot.ik import wrap_to_pi
 
-TEE = workpieces_dir() / "tee.yaml"
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 
 @pytest.fixture(scope="module")
-def planned(tmp_path_factory):
-    d = tmp_path_factory.mktemp("report")
-    job = run_plan(TEE, d / "tee.mcap")
-    res = make_report(job.mcap, d / "out")
-    return job, res
+def report(tee_job, tmp_path_factory):
+    """``make_report`` of the session's planned tee (its MCAP is only read)."""
+    return make_report(tee_job.mcap, tmp_path_factory.mktemp("report") / "out")
 
 
 def _pngs(folder):
     return sorted(p.name for p in folder.glob("*.png"))
 
 
-def test_pictures_are_valid_pngs(planned):
-    _job, res = planned
+def test_pictures_are_valid_pngs(report):
+    res = report
     names = [p.name for p in res.images]
     assert {"joints.png", "tcp_speed.png", "scene.png", "state_chart_saddle.png"} == set(names)
     assert names and sorted(names) == _pngs(res.out_dir)
@@ -49,8 +45,8 @@ def test_pictures_are_valid_pngs(planned):
     assert not list(res.out_dir.glob(".*"))  # no temp files left
 
 
-def test_index_references_every_png(planned):
-    _job, res = planned
+def test_index_references_every_png(report):
+    res = report
     html = res.index.read_text()
     refs = set(re.findall(r'src="([^"]+)"', html))
     assert refs == set(_pngs(res.out_dir))
@@ -82,9 +78,8 @@ def test_state_lanes_never_share_touching_intervals_and_are_minimal():
         assert sum(len(b) for b in blocks) == len(set().union(*blocks))
 
 
-def test_state_bars_merge_only_2pi_copies(planned):
-    job, _res = planned
-    st = job.seam_plans[0].states
+def test_state_bars_merge_only_2pi_copies(tee_job):
+    st = tee_job.seam_plans[0].states
     c = st.candidates
     bars = state_bars(st)
     assert bars.copies.sum() == st.n_states
@@ -106,10 +101,9 @@ def test_state_bars_merge_only_2pi_copies(planned):
             assert np.allclose(np.round(dq / (2 * np.pi)) * 2 * np.pi, dq, atol=1e-6)
 
 
-def test_tcp_speed_matches_jacobian_velocity(planned):
+def test_tcp_speed_matches_jacobian_velocity(tee_job):
     """Finite-difference FK speed vs |J(q) qd| (an independent velocity computation)."""
-    job, _res = planned
-    traj, robot, tool = job.trajectory, job.context.robot, job.context.tool
+    traj, robot, tool = tee_job.trajectory, tee_job.context.robot, tee_job.context.tool
     v = tcp_speed(traj, robot, tool)
     J = robot.jacobian_batch(traj.q, tool)
     vj = np.linalg.norm(np.einsum("kij,kj->ki", J[:, :3], traj.qd), axis=1)
@@ -119,17 +113,16 @@ def test_tcp_speed_matches_jacobian_velocity(planned):
     assert np.allclose(v[track], vj[track], atol=5e-4)
     vs = seam_speed(traj)
     assert np.all(np.isnan(vs[~track]))
-    vt = job.cell.process.travel_speed
+    vt = tee_job.cell.process.travel_speed
     assert np.nanmax(vs) <= vt * 1.02
     assert np.nanmedian(vs) == pytest.approx(vt, rel=0.02)
 
 
-def test_headless_subprocess(planned, tmp_path):
-    job, _res = planned
+def test_headless_subprocess(tee_job, tmp_path):
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "MPLBACKEND", "WAYLAND_DISPLAY")}
     out = tmp_path / "a" / "b"
     r = subprocess.run(
-        [sys.executable, "-m", "pipeline", "report", str(job.mcap), "-o", str(out), "--quiet"],
+        [sys.executable, "-m", "pipeline", "report", str(tee_job.mcap), "-o", str(out), "--quiet"],
         capture_output=True,
         text=True,
         env=env,
@@ -140,47 +133,30 @@ def test_headless_subprocess(planned, tmp_path):
     assert (out / "index.html").is_file()
 
 
-def _one_line_error(r, code, *names):
-    assert r.returncode == code, (r.returncode, r.stderr)
-    lines = r.stderr.strip().splitlines()
-    assert len(lines) == 1, r.stderr
-    assert "Traceback" not in r.stderr
-    for n in names:
-        assert str(n) in lines[0]
-
-
-def _run(*args):
-    return subprocess.run(
-        [sys.executable, "-m", "pipeline", *map(str, args)], capture_output=True, text=True, timeout=120
-    )
-
-
 def test_missing_file_exit_2(tmp_path):
-    _one_line_error(_run("report", tmp_path / "nope.mcap", "-o", tmp_path / "o"), 2, tmp_path / "nope.mcap")
+    assert_one_line_error(
+        seamplan("report", tmp_path / "nope.mcap", "-o", tmp_path / "o"), 2, tmp_path / "nope.mcap"
+    )
     assert not (tmp_path / "o").exists()
 
 
-def test_corrupt_file_exit_4(tmp_path, planned):
-    job, _res = planned
+def test_corrupt_file_exit_4(tmp_path, tee_job):
     bad = tmp_path / "bad.mcap"
     bad.write_bytes(os.urandom(4096))
-    _one_line_error(_run("report", bad, "-o", tmp_path / "o"), 4, bad)
+    assert_one_line_error(seamplan("report", bad, "-o", tmp_path / "o"), 4, bad)
     cut = tmp_path / "cut.mcap"
-    cut.write_bytes(job.mcap.read_bytes()[:5000])
-    _one_line_error(_run("report", cut, "-o", tmp_path / "o"), 4, cut)
+    cut.write_bytes(tee_job.mcap.read_bytes()[:5000])
+    assert_one_line_error(seamplan("report", cut, "-o", tmp_path / "o"), 4, cut)
     assert not (tmp_path / "o").exists()
 
 
-def test_output_is_a_regular_file(tmp_path, planned):
-    job, _res = planned
+def test_output_is_a_regular_file(tmp_path, tee_job):
     target = tmp_path / "taken"
     target.write_text("keep me")
     before = sorted(p.name for p in tmp_path.iterdir())
-    r = _run("report", job.mcap, "-o", target)
-    assert r.returncode != 0
-    _one_line_error(r, r.returncode, target)
+    assert_one_line_error(seamplan("report", tee_job.mcap, "-o", target), 4, target)  # ExportError
     assert target.read_text() == "keep me"
     assert sorted(p.name for p in tmp_path.iterdir()) == before
     with pytest.raises(ExportError, match="not a directory"):
-        make_report(job.mcap, target / "sub")
+        make_report(tee_job.mcap, target / "sub")
     assert sorted(p.name for p in tmp_path.iterdir()) == before
