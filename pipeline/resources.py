@@ -1,8 +1,10 @@
 """Where the bundled robots, tools and workpieces live.
 
-In a source checkout they are the repository's ``robots/`` and ``workpieces/`` folders; in an
-installed wheel they are shipped inside the package as ``pipeline/_data/{robots,workpieces}``.
-``SEAMPLAN_DATA`` (a folder holding ``robots/`` and ``workpieces/``) overrides both.
+``SEAMPLAN_DATA`` (or ``seamplan --data DIR``), a folder holding ``robots/`` and ``workpieces/``, wins
+(a value without ``robots/`` in it is an error, never silently ignored). Otherwise: when the package
+runs from a source checkout (``pip install -e .`` or ``python -m pipeline`` in the repository) the
+checkout's ``robots/`` and ``workpieces/``; with a normal ``pip install .`` the copies shipped inside
+the installed package (``pipeline/_data/``), which do not follow later edits of the checkout.
 """
 
 from __future__ import annotations
@@ -11,19 +13,50 @@ import os
 from functools import cache
 from pathlib import Path
 
+from pipeline.errors import SpecError
+
 _PKG = Path(__file__).resolve().parent
+
+
+ENV = "SEAMPLAN_DATA"
 
 
 @cache
 def data_root() -> Path:
-    """Folder that holds ``robots/`` and ``workpieces/``."""
-    env = os.environ.get("SEAMPLAN_DATA")
-    candidates = [Path(env)] if env else []
-    candidates += [_PKG.parent, _PKG / "_data"]
-    for root in candidates:
+    """Folder that holds ``robots/`` and ``workpieces/`` (see the module docstring).
+
+    Raises:
+        SpecError: ``SEAMPLAN_DATA`` names a folder without ``robots/``.
+    """
+    env = os.environ.get(ENV)
+    if env:
+        root = Path(env).expanduser()
+        if not (root / "robots").is_dir():
+            raise SpecError(
+                f"{ENV}={env}: no robots/ folder in it (valid: a folder holding robots/ and workpieces/, "
+                "e.g. a seamplan checkout)"
+            )
+        return root.resolve()
+    for root in (_PKG.parent, _PKG / "_data"):
         if (root / "robots").is_dir():
             return root
-    return candidates[-1]
+    return _PKG / "_data"
+
+
+def use_data(folder: str | os.PathLike) -> Path:
+    """Use ``folder`` (holding ``robots/`` and ``workpieces/``) for this process and its workers.
+
+    Raises:
+        SpecError: ``folder`` has no ``robots/`` folder.
+    """
+    if not (Path(folder).expanduser() / "robots").is_dir():
+        raise SpecError(
+            f"--data {folder}: no robots/ folder in it (valid: a folder holding robots/ and workpieces/, "
+            "e.g. a seamplan checkout)"
+        )
+    os.environ[ENV] = str(folder)
+    data_root.cache_clear()
+    return data_root()
 
 
 def robots_dir() -> Path:
@@ -69,6 +102,8 @@ def default_spec() -> Path:
 
 __all__ = [
     "DEFAULT_WORKPIECE",
+    "ENV",
+    "use_data",
     "data_root",
     "default_spec",
     "list_robots",

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Annotated
 
 import typer
@@ -28,5 +29,17 @@ def _root(
     version: Annotated[
         bool, typer.Option("--version", callback=_version, is_eager=True, help="Print the version and exit.")
     ] = False,
+    data: Annotated[
+        Path | None,
+        typer.Option(
+            "--data",
+            help="Folder holding robots/ and workpieces/ (e.g. a checkout) instead of the installed copies; "
+            "same as SEAMPLAN_DATA.",
+        ),
+    ] = None,
 ) -> None:
     """Plan UR-arm weld-seam trajectories with the fewest reconfigurations (MCAP output)."""
+    if data is not None:
+        from pipeline.resources import use_data
+
+        use_data(data)

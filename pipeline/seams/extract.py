@@ -15,7 +15,7 @@ Pipeline for intersection and surface seams:
 5. **Fit** an interpolating cubic spline (periodic for loops, chord-length parameter), build an arc
    length table (Gauss-Legendre), choose start and direction (rules below), **resample** uniformly in
    arc length with spacing <= ``process.spacing``. Loops repeat their first sample at ``s = length``.
-6. **Torch frames** (conventions: README design notes): z_tcp = -(n_a + n_b)/|n_a + n_b| (single surface: -n), x_tcp = the
+6. **Torch frames**: z_tcp = -(n_a + n_b)/|n_a + n_b| (single surface: -n), x_tcp = the
    travel tangent projected perpendicular to z, y = z x x; then ``R = R0 @ Rx(work) @ Ry(travel)``
    (work angle about x_tcp, then travel angle about the new y_tcp: positive tilts z_tcp forward, i.e.
    push), and the TCP is moved back by the stand-off along the final -z_tcp.
