@@ -16,6 +16,17 @@ app = typer.Typer(
 )
 
 
+def shown(path) -> str:
+    """A path as the user should read it: relative to the current folder when inside it, else absolute."""
+    import os
+
+    p = Path(str(path))
+    try:
+        return os.path.relpath(p) if p.is_absolute() and p.resolve().is_relative_to(Path.cwd()) else str(p)
+    except (OSError, ValueError):
+        return str(p)
+
+
 def _version(value: bool) -> None:
     if value:
         from pipeline import __version__

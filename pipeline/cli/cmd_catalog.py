@@ -5,7 +5,7 @@ from __future__ import annotations
 from rich.console import Console
 from rich.table import Table
 
-from pipeline.cli.app import app
+from pipeline.cli.app import app, shown
 from pipeline.resources import list_robots, list_tools, robots_dir, tools_dir
 
 
@@ -14,7 +14,7 @@ def robots_cmd() -> None:
     """List the bundled robot models (name, DH reach, controller rate)."""
     from pipeline.robot.model import load_robot
 
-    table = Table(title=f"robots in {robots_dir()}")
+    table = Table(title=f"robots in {shown(robots_dir())}")
     for col in ("name", "description", "reach [m]", "rate [Hz]", "joint limits"):
         table.add_column(col)
     for name in list_robots():
@@ -30,7 +30,7 @@ def tools_cmd() -> None:
     """List the bundled tools (name, TCP offset from the flange)."""
     from pipeline.robot.description import load_tool
 
-    table = Table(title=f"tools in {tools_dir()}")
+    table = Table(title=f"tools in {shown(tools_dir())}")
     for col in ("name", "TCP xyz from tool0 [m]", "|TCP| [m]", "collision shapes"):
         table.add_column(col)
     for name in list_tools():

@@ -11,7 +11,7 @@ from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
-from pipeline.cli.app import app
+from pipeline.cli.app import app, shown
 
 
 def _num(v: float | None, fmt: str = ".3f") -> str:
@@ -30,7 +30,7 @@ def print_comparison(comp, console: Console) -> None:
     """Rich tables of a :class:`~pipeline.app.compare.Comparison`, one per seam."""
     from pipeline.app.compare import METHOD_TITLES
 
-    console.print(f"[bold]{comp.name}[/bold]  robot {comp.robot} + {comp.tool}   ({comp.spec})")
+    console.print(f"[bold]{comp.name}[/bold]  robot {comp.robot} + {comp.tool}   ({shown(comp.spec)})")
     for sc in comp.seams:
         head = (
             f"seam {sc.seam}: {sc.length * 1000:.1f} mm, {sc.waypoints} waypoints, {sc.candidates} "

@@ -11,7 +11,7 @@ from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
-from pipeline.cli.app import app
+from pipeline.cli.app import app, shown
 from pipeline.errors import ExitCode
 
 
@@ -38,7 +38,7 @@ def print_inspection(d: dict, console: Console) -> None:
     """Human-readable tables of an :func:`inspect_mcap` dict."""
     console.print(f"[bold]{escape(d['file'])}[/bold]  {_size(d['size_bytes'])}")
     console.print(
-        f"robot {d['robot']} + {d['tool']}; spec {escape(str(d['spec_file']))}\n"
+        f"robot {d['robot']} + {d['tool']}; spec {escape(shown(d['spec_file']))}\n"
         f"duration {d['duration']:.3f} s, {d['samples']} samples at {d['rate']:g} Hz; "
         f"reconfigurations {d['reconfigurations']}, optimal branch sequences {d['num_optimal']}"
     )

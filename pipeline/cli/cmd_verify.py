@@ -10,7 +10,7 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
-from pipeline.cli.app import app
+from pipeline.cli.app import app, shown
 from pipeline.errors import ExitCode
 
 
@@ -45,7 +45,7 @@ def verify_cmd(
         )
     else:
         title = f"verify {mcap} ({res.samples} samples, {res.duration:.2f} s)"
-        table = Table(title=title, caption=f"against the cell of {cell.source}")
+        table = Table(title=title, caption=f"against the cell of {shown(cell.source)}")
         for col in ("check", "worst", "limit", "violations", "at t [s]", ""):
             table.add_column(col)
         for c in res.checks:
