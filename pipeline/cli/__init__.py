@@ -21,6 +21,12 @@ for _mod in sorted(m.name for m in pkgutil.iter_modules(__path__) if m.name.star
     importlib.import_module(f"{__name__}.{_mod}")
 
 
+def _relative(message: str) -> str:
+    """Paths inside the current folder as the user typed them (relative); others stay absolute."""
+    here = os.getcwd()
+    return message.replace(here + os.sep, "") if here != os.sep else message
+
+
 def main() -> None:
     """Console-script entry point: run the app, turn project errors into one-line messages."""
     try:
@@ -33,7 +39,7 @@ def main() -> None:
     except SeamplanError as err:
         if os.environ.get("SEAMPLAN_DEBUG"):
             raise
-        print(f"seamplan: error: {err}", file=sys.stderr)
+        print(f"seamplan: error: {_relative(str(err))}", file=sys.stderr)
         sys.exit(err.exit_code)
     except KeyboardInterrupt:
         print("seamplan: interrupted", file=sys.stderr)
