@@ -2,6 +2,7 @@
 
 import importlib
 import pkgutil
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -171,3 +172,40 @@ def test_readonly_copies_writable_input_and_freezes_the_result():
         r[0, 0] = 1.0
     assert readonly(r) is r  # already frozen: no copy
     assert readonly(r, np.int64).dtype == np.int64 and readonly(a.T).flags.c_contiguous
+
+
+def test_data_folder_from_option_and_environment(tmp_path):
+    from conftest import assert_one_line_error
+
+    data = tmp_path / "data"
+    shutil.copytree(resources.robots_dir(), data / "robots")
+    shutil.copytree(resources.workpieces_dir(), data / "workpieces")
+    shutil.copy(data / "robots" / "tools" / "torch22.yaml", data / "robots" / "tools" / "mytorch.yaml")
+    by_option = seamplan("--data", data, "tools", cwd=tmp_path)
+    by_env = seamplan("tools", cwd=tmp_path, env={"SEAMPLAN_DATA": str(data)})
+    default = seamplan("tools", cwd=tmp_path, env={"SEAMPLAN_DATA": ""})
+    assert by_option.returncode == by_env.returncode == default.returncode == 0
+    assert "mytorch" in by_option.stdout and "mytorch" in by_env.stdout and "mytorch" not in default.stdout
+    assert_one_line_error(seamplan("--data", tmp_path / "nope", "robots"), 2, "--data", "robots/")
+    assert_one_line_error(
+        seamplan("robots", env={"SEAMPLAN_DATA": str(tmp_path)}), 2, "SEAMPLAN_DATA", "robots/"
+    )
+
+
+def test_readme_lists_every_exit_code_and_the_module_map_matches_the_tree():
+    import re
+
+    from pipeline.errors import ExitCode
+
+    readme = (Path(__file__).resolve().parent.parent / "README.md").read_text()
+    para = readme[readme.index("Exit codes (every command") :].split("\n\n")[0]
+    listed = {int(n) for n in re.findall(r"(?:^|[;:] )(\d+) ", para.replace("\n", " "))}
+    assert listed == {int(c) for c in ExitCode}
+    table = readme[readme.index("## Where things are (module map)") : readme.index("## Design notes")]
+    named = set(re.findall(r"[`/]([a-z_0-9]+)\.py`", table))
+    packages = {m for m in MODULES if hasattr(importlib.import_module(m), "__path__")}
+    on_disk = {m.rsplit(".", 1)[-1] for m in set(MODULES) - packages}
+    on_disk = {m for m in on_disk if not m.startswith("cmd_")}  # the map says "one cmd_*.py per command"
+    assert "cmd_*.py" in table
+    assert on_disk - named == set(), f"modules missing from the README map: {sorted(on_disk - named)}"
+    assert named - on_disk == set(), f"README map names modules that do not exist: {sorted(named - on_disk)}"
