@@ -209,3 +209,14 @@ def test_readme_lists_every_exit_code_and_the_module_map_matches_the_tree():
     assert "cmd_*.py" in table
     assert on_disk - named == set(), f"modules missing from the README map: {sorted(on_disk - named)}"
     assert named - on_disk == set(), f"README map names modules that do not exist: {sorted(named - on_disk)}"
+
+
+def test_every_sub_package_is_in_the_wheel():
+    """pyproject lists packages by hand (the data folders are mapped in): a missing one breaks the wheel."""
+    import tomllib
+
+    cfg = tomllib.loads((Path(__file__).resolve().parent.parent / "pyproject.toml").read_text())
+    listed = set(cfg["tool"]["setuptools"]["packages"])
+    packages = {m for m in MODULES if hasattr(importlib.import_module(m), "__path__")}
+    assert packages <= listed, sorted(packages - listed)
+    assert all(p.startswith("pipeline") and " " not in p for p in listed)

@@ -75,39 +75,69 @@ class SeamView:
 
 @dataclass(frozen=True, eq=False)
 class PlannedCell:
-    """Everything verify and report need about the cell of a plan.
+    """Everything verify and report need about the cell of a plan: its record, made usable.
 
     Attributes:
-        name: cell name.
         source: where it came from (``"<file.mcap> (plan record)"`` or the spec path).
-        robot: robot model (limits, pinocchio FK).
-        tool: tool (TCP, collision primitives).
+        record: the plan record (:class:`~pipeline.io.record.PlanRecord`: part mesh, obstacles,
+            tolerances, seams, state charts; the properties below read it).
+        robot: robot model (limits, pinocchio FK) from the record's ``robot.yaml``.
+        tool: tool (TCP, collision primitives) from the record's tool file.
         world: the full collision world (robot, tool, part, obstacles; the plan's margin).
-        part_vertices: (V, 3) part mesh [m] (V = 0: no part).
-        part_faces: (F, 3) part triangles.
-        obstacles: obstacle shapes.
-        travel_speed: [m/s].
-        path_tolerance: allowed TCP position deviation while welding [m].
-        angle_tolerance: allowed TCP orientation deviation while welding [rad].
-        free_spin: orientation about z_tcp is free (``planner.tool_spin``).
         seams: the seams' reference poses.
-        charts: state charts of the seams with a reachable waypoint.
     """
 
-    name: str
     source: str
+    record: PlanRecord
     robot: Robot
     tool: Tool
     world: CollisionWorld
-    part_vertices: np.ndarray
-    part_faces: np.ndarray
-    obstacles: tuple[Shape, ...]
-    travel_speed: float
-    path_tolerance: float
-    angle_tolerance: float
-    free_spin: bool
     seams: tuple[SeamView, ...]
-    charts: tuple[StateChart, ...]
+
+    @property
+    def name(self) -> str:
+        """Cell name."""
+        return self.record.cell
+
+    @property
+    def part_vertices(self) -> np.ndarray:
+        """(V, 3) part mesh vertices [m] (V = 0: no part)."""
+        return self.record.part_vertices
+
+    @property
+    def part_faces(self) -> np.ndarray:
+        """(F, 3) part triangles."""
+        return self.record.part_faces
+
+    @property
+    def obstacles(self) -> tuple[Shape, ...]:
+        """Obstacle shapes (world frame)."""
+        return self.record.obstacles
+
+    @property
+    def travel_speed(self) -> float:
+        """Weld travel speed [m/s]."""
+        return self.record.travel_speed
+
+    @property
+    def path_tolerance(self) -> float:
+        """Allowed TCP position deviation while welding [m]."""
+        return self.record.path_tolerance
+
+    @property
+    def angle_tolerance(self) -> float:
+        """Allowed TCP orientation deviation while welding [rad]."""
+        return self.record.angle_tolerance
+
+    @property
+    def free_spin(self) -> bool:
+        """The torch may spin about z_tcp (orientation about it is not checked)."""
+        return self.record.free_spin
+
+    @property
+    def charts(self) -> tuple[StateChart, ...]:
+        """State charts of the seams with a reachable waypoint."""
+        return self.record.charts
 
     def seam_poses(self) -> dict:
         """Seam name -> ``poses_at(s)`` (what :func:`~pipeline.app.verify.verify_trajectory` takes)."""
@@ -155,20 +185,12 @@ def cell_from_record(rec: PlanRecord, source: str) -> PlannedCell:
     tool = load_tool(f"{source}: stored tool file", text=rec.tool_yaml)
     shapes = (*_part_shapes(rec.part_vertices, rec.part_faces), *rec.obstacles)
     return PlannedCell(
-        name=rec.cell,
         source=f"{source} (plan record)",
+        record=rec,
         robot=robot,
         tool=tool,
         world=CollisionWorld(robot, tool, shapes, margin=rec.margin),
-        part_vertices=rec.part_vertices,
-        part_faces=rec.part_faces,
-        obstacles=rec.obstacles,
-        travel_speed=rec.travel_speed,
-        path_tolerance=rec.path_tolerance,
-        angle_tolerance=rec.angle_tolerance,
-        free_spin=rec.free_spin,
         seams=tuple(SeamView(s) for s in rec.seams),
-        charts=rec.charts,
     )
 
 
