@@ -1,4 +1,9 @@
-"""``seamplan report``: pictures + index.html from a planned tee; helpers checked against oracles."""
+"""``seamplan report``: pictures + index.html from a planned tee; helpers checked against oracles.
+
+What the pictures show is checked on the figures' artists and on the rendered PNGs against data the
+figure code does not use: plan.json, the ``--candidates`` dump, the spec and robot files, and FK of the
+planner's own robot.
+"""
 
 import os
 import re
@@ -7,13 +12,30 @@ import sys
 
 import numpy as np
 import pytest
-from conftest import assert_one_line_error, seamplan
+import yaml
+from conftest import TEE, assert_one_line_error, seamplan
+from matplotlib.colors import to_hex, to_rgb
 from matplotlib.image import imread
+from matplotlib.patches import Rectangle
 
-from pipeline.app.figures import seam_speed, tcp_speed
+from pipeline.app.figures import (
+    BRIDGE_COLOR,
+    BRIDGE_SHADE,
+    TRACK_COLOR,
+    TRACK_SHADE,
+    joints_figure,
+    scene_figure,
+    seam_speed,
+    state_chart_figure,
+    tcp_speed,
+    tcp_speed_figure,
+)
+from pipeline.app.recorded import cell_from_record
 from pipeline.app.report import make_report
 from pipeline.errors import ExportError
+from pipeline.io.mcap_read import read_mcap
 from pipeline.planning.chart import state_bars, state_lanes
+from pipeline.resources import robots_dir
 from pipeline.robot.ik import wrap_to_pi
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
@@ -160,3 +182,299 @@ def test_output_is_a_regular_file(tmp_path, tee_job):
     with pytest.raises(ExportError, match="not a directory"):
         make_report(tee_job.mcap, target / "sub")
     assert sorted(p.name for p in tmp_path.iterdir()) == before
+
+
+# ------------------------------------------------------------------------------------------------
+# what the pictures show: the figures' artists and the rendered pixels against independent data
+# (plan.json, the --candidates dump, the spec and robot files, FK of the planner's own robot)
+
+
+@pytest.fixture(scope="module")
+def loaded(tee_job):
+    return read_mcap(tee_job.mcap)
+
+
+@pytest.fixture(scope="module")
+def cell(loaded):
+    return cell_from_record(loaded.record, "tee.mcap")
+
+
+@pytest.fixture(scope="module")
+def candidates(tee_job):
+    """The ``--candidates`` dump of the session's tee (every candidate, its state, branch and waypoint)."""
+    return np.load(tee_job.mcap.with_suffix(".npz"))
+
+
+def _hex(c) -> str:
+    return to_hex(c, keep_alpha=False)
+
+
+def _lines(ax, color, ls=None):
+    return [
+        ln
+        for ln in ax.lines
+        if _hex(ln.get_color()) == _hex(color) and (ls is None or ln.get_linestyle() == ls)
+    ]
+
+
+def _tracks(summary):
+    return [g for g in summary["segments"] if g["kind"] == "track"]
+
+
+def _state_intervals(candidates, seam: int = 0) -> dict[int, tuple[int, int]]:
+    """(first, last) waypoint of every continuity state of one seam, from the candidates dump."""
+    wp0 = np.flatnonzero(candidates["seam"] == seam)[0]
+    wp, st = candidates["waypoint"] - wp0, candidates["state"]
+    return {int(s): (int(wp[st == s].min()), int(wp[st == s].max())) for s in np.unique(st)}
+
+
+def _bar_waypoints(rect, s_mm) -> tuple[int, int]:
+    """The waypoints a bar covers (they must be consecutive)."""
+    inside = np.flatnonzero((s_mm > rect.get_x()) & (s_mm < rect.get_x() + rect.get_width()))
+    assert inside.size and np.all(np.diff(inside) == 1), inside
+    return int(inside[0]), int(inside[-1])
+
+
+def test_state_chart_bars_are_the_continuity_states_of_the_candidates(tee_job, loaded, candidates):
+    (chart,) = loaded.record.charts
+    seam = tee_job.summary["seams"][0]
+    ax, _ax2 = state_chart_figure(chart).axes
+    s_mm = candidates["s"] * 1000.0
+    bars = [p for p in ax.patches if isinstance(p, Rectangle)]
+    assert len(bars) == chart.bars.copies.size  # one bar per family (a state and its 2π-shifted copies)
+    # "×k" on a bar: k copies; per waypoint interval, the bars hold exactly the dump's states
+    at = {
+        (round(r.get_x() + r.get_width() / 2, 6), round(r.get_y() + r.get_height() / 2, 6)): r for r in bars
+    }
+    copies = dict.fromkeys(bars, 1)
+    for t in ax.texts:
+        if t.get_text().startswith("×"):
+            x, y = t.get_position()
+            copies[at[(round(x, 6), round(y, 6))]] = int(t.get_text()[1:])
+    drawn: dict[tuple[int, int], int] = {}
+    for r, k in copies.items():
+        iv = _bar_waypoints(r, s_mm)
+        drawn[iv] = drawn.get(iv, 0) + k
+    dumped: dict[tuple[int, int], int] = {}
+    for iv in _state_intervals(candidates).values():
+        dumped[iv] = dumped.get(iv, 0) + 1
+    assert drawn == dumped
+    assert sum(copies.values()) == seam["states"]
+    # one colour per IK branch, labelled b<k> on the y axis: the branches of the dump's candidates
+    branches = np.unique(candidates["branch"]).tolist()
+    assert [t.get_text() for t in ax.get_yticklabels()] == [f"b{b}" for b in branches]
+    assert len({_hex(r.get_facecolor()) for r in bars}) == len(branches)
+
+
+def test_state_chart_chosen_path_and_reconfigurations(tee_job, loaded, candidates):
+    (chart,) = loaded.record.charts
+    summary = tee_job.summary
+    assert summary["gaps"] == 0 and summary["unreachable"] == []  # every reconfiguration is a switch
+    fig = state_chart_figure(chart)
+    ax, ax2 = fig.axes
+    s_mm = candidates["s"] * 1000.0
+    (path,) = _lines(ax, "black")
+    x, y = np.asarray(path.get_xdata(), float), np.asarray(path.get_ydata(), float)
+    assert x.shape == (summary["waypoints"],)
+    np.testing.assert_allclose(x, s_mm, rtol=0, atol=1e-9)  # arc length in mm
+    np.testing.assert_array_equal(y, chart.path_lane)
+    assert "[mm]" in ax2.get_xlabel()
+    # at every waypoint the line sits on the bar of the chosen candidate's state
+    intervals = _state_intervals(candidates)
+    bars = [p for p in ax.patches if isinstance(p, Rectangle)]
+    for i, ch in enumerate(candidates["chosen"].tolist()):
+        (bar,) = [
+            r
+            for r in bars
+            if abs(r.get_y() + r.get_height() / 2 - y[i]) < 1e-9
+            and r.get_x() < s_mm[i] < r.get_x() + r.get_width()
+        ]
+        assert _bar_waypoints(bar, s_mm) == intervals[int(candidates["state"][ch])], i
+    # one lane per plan.json track, another one after each reconfiguration
+    tracks = _tracks(summary)
+    for g in tracks:
+        assert x[g["i0"]] == pytest.approx(g["s0"] * 1000) and x[g["i1"]] == pytest.approx(g["s1"] * 1000)
+        assert np.all(y[g["i0"] : g["i1"] + 1] == y[g["i0"]])
+    for g, h in zip(tracks[:-1], tracks[1:], strict=True):
+        assert y[g["i1"]] != y[h["i0"]]
+    # a red dashed vertical line in both panels halfway between the tracks at each reconfiguration
+    mids = [0.5 * (g["s1"] + h["s0"]) * 1000 for g, h in zip(tracks[:-1], tracks[1:], strict=True)]
+    assert len(mids) == summary["reconfigurations"]
+    for a in (ax, ax2):
+        vlines = [ln for ln in _lines(a, "#c53030", "--") if ln.get_xdata()[0] == ln.get_xdata()[1]]
+        assert sorted(ln.get_xdata()[0] for ln in vlines) == pytest.approx(mids, abs=1e-9)
+    labels = [t.get_text() for t in ax.texts if t.get_text().startswith("R")]
+    assert labels == [f"R{k} s={m:.1f}" for k, m in enumerate(mids, start=1)]
+    title = ax.get_title()
+    assert f"{summary['num_optimal']} optimal sequences" in title
+    assert f"{summary['reconfigurations']} reconfiguration(s)" in title
+    assert f"{summary['seams'][0]['states']} continuity states" in title
+
+
+def test_state_chart_lower_panel_stacks_the_ik_branches_by_reason(tee_job, loaded, candidates):
+    """Decode the stack: which layer holds the point (s_i, j + 1/2) for each of the 8 unit slots j."""
+    (chart,) = loaded.record.charts
+    _ax, ax2 = state_chart_figure(chart).axes
+    s_mm = candidates["s"] * 1000.0
+    layers = {c.get_label(): c.get_paths()[0] for c in ax2.collections}
+    assert set(layers) == set(tee_job.summary["seams"][0]["rejections"])
+    n = s_mm.size
+    slots = 8 + 2  # 8 physical IK branches per waypoint (UR5, no tool spin) and two above them
+    pts = np.column_stack([np.repeat(s_mm, slots), np.tile(np.arange(slots) + 0.5, n)])
+    holds = {r: p.contains_points(pts).reshape(n, slots) for r, p in layers.items()}
+    per_slot = sum(h.astype(int) for h in holds.values())
+    assert np.all(per_slot[:, :8] == 1) and np.all(per_slot[:, 8:] == 0)  # stacks of exactly 8, no overlap
+    counts = {r: h.sum(axis=1) for r, h in holds.items()}
+    for r, total in tee_job.summary["seams"][0]["rejections"].items():
+        assert counts[r].sum() == total, r
+    # valid = the distinct IK branches among the dumped candidates of each waypoint (2π copies are one)
+    valid = [np.unique(candidates["branch"][candidates["waypoint"] == i]).size for i in range(n)]
+    np.testing.assert_array_equal(counts["valid"], valid)
+    np.testing.assert_array_equal(sum(counts.values()), candidates["counts"].sum(axis=1))
+    assert ax2.get_ylim() == (0.0, 8.0)
+
+
+def test_joints_figure_shows_the_trajectory_against_the_robot_file_limits(tee_job, loaded, cell):
+    fig = joints_figure(loaded.trajectory, cell.robot)
+    assert len(fig.axes) == 12
+    axes = np.array(fig.axes).reshape(6, 2)
+    joints = yaml.safe_load((robots_dir() / "ur5" / "robot.yaml").read_text())["joints"]
+    traj = tee_job.trajectory  # the planner's own, not the file's
+    q, qd = np.degrees(traj.q), np.degrees(traj.qd)
+    kinds = {"track": [], "bridge": []}
+    for g in tee_job.summary["segments"]:
+        if g["t1"] > g["t0"]:
+            kinds[g["kind"]].append((g["t0"], g["t1"]))
+    for j in range(6):
+        a, b = axes[j]
+        assert joints["names"][j] in a.get_ylabel() and "[deg]" in a.get_ylabel()
+        assert "[deg/s]" in b.get_ylabel()
+        for ax, data, lim in (
+            (a, q[:, j], (np.degrees(joints["lower"][j]), np.degrees(joints["upper"][j]))),
+            (b, qd[:, j], (-np.degrees(joints["velocity"][j]), np.degrees(joints["velocity"][j]))),
+        ):
+            (line,) = _lines(ax, "black")
+            np.testing.assert_allclose(line.get_xdata(), traj.t, rtol=0, atol=1e-12)
+            np.testing.assert_allclose(line.get_ydata(), data, rtol=0, atol=1e-9)
+            limits = _lines(ax, "#c53030", "--")
+            assert all(ln.get_ydata()[0] == ln.get_ydata()[1] for ln in limits)  # horizontal
+            assert sorted(ln.get_ydata()[0] for ln in limits) == pytest.approx(lim, rel=1e-12)
+            assert lim[0] <= data.min() and data.max() <= lim[1]
+            spans = {"track": [], "bridge": []}
+            for p in ax.patches:
+                kind = {_hex(TRACK_SHADE): "track", _hex(BRIDGE_SHADE): "bridge"}[_hex(p.get_facecolor())]
+                spans[kind].append((p.get_x(), p.get_x() + p.get_width()))
+            for kind, want in kinds.items():
+                assert len(spans[kind]) == len(want), kind
+                np.testing.assert_allclose(sorted(spans[kind]), sorted(want), rtol=0, atol=1e-9)
+
+
+def test_tcp_speed_figure_against_fk_finite_differences_and_the_spec_travel_speed(tee_job, loaded, cell):
+    spec = yaml.safe_load(TEE.read_text())
+    assert spec["units"]["length"] == "mm"
+    vt = float(spec["process"]["travel_speed"])  # [mm/s]
+    fig = tcp_speed_figure(loaded.trajectory, cell.robot, cell.tool, cell.travel_speed)
+    traj, robot, tool = tee_job.trajectory, tee_job.context.robot, tee_job.context.tool
+    P = robot.fk_tcp_batch(traj.q, tool)[:, :3, 3] * 1000.0  # [mm], the planner's robot
+    t = traj.t
+    v = np.empty(len(t))
+    v[1:-1] = np.linalg.norm(P[2:] - P[:-2], axis=1) / (t[2:] - t[:-2])
+    v[0] = np.linalg.norm(P[1] - P[0]) / (t[1] - t[0])
+    v[-1] = np.linalg.norm(P[-1] - P[-2]) / (t[-1] - t[-2])
+    on_track = np.zeros(len(t), bool)
+    for info in traj.segments:
+        if info.kind == "track":
+            on_track[info.k0 : info.k1] = True
+    assert len(fig.axes) == 2
+    for ax in fig.axes:
+        assert ax.get_ylabel() == "[mm/s]"
+        (travel,) = _lines(ax, "#c53030", "--")
+        assert list(travel.get_ydata()) == pytest.approx([vt, vt], rel=1e-12)
+        assert f"{vt:.1f} mm/s" in travel.get_label()
+        (tcp,) = _lines(ax, "black")
+        np.testing.assert_allclose(tcp.get_xdata(), t, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(tcp.get_ydata(), v, rtol=1e-6, atol=1e-6)
+        (seam,) = _lines(ax, TRACK_COLOR)
+        vs = np.asarray(seam.get_ydata(), float)
+        np.testing.assert_array_equal(np.isfinite(vs), on_track)
+        assert np.median(vs[on_track]) == pytest.approx(vt, rel=0.02)
+    zoom = fig.axes[1]
+    assert zoom.get_ylim()[0] == 0.0 and zoom.get_ylim()[1] >= max(1.5 * vt, v[on_track].max())
+
+
+def test_scene_figure_draws_the_seam_the_tcp_path_and_a_robot_per_segment_start(tee_job, loaded, cell):
+    fig = scene_figure(cell, loaded.trajectory)
+    spec = yaml.safe_load(TEE.read_text())
+    solids = {s["name"]: s["cylinder"] for s in spec["workpiece"]["solids"]}
+    offset = np.asarray(spec["workpiece"]["pose"]["xyz"], float)
+    assert spec["workpiece"]["pose"]["rpy"] == [0, 0, 0] and spec["units"]["length"] == "mm"
+    traj, robot, tool = tee_job.trajectory, tee_job.context.robot, tee_job.context.tool
+    P = robot.fk_tcp_batch(traj.q, tool)[:, :3, 3]
+    rate = tee_job.summary["rate"]
+    starts = sorted({round(g["t0"] * rate) for g in tee_job.summary["segments"]})
+    segs = traj.segments
+    assert len(fig.axes) == 2
+    for ax in fig.axes:
+        (seam,) = _lines(ax, "#c53030")
+        pts = np.column_stack(seam.get_data_3d())
+        np.testing.assert_array_equal(pts, tee_job.seam_plans[0].seam.points)
+        # the drawn seam lies on both cylinders of the spec (main along x, branch along z)
+        for name, (u, w) in (("main", (1, 2)), ("branch", (0, 1))):
+            c = (np.asarray(solids[name]["center"], float) + offset) / 1000.0
+            r = np.hypot(pts[:, u] - c[u], pts[:, w] - c[w])
+            np.testing.assert_allclose(r, solids[name]["radius"] / 1000.0, rtol=0, atol=1e-6)
+        sticks = [ln for ln in _lines(ax, "#4a5568") if ln.get_marker() == "o"]
+        assert len(sticks) == len(starts) == len({s.k0 for s in segs})
+        for ln, k in zip(sticks, starts, strict=True):
+            stick = np.column_stack(ln.get_data_3d())
+            assert stick.shape[0] >= 7
+            np.testing.assert_allclose(stick[-1], P[k], rtol=0, atol=1e-9)  # ends at the TCP
+        for color, kind in ((TRACK_COLOR, "track"), (BRIDGE_COLOR, "bridge")):
+            drawn = [np.column_stack(ln.get_data_3d()) for ln in _lines(ax, color)]
+            want = [P[s.k0 : s.k1 + 1] for s in segs if s.kind == kind and s.k1 > s.k0]
+            assert len(drawn) == len(want), kind
+            for d, p in zip(drawn, want, strict=True):
+                np.testing.assert_allclose(d, p, rtol=0, atol=1e-9)
+
+
+def _near(img, color, tol: float = 0.01) -> np.ndarray:
+    """Mask of the pixels within ``tol`` (per channel, 0..1; 0.01 = 2.5 of 255 levels) of ``color``."""
+    return np.abs(img[..., :3] - np.asarray(to_rgb(color))).max(axis=-1) < tol
+
+
+def test_documented_colours():
+    """report: joints 'tracks shaded green, bridges orange'; 3D view 'blue: track, orange: bridge'."""
+    for c, hue in ((TRACK_SHADE, "g"), (TRACK_COLOR, "b"), (BRIDGE_SHADE, "r"), (BRIDGE_COLOR, "r")):
+        r, g, b = to_rgb(c)
+        assert {"r": r, "g": g, "b": b}[hue] == max(r, g, b), c
+    for c in (BRIDGE_SHADE, BRIDGE_COLOR):  # orange: red > green > blue
+        r, g, b = to_rgb(c)
+        assert r > g > b, c
+
+
+def test_joints_png_is_shaded_by_segment_kind_in_proportion_to_time(tee_job, report):
+    img = imread(report.out_dir / "joints.png")
+    assert img[..., :3].var() > 0
+    track, bridge = _near(img, TRACK_SHADE), _near(img, BRIDGE_SHADE)
+    assert not _near(img, TRACK_COLOR).any() and not _near(img, BRIDGE_COLOR).any()  # shades only
+    t_track = sum(g["t1"] - g["t0"] for g in tee_job.summary["segments"] if g["kind"] == "track")
+    t_bridge = tee_job.summary["cycle_time"] - t_track
+    assert track.sum() / bridge.sum() == pytest.approx(t_track / t_bridge, rel=0.15)
+    # along a clean pixel row through the left column: the kinds in plan.json order
+    w = img.shape[1] // 2
+    row = int(np.argmax((track[:, :w] | bridge[:, :w]).sum(axis=1)))
+    seen = [k for k, (a, b) in enumerate(zip(track[row, :w], bridge[row, :w], strict=True)) if a or b]
+    order = ["T" if track[row, k] else "B" for k in seen]
+    runs = [c for i, c in enumerate(order) if i == 0 or c != order[i - 1]]
+    kinds = [g["kind"][0].upper() for g in tee_job.summary["segments"] if g["t1"] > g["t0"]]
+    assert runs == [c for i, c in enumerate(kinds) if i == 0 or c != kinds[i - 1]]
+
+
+def test_scene_and_tcp_speed_pngs_show_the_track_and_bridge_colours(report):
+    scene = imread(report.out_dir / "scene.png")
+    assert scene[..., :3].var() > 0
+    assert _near(scene, TRACK_COLOR).sum() > 20 and _near(scene, BRIDGE_COLOR).sum() > 20
+    assert _near(scene, "#c53030").sum() > 0  # the seam
+    speed = imread(report.out_dir / "tcp_speed.png")
+    assert _near(speed, TRACK_COLOR).sum() > 20  # seam speed ds/dt
+    assert _near(speed, TRACK_SHADE).sum() > _near(speed, BRIDGE_SHADE).sum() > 0
