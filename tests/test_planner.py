@@ -3,7 +3,6 @@
 import numpy as np
 import pytest
 
-from pipeline.errors import PlanningError
 from pipeline.geometry.shapes import Shape
 from pipeline.geometry.transforms import make_T, rot_x, rot_y
 from pipeline.planning.candidates import compute_candidates, tool_spins
@@ -164,7 +163,7 @@ def test_near_wrist_singularity_fast_wrist_triggers_resampling(arm):
     assert np.any(np.abs(new - 0.5) < 0.05)
 
 
-def test_elbow_near_singular_branches_are_ambiguous_and_raise_with_position(arm):
+def test_elbow_near_singular_touching_branches_become_singular_not_an_error(arm):
     robot = arm[0]
     sv = np.linspace(0, 1, 31)
     Q = np.column_stack(
@@ -176,5 +175,14 @@ def test_elbow_near_singular_branches_are_ambiguous_and_raise_with_position(arm)
         qn = np.column_stack([np.interp(snew, sv, Q[:, j]) for j in range(6)])
         return poses_from_q(robot, qn)
 
-    with pytest.raises(PlanningError, match=r"s=0\.\d+"):
-        run_states(arm, sv, Ts, poses_at, eps_sing=0.0, max_depth=2)
+    plain = compute_candidates(robot, arm[1], arm[2], Ts, eps_sing=0.0)
+    coarse = link_candidates(plain, EPS)
+    assert coarse.ambiguous.size > 0  # elbow up and down within eps: rule 3 at this spacing
+    st = run_states(arm, sv, Ts, poses_at, eps_sing=0.0)  # no error: the touching branches are singular
+    c = st.candidates
+    singular = c.counts[:, c.reasons.index("singular")]
+    assert singular.sum() > 0 and np.all(c.counts.sum(axis=1) == 8)
+    assert link_candidates(c, EPS).ambiguous.size == 0  # what is left is unambiguous
+    # rejected where elbow up and down are within eps of each other (elbow ~0.012 rad on this path)
+    i = int(np.argmax(singular))
+    assert singular[i] >= 2

@@ -7,7 +7,6 @@ analytic joint curves q_k(s) (so the oracle is the curve itself, not the code un
 import numpy as np
 import pytest
 
-from pipeline.errors import PlanningError
 from pipeline.planning.candidates import Candidates
 from pipeline.planning.states import assign_states, label_states, link_candidates
 
@@ -35,9 +34,9 @@ def make_compute(curves, alive=None):
         q, wp, br = np.concatenate(qs), np.concatenate(wps), np.concatenate(brs)
         order = np.argsort(wp, kind="stable")
         n = len(s)
-        counts = np.zeros((n, 2), dtype=np.int64)
-        counts[:, 1] = np.bincount(wp, minlength=n)
-        counts[:, 0] = len(curves) - counts[:, 1]
+        counts = np.zeros((n, 3), dtype=np.int64)
+        counts[:, 2] = np.bincount(wp, minlength=n)
+        counts[:, 0] = len(curves) - counts[:, 2]
         return Candidates(
             q=q[order],
             waypoint=wp[order],
@@ -46,7 +45,7 @@ def make_compute(curves, alive=None):
             manipulability=np.ones(len(wp)),
             n_waypoints=n,
             spins=(0.0,),
-            reasons=("no_ik", "valid"),
+            reasons=("no_ik", "singular", "valid"),
             counts=counts,
         )
 
@@ -78,7 +77,7 @@ def line(offset, slope, joint=0):
     def f(s):
         q = np.zeros((len(s), 6))
         q[:, joint] = offset + slope * s
-        q[:, 5] = 0.3 * np.sin(3 * s)  # some motion on another joint too
+        q[:, 4 if joint == 5 else 5] = 0.3 * np.sin(3 * s)  # some motion on another joint too
         return q
 
     return f
@@ -138,10 +137,24 @@ def test_rule3_ambiguity_triggers_bisection_and_resolves():
         assert len(set(st.state[st.candidates.slice_of(i)].tolist())) == 2
 
 
-def test_unresolvable_ambiguity_raises_with_position():
-    # two branches 0.5 eps apart everywhere: no spacing can separate them
-    with pytest.raises(PlanningError, match=r"s=0\.\d+"):
-        run([line(0.0, 0.2), line(0.5 * EPS, 0.2)], 21, seam_name="toy", max_depth=3)
+def test_branches_that_touch_are_singular_there_never_an_error():
+    # two branches 0.5 eps apart on s < 0.5, then apart: no spacing separates them where they touch
+    def apart(s):
+        q = line(0.5 * EPS, 0.2)(s)
+        q[:, 0] += np.where(s > 0.5, 1.0, 0.0)
+        return q
+
+    st = run([line(0.0, 0.2), apart], 21, resolution=1e-3)
+    c = st.candidates
+    singular = c.counts[:, c.reasons.index("singular")]
+    touching = st.s <= 0.5
+    assert np.all(singular[touching] == 2) and np.all(c.per_waypoint[touching] == 0)
+    assert np.all(c.counts.sum(axis=1) == 2)  # every branch still counted once per waypoint
+    assert st.unreachable[0] == (0, int(np.flatnonzero(touching)[-1]))
+    # beyond the resolution after the parting point both branches are valid again (right at it, the
+    # continuing branch is still within eps of the other's last touching configuration)
+    after = st.s > 0.5 + 1e-3
+    assert np.all(c.per_waypoint[after] == 2) and np.all(singular[after] == 0)
 
 
 def test_2pi_shift_is_never_connected():
@@ -163,11 +176,27 @@ def test_2pi_shift_is_never_connected():
     assert np.all(br[links.src] == br[links.dst])
 
 
-def test_fast_joint_suspicious_break_is_bisected_into_one_state():
+@pytest.mark.parametrize("joint", range(6))
+@pytest.mark.parametrize("factor", [1.6, 3.1, 10.0, 30.0])
+def test_fast_joint_break_is_bisected_into_one_state(joint, factor):
+    """Any joint, however fast (below π per step): the step shrinks with the arc step, so one state."""
     n = 11
-    slope = 1.6 * EPS * (n - 1)  # 1.6 eps per step at the initial spacing: continuous, but looks broken
-    st = run([line(0.0, slope)], n)
+    slope = factor * EPS * (n - 1)  # factor x eps per step at the initial spacing
+    st = run([line(0.0, slope, joint=joint)], n)
     assert st.n_states == 1 and st.inserted > 0
+
+
+def test_a_real_jump_stays_a_break_at_the_resolution():
+    def jump(s):
+        q = line(0.0, 0.3)(s)
+        q[:, 3] += np.where(s > 0.437, 2.0, 0.0)  # 2 rad at s = 0.437: does not shrink
+        return q
+
+    st = run([jump], 11, resolution=1e-4)
+    assert st.n_states == 2
+    gaps = np.diff(st.s)
+    k = int(np.flatnonzero(st.s > 0.437)[0])
+    assert gaps[k - 1] <= 1e-4 and st.s[k - 1] <= 0.437 < st.s[k]  # located to the resolution
 
 
 def test_branch_dying_and_new_one_born_counts_states_and_unreachable():

@@ -182,6 +182,42 @@ def compute_candidates(
     )
 
 
+def reject(cands: Candidates, mask: np.ndarray, reason: str = "singular") -> Candidates:
+    """Remove the physical branches of the candidates in ``mask`` (all their 2π shifts) as ``reason``.
+
+    Each removed physical branch (waypoint, spin, closed-form branch) moves from the ``valid`` bucket
+    to ``reason`` in ``counts``, so the rejection counts stay complete.
+
+    Args:
+        cands: the candidate set.
+        mask: (M,) bool, True for candidates whose physical branch is rejected.
+        reason: a bucket of ``cands.reasons``.
+    """
+    mask = np.asarray(mask, dtype=bool)
+    if not mask.any():
+        return cands
+    ns = len(cands.spins)
+    key = (cands.waypoint * ns + cands.spin) * 8 + cands.branch
+    gone = np.isin(key, np.unique(key[mask]))
+    keep = ~gone
+    removed = np.unique(key[gone]) // (8 * ns)  # waypoint of every removed physical branch
+    counts = cands.counts.copy()
+    per = np.bincount(removed, minlength=cands.n_waypoints)
+    counts[:, cands.reasons.index("valid")] -= per
+    counts[:, cands.reasons.index(reason)] += per
+    return Candidates(
+        q=cands.q[keep],
+        waypoint=cands.waypoint[keep],
+        branch=cands.branch[keep],
+        spin=cands.spin[keep],
+        manipulability=cands.manipulability[keep],
+        n_waypoints=cands.n_waypoints,
+        spins=cands.spins,
+        reasons=cands.reasons,
+        counts=counts,
+    )
+
+
 def merge_candidates(parts: list[Candidates], order: np.ndarray) -> Candidates:
     """Concatenate candidate sets of disjoint waypoint batches and reorder their waypoints.
 
@@ -215,5 +251,6 @@ __all__ = [
     "Candidates",
     "compute_candidates",
     "merge_candidates",
+    "reject",
     "tool_spins",
 ]

@@ -11,14 +11,17 @@ Rules (paper §III-A):
 3. a candidate connectable to several previous candidates, or several candidates connectable to
    the same previous one, means the spacing or ε_cont is too coarse (near a singularity): the
    interval is bisected (a seam point is inserted at the mid arc length, its candidates computed)
-   and re-examined, up to ``max_depth`` times; if it cannot be resolved a :class:`PlanningError`
-   names the arc-length position. Nothing is ever silently picked.
+   and re-examined. Nothing is ever silently picked: an ambiguity that persists down to the
+   resolution (:data:`RESOLUTION`, 0.01 mm) means two branches touch there, and their physical
+   branches are rejected as ``singular`` at those waypoints (counted with the other rejections).
 
-Beyond the paper, a *suspicious break* — a state that ends at waypoint i while a state of the
-same closed-form branch begins at i+1 within ``break_factor·ε_cont`` — is also bisected: a fast
-joint near a singularity may move more than ε_cont per step on a genuinely continuous branch.
-If bisection does not join them they are accepted as distinct states. This makes the result
-invariant to the initial spacing (tested at 2× density).
+Breaks are proven, not assumed (beyond the paper): wherever a state ends at waypoint i while a
+state of the same closed-form branch and tool spin begins at i+1 with every joint within π (any
+joint, however fast), the interval is bisected too, until the two link (a continuous motion's joint
+step shrinks with the arc-length step) or the interval is shorter than the resolution (a genuine
+jump), or the configuration leaves the valid set in between (the pattern disappears). So the
+number of states, and the reconfiguration count, do not depend on the initial spacing or on
+ε_cont (tested over ε_cont 0.03–0.2 rad and 0.25–4× spacing on every bundled part).
 
 Waypoints with no candidate split the seam; their arc-length ranges are recorded.
 """
@@ -32,7 +35,7 @@ import numpy as np
 
 from pipeline.errors import PlanningError
 from pipeline.geometry.arrays import freeze
-from pipeline.planning.candidates import Candidates, merge_candidates
+from pipeline.planning.candidates import Candidates, merge_candidates, reject
 
 
 @dataclass(frozen=True)
@@ -248,58 +251,50 @@ def _candidate_pairs(
     return a[hit], order[pos[hit]]
 
 
-def link_candidates(cands: Candidates, eps_cont: float, break_factor: float = 3.0) -> Links:
+def link_candidates(cands: Candidates, eps_cont: float) -> Links:
     """Find all connectable pairs (max-norm < eps_cont [rad]) between consecutive waypoints.
 
-    Also flags *suspicious breaks*: a physical solution with a dead-end candidate at i and one of the
-    same branch and spin with a newborn candidate at i+1, whose shoulder, elbow and wrist-2 joints
-    are within break_factor·eps_cont (wrapped) — the signature of a fast but continuous motion, e.g.
-    wrist 1/3 swinging near a wrist singularity.
+    Also flags *unproven breaks*: a candidate at i with no successor and a candidate at i+1 with no
+    predecessor of the same closed-form branch and tool spin whose joints differ by less than π
+    (unwrapped, every joint) — it may be the same motion, only faster than ``eps_cont`` per step.
+    :func:`assign_states` bisects such intervals until they link or the interval is shorter than
+    the resolution. A 2π twin that enters the limits as another leaves them differs by almost 4π in
+    that joint: the leaving one really ends there, nothing is flagged.
     """
     q, wp = cands.q, cands.waypoint
     m = q.shape[0]
     empty = np.zeros(0, dtype=np.int64)
     if m == 0:
         return Links(empty, empty, empty, empty)
-    r = break_factor * eps_cont
-    if r >= np.pi:
-        raise PlanningError(
-            f"planner.eps_cont={eps_cont} rad is too large (needs {break_factor}·eps_cont < π)"
-        )
+    if not 0 < eps_cont < np.pi:
+        raise PlanningError(f"planner.eps_cont={eps_cont} rad must lie in (0, π)")
     ph = _physical(cands)
-    phys_pairs = _wrapped_phys_pairs(cands, ph, r)
-    a, b = _candidate_pairs(cands, ph, r, phys_pairs)
+    a, b = _candidate_pairs(cands, ph, eps_cont)
     close = np.abs(q[a] - q[b]).max(axis=1) < eps_cont if len(a) else np.zeros(0, dtype=bool)
     src, dst = a[close], b[close]
     out_deg = np.bincount(src, minlength=m)
     in_deg = np.bincount(dst, minlength=m)
     multi = (out_deg[src] > 1) | (in_deg[dst] > 1)
     ambiguous = np.unique(wp[src[multi]])
+    # unproven breaks: physical solutions with a dead end at i and a birth of the same branch at i+1
     n_phys = len(ph.first)
     dead = np.zeros(n_phys, dtype=bool)
     dead[ph.phys[(out_deg == 0) & (wp < cands.n_waypoints - 1)]] = True
     born = np.zeros(n_phys, dtype=bool)
     born[ph.phys[(in_deg == 0) & (wp > 0)]] = True
-    pa, pb, _, delta = phys_pairs
-    same = (ph.group[ph.first[pa]] % (8 * len(cands.spins))) == (
-        ph.group[ph.first[pb]] % (8 * len(cands.spins))
-    )
-    near = same & dead[pa] & born[pb] & (np.abs(delta[:, ARM_AND_WRIST2]).max(axis=1) < r)
-    # unwrapped check on the candidates themselves: slow joints within r, swinging joints within π
-    # (a 2π twin entering as another leaves a ±2π limit differs by almost 4π: a real end, not a swing)
-    bound = np.full(6, np.pi)
-    bound[ARM_AND_WRIST2] = r
-    by_phys = np.argsort(ph.phys, kind="stable")
-    pstart = np.concatenate([[0], np.cumsum(np.bincount(ph.phys, minlength=n_phys))])
-    flagged = []
-    for x, y in zip(pa[near], pb[near], strict=True):
-        ca = by_phys[pstart[x] : pstart[x + 1]]
-        cb = by_phys[pstart[y] : pstart[y + 1]]
-        ca, cb = ca[out_deg[ca] == 0], cb[in_deg[cb] == 0]
-        d = np.abs(q[ca][:, None, :] - q[cb][None, :, :])
-        if (d < bound).all(axis=2).any():
-            flagged.append(wp[ca[0]])
-    suspicious = np.unique(np.array(flagged, dtype=np.int64))
+    wp_p = wp[ph.first]
+    pa, pb = _consecutive_pairs(wp_p, cands.n_waypoints)
+    same = ph.group[ph.first[pa]] % (8 * len(cands.spins)) == ph.group[ph.first[pb]] % (8 * len(cands.spins))
+    sel = same & dead[pa] & born[pb]
+    suspicious = empty
+    if sel.any():
+        pa, pb = pa[sel], pb[sel]
+        th = ph.theta[ph.first]
+        raw = th[pb] - th[pa]
+        delta = np.mod(raw + np.pi, 2 * np.pi) - np.pi
+        ca, cb = _candidate_pairs(cands, ph, np.pi, (pa, pb, raw, delta))
+        hit = (out_deg[ca] == 0) & (in_deg[cb] == 0)
+        suspicious = np.unique(wp[ca[hit]])
     return Links(src, dst, ambiguous, suspicious)
 
 
@@ -340,6 +335,39 @@ def _runs(mask: np.ndarray) -> tuple[tuple[int, int], ...]:
     return tuple((int(a), int(b)) for a, b in zip(starts, ends, strict=True))
 
 
+def _multi_linked(links: Links, m: int) -> np.ndarray:
+    """(M,) True for candidates on a link that breaks rule 3 (a fork or a join)."""
+    out_deg = np.bincount(links.src, minlength=m)
+    in_deg = np.bincount(links.dst, minlength=m)
+    multi = (out_deg[links.src] > 1) | (in_deg[links.dst] > 1)
+    mask = np.zeros(m, dtype=bool)
+    mask[links.src[multi]] = True
+    mask[links.dst[multi]] = True
+    return mask
+
+
+def _touching(cands: Candidates, involved: np.ndarray, eps_cont: float) -> np.ndarray:
+    """(M,) True for involved candidates within eps_cont of another involved one at the same waypoint.
+
+    Two configurations of one waypoint closer than eps_cont stay indistinguishable at any spacing: the
+    branches touch (a singularity), bisection cannot separate them.
+    """
+    out = np.zeros(cands.q.shape[0], dtype=bool)
+    idx = np.flatnonzero(involved)
+    wp = cands.waypoint[idx]
+    for w in np.unique(wp):
+        sel = idx[wp == w]
+        d = np.abs(cands.q[sel][:, None, :] - cands.q[sel][None, :, :]).max(axis=2)
+        np.fill_diagonal(d, np.inf)
+        out[sel[(d < eps_cont).any(axis=1)]] = True
+    return out
+
+
+RESOLUTION = 1e-5
+"""Arc-length resolution of the local bisection [m] (0.01 mm): a jump that does not shrink below it is a
+genuine break; a rule-3 ambiguity that persists at it means two branches touch (singular)."""
+
+
 def assign_states(
     s: np.ndarray,
     Ts_world_tcp: np.ndarray,
@@ -347,41 +375,45 @@ def assign_states(
     poses_at: Callable[[np.ndarray], np.ndarray],
     *,
     eps_cont: float,
-    max_depth: int = 6,
-    break_factor: float = 3.0,
+    resolution: float = RESOLUTION,
     seam_name: str = "seam",
 ) -> States:
-    """Candidates and continuity states along a seam, bisecting ambiguous intervals.
+    """Candidates and continuity states along a seam, proving every break by local bisection.
+
+    Every interval with a rule-3 ambiguity or an unproven break (:func:`link_candidates`) is bisected
+    (a seam point at the mid arc length, its candidates computed) until it resolves or is shorter than
+    ``resolution``. A continuous branch then links (its joint step shrinks with the arc-length step);
+    a jump that does not shrink, or a configuration that leaves the valid set in between, stays a
+    break. Ambiguous candidates within ``eps_cont`` of another configuration of the same waypoint, and
+    any still ambiguous at the resolution, belong to branches that touch (a singularity): their
+    physical branches are rejected as ``singular`` there (counted in the rejection buckets), never
+    an error.
 
     Args:
         s: initial waypoint arc lengths [m] (N,).
         Ts_world_tcp: their TCP poses (N, 4, 4) [m].
         compute: candidates for a batch of poses (K, 4, 4) -> Candidates with K waypoints.
         poses_at: TCP poses (K, 4, 4) at arc lengths (K,) [m] on the same smooth seam curve.
-        eps_cont: continuity threshold on max_j |Δq_j| [rad].
-        max_depth: bisection depth limit (interval shrinks by 2**max_depth at most).
-        break_factor: suspicious-break radius as a multiple of eps_cont.
-        seam_name: used in error messages.
-
-    Raises:
-        PlanningError: a rule-3 ambiguity persists after max_depth bisections.
+        eps_cont: continuity threshold on max_j |Δq_j| [rad], in (0, π).
+        resolution: smallest bisected interval [m].
+        seam_name: used in messages.
     """
     s = np.asarray(s, dtype=float)
     Ts = np.asarray(Ts_world_tcp, dtype=float)
+    if not resolution > 0:
+        raise PlanningError(f"{seam_name}: bisection resolution must be > 0 [m], got {resolution}")
     cands = compute(Ts)
     inserted = 0
-    for depth in range(max_depth + 1):
-        links = link_candidates(cands, eps_cont, break_factor)
+    while True:
+        links = link_candidates(cands, eps_cont)
+        if links.ambiguous.size:
+            touch = _touching(cands, _multi_linked(links, cands.q.shape[0]), eps_cont)
+            if touch.any():  # no spacing separates them: singular here, then look again
+                cands = reject(cands, touch, "singular")
+                continue
         refine = np.union1d(links.ambiguous, links.suspicious)
+        refine = refine[s[refine + 1] - s[refine] > resolution]
         if refine.size == 0:
-            break
-        if depth == max_depth:
-            if links.ambiguous.size:
-                where = ", ".join(f"s={s[i]:.4f}..{s[i + 1]:.4f} m" for i in links.ambiguous[:5])
-                raise PlanningError(
-                    f"{seam_name}: IK branches stay ambiguous (rule 3) after {max_depth} bisections at "
-                    f"{where}; lower planner.eps_cont or raise planner.eps_sing"
-                )
             break
         s_new = 0.5 * (s[refine] + s[refine + 1])
         T_new = poses_at(s_new)
@@ -392,9 +424,9 @@ def assign_states(
         s = s_all[order]
         Ts = np.concatenate([Ts, T_new])[order]
         inserted += len(s_new)
+    while links.ambiguous.size:  # still ambiguous at the resolution: the branches touch there
+        cands = reject(cands, _multi_linked(links, cands.q.shape[0]), "singular")
+        links = link_candidates(cands, eps_cont)
     state, n_states = label_states(cands, links)
     unreachable = _runs(cands.per_waypoint == 0)
     return States(s, Ts, cands, state, n_states, inserted, unreachable)
-
-
-__all__ = ["Links", "States", "assign_states", "label_states", "link_candidates"]
