@@ -156,7 +156,36 @@ def bench_cli() -> None:
             )
 
 
+def _states_run(ctx):
+    seam, fn, eps = ctx.seams[0], planner._candidates_fn(ctx), ctx.cell.planner.eps_cont
+    return lambda: assign_states(seam.s, seam.T_world_tcp, fn, seam.poses_at, eps_cont=eps)
+
+
+def bench_bisection() -> None:
+    """Cost of proving breaks: candidates + states, default vs eps_cont 0.03 rad at 4x spacing."""
+    for name in ("tee", "lateral"):
+        text = (workpieces_dir() / f"{name}.yaml").read_text()
+        for eps_deg, factor in ((None, 1), (1.7188733853924696, 4)):  # 1.72 deg = 0.03 rad
+            t = re.sub(r"(\n\s*spacing:\s*)([0-9.]+)", rf"\g<1>{factor}*\g<2>", text)
+            t = re.sub(r"spacing: (\d+)\*([0-9.]+)", lambda m: f"spacing: {int(m[1]) * float(m[2]):g}", t)
+            if eps_deg is not None:
+                t = t.replace("\nplanner:\n", f"\nplanner:\n  eps_cont: {eps_deg}\n", 1)
+            with tempfile.TemporaryDirectory() as d:
+                spec = Path(d) / f"{name}.yaml"
+                spec.write_text(t)
+                ctx = planner.load_context(load_spec(spec))
+            run = _states_run(ctx)
+            ms = median_ms(run, 5)
+            st = run()
+            eps = ctx.cell.planner.eps_cont
+            print(
+                f"candidates + states with proven breaks, {name}, eps_cont {eps:.3f} rad, spacing x{factor}: "
+                f"{ms:.1f} ms ({len(ctx.seams[0].s)} waypoints + {st.inserted} inserted)"
+            )
+
+
 if __name__ == "__main__":
+    bench_bisection()
     bench_candidates()
     bench_states_dp()
     bench_cli()
