@@ -18,7 +18,7 @@ import numpy as np
 
 from pipeline.cell.model import Cell
 from pipeline.cell.workpiece import Workpiece, build_workpiece
-from pipeline.errors import PlanningError
+from pipeline.errors import PlanningError, SpecError
 from pipeline.geometry.transforms import inv_T, rot_z
 from pipeline.motion.bridge import Bridge, approach, bridge, retreat
 from pipeline.motion.paths import DEFAULT_RESOLUTION, first_invalid_segment
@@ -163,13 +163,36 @@ def cycle_time_model(ctx: Context, states: States) -> CycleTimeModel:
     )
 
 
+def _with_overlap(ctx: Context, seam: Seam) -> tuple[np.ndarray, np.ndarray]:
+    """The seam's waypoints (s (N,) [m], TCP poses (N, 4, 4)); a loop's extended by ``process.overlap``.
+
+    A loop continues past s = length by the overlap, uniformly at no more than the seam's own spacing,
+    as real waypoints (poses wrap around: s mod length) that the states, the DP and the plan treat like
+    any other; open seams ignore the overlap. Raises SpecError if the overlap is not shorter than the loop.
+    """
+    overlap = ctx.cell.process.overlap
+    if not seam.closed or overlap <= 0.0 or len(seam.s) < 2:
+        return seam.s, seam.T_world_tcp
+    length = seam.length
+    if overlap >= length:
+        raise SpecError(
+            f"{ctx.cell.source}: process.overlap: {overlap * 1000:.4g} mm is not shorter than the closed "
+            f"seam '{seam.name}' ({length * 1000:.1f} mm) (valid: 0 <= overlap < seam length)"
+        )
+    h = float(np.max(np.diff(seam.s)))
+    n = max(1, math.ceil(overlap / h - 1e-9))
+    s_ext = length + np.linspace(0.0, overlap, n + 1)[1:]
+    return np.concatenate([seam.s, s_ext]), np.concatenate([seam.T_world_tcp, seam.poses_at(s_ext)])
+
+
 def plan_seam(ctx: Context, seam: Seam) -> SeamPlan:
     """Candidates → states (with resampling) → min reconfigurations → min estimated time → baselines."""
     timings: dict[str, float] = {}
     t0 = time.perf_counter()
+    s_plan, T_plan = _with_overlap(ctx, seam)
     states = assign_states(
-        seam.s,
-        seam.T_world_tcp,
+        s_plan,
+        T_plan,
         _candidates_fn(ctx),
         seam.poses_at,
         eps_cont=ctx.cell.planner.eps_cont,
@@ -282,8 +305,177 @@ def _robust(fn, *args, ctx: Context, k: int, where: str) -> tuple[Bridge, str]:
     raise PlanningError(f"{where}: {why}")
 
 
+WELD_RESOLUTION = 1e-5
+"""Arc-length resolution [m] (0.01 mm) of the search for a point that both configurations of a
+reconfiguration reach when their states do not share a waypoint: the torch lands where it lifted off
+if such a point exists; otherwise the stretch left between them (at most this long if they meet,
+longer if one branch ends well before the other begins) is an unwelded hole."""
+
+
+@dataclass(frozen=True, eq=False)
+class _Point:
+    """A torch point added to a track end.
+
+    Attributes:
+        s: arc length [m].
+        q: configuration (6,) [rad].
+        T: TCP pose (4, 4) in the world, the candidate's tool spin applied.
+    """
+
+    s: float
+    q: np.ndarray
+    T: np.ndarray
+
+
+def _spun(T: np.ndarray, spins: tuple[float, ...], spin: int) -> np.ndarray:
+    """TCP pose ``T`` (4, 4) rotated by the tool spin ``spins[spin]`` about z_tcp (as compute_candidates)."""
+    out = np.array(T, dtype=float)
+    if spins[spin] != 0.0:
+        out[:3, :3] = out[:3, :3] @ rot_z(spins[spin])
+    return out
+
+
+def _continuing(cands: Candidates, q_ref: np.ndarray, eps: float) -> int:
+    """Index of the candidate nearest ``q_ref`` (max-norm) if it continues it (max_j |Δq_j| < eps), or -1."""
+    if cands.q.shape[0] == 0:
+        return -1
+    d = np.abs(cands.q - q_ref).max(axis=1)
+    j = int(np.argmin(d))
+    return j if d[j] < eps else -1
+
+
+def _common_point(
+    lo: tuple[float, np.ndarray],
+    hi: tuple[float, np.ndarray],
+    poses_at: Callable[[np.ndarray], np.ndarray],
+    compute: Callable[[np.ndarray], Candidates],
+    eps: float,
+    resolution: float = WELD_RESOLUTION,
+) -> tuple[_Point | None, _Point | None]:
+    """Where to lift off and land between two waypoints whose states do not overlap, by bisection.
+
+    Args:
+        lo: (s [m], q (6,) [rad]) of the old state at the earlier waypoint (it has no candidate at hi).
+        hi: (s, q) of the new state at the later waypoint (it has no candidate at lo).
+        poses_at: seam TCP poses (K, 4, 4) at arc lengths (K,) [m].
+        compute: candidates of TCP poses (the planner's own candidate function).
+        eps: continuity threshold [rad]: a candidate continues a configuration when max_j |Δq_j| < eps.
+        resolution: the search stops when the bracket is at most this long [m].
+
+    Returns:
+        ``(tail, head)``: the point where the old configuration lifts off (None: at ``lo`` itself) and
+        where the new one lands (None: at ``hi``). A common point gives both at the same arc length;
+        otherwise ``[tail or lo, head or hi]`` is a hole no configuration of the two reaches.
+    """
+    (s_a, q_a), (s_b, q_b) = lo, hi
+    tail = head = None
+
+    def probe(s: float) -> tuple[np.ndarray, Candidates]:
+        T = poses_at(np.array([s]))
+        return T[0], compute(T)
+
+    def point(s: float, T: np.ndarray, c: Candidates, j: int) -> _Point:
+        return _Point(float(s), np.array(c.q[j]), _spun(T, c.spins, int(c.spin[j])))
+
+    def reach(s0: float, q0: np.ndarray, s1: float, best: _Point | None) -> _Point | None:
+        """The farthest point from s0 towards s1 that continues q0 (q0 reaches s0, not s1)."""
+        while abs(s1 - s0) > resolution:
+            m = 0.5 * (s0 + s1)
+            T, c = probe(m)
+            j = _continuing(c, q0, eps)
+            if j >= 0:
+                best = point(m, T, c, j)
+                s0, q0 = m, best.q
+            else:
+                s1 = m
+        return best
+
+    while s_b - s_a > resolution:
+        m = 0.5 * (s_a + s_b)
+        T, c = probe(m)
+        ja, jb = _continuing(c, q_a, eps), _continuing(c, q_b, eps)
+        if ja >= 0 and jb >= 0:  # both reach m: lift off and land there
+            return point(m, T, c, ja), point(m, T, c, jb)
+        if ja >= 0:
+            tail = point(m, T, c, ja)
+            s_a, q_a = m, tail.q
+        elif jb >= 0:
+            head = point(m, T, c, jb)
+            s_b, q_b = m, head.q
+        else:  # the old state ends before m, the new one begins after it: a hole around m
+            return reach(s_a, q_a, m, tail), reach(s_b, q_b, m, head)
+    return tail, head
+
+
+def _junction(
+    sp: SeamPlan, i: int, compute: Callable[[np.ndarray], Candidates], eps: float
+) -> tuple[_Point | None, _Point | None]:
+    """Lift-off and landing points of a reconfiguration between waypoints i and i+1 of one seam.
+
+    The new state has a candidate at i: land at i with it. Else the old state has one at i+1: lift off
+    at i+1. Else (the states do not overlap) :func:`_common_point` bisects between them.
+
+    Returns:
+        ``(tail, head)``: a point appended to the old track (None: it ends at waypoint i) and one
+        prepended to the new track (None: it starts at waypoint i+1).
+    """
+    st, c = sp.states, sp.states.candidates
+    a, b = int(sp.chosen[i]), int(sp.chosen[i + 1])
+    for k, want in ((i, st.state[b]), (i + 1, st.state[a])):
+        sl = c.slice_of(k)
+        hit = np.flatnonzero(st.state[sl] == want)
+        if hit.size:  # a state has at most one candidate per waypoint
+            j = sl.start + int(hit[0])
+            p = _Point(float(st.s[k]), np.array(c.q[j]), _spun(st.Ts_world_tcp[k], c.spins, int(c.spin[j])))
+            return (None, p) if k == i else (p, None)
+    return _common_point(
+        (float(st.s[i]), c.q[a]), (float(st.s[i + 1]), c.q[b]), sp.seam.poses_at, compute, eps
+    )
+
+
+def _track(sp: SeamPlan, i0: int, i1: int, head: _Point | None, tail: _Point | None) -> TrackSegment:
+    """The track of run i0..i1 with the optional extra points before and after it.
+
+    ``i0``/``i1`` of the segment are the waypoints bracketing it: an extra point at or after waypoint
+    i0 - 1 (before i0) makes the segment start at i0 - 1, one after i1 makes it end at i1 + 1.
+    """
+    st = sp.states
+    s = list(st.s[i0 : i1 + 1])
+    q = list(st.candidates.q[sp.chosen[i0 : i1 + 1]])
+    T = list(sp.tcp_poses(i0, i1))
+    if head is not None:
+        s, q, T = [head.s, *s], [head.q, *q], [head.T, *T]
+    if tail is not None:
+        s, q, T = [*s, tail.s], [*q, tail.q], [*T, tail.T]
+    return TrackSegment(
+        seam=sp.seam.name,
+        i0=i0 - (head is not None),
+        i1=i1 + (tail is not None),
+        s=np.array(s),
+        q=np.array(q),
+        T_world_tcp=np.array(T),
+        state=int(st.state[sp.chosen[i0]]),
+    )
+
+
+def _hole_reason(at_a: tuple, at_b: tuple, why: str) -> str:
+    """Bridge reason of a reconfiguration that leaves [s_a, s_b] unwelded."""
+    (seam, s_a), (_seam, s_b) = at_a, at_b
+    return (
+        f"reconfiguration on {seam} leaving a hole s={s_a:.6f}..{s_b:.6f} m "
+        f"({(s_b - s_a) * 1000:.3f} mm unwelded: {why})"
+    )
+
+
 def build_plan(ctx: Context, seam_plans: list[SeamPlan], progress: Progress | None = None) -> Plan:
     """Tracks of every seam in order, with bridges between them and to/from home.
+
+    At a reconfiguration the torch lands where it lifted off (:func:`_junction`): the two tracks
+    share their end / start arc length, so the seam is welded through. A track's ``i0``/``i1`` are the
+    waypoints bracketing what it welds: a landing at waypoint i1 of the previous run, or at a point
+    bisected inside [i1, i1 + 1], makes the next track start at i1; a lift-off at or before waypoint
+    i1 + 1 makes the previous one end there. If the bridge at the shared point fails, the old
+    waypoints are used and the bridge's reason names the unwelded hole.
 
     Returns:
         The plan: approach, tracks with lift-off / transfer / landing between them, return.
@@ -294,45 +486,62 @@ def build_plan(ctx: Context, seam_plans: list[SeamPlan], progress: Progress | No
     if not tracks:
         raise PlanningError(f"{ctx.cell.source}: no seam waypoint is reachable; nothing to plan")
 
-    def end(sp: SeamPlan, i: int):
+    def end(sp: SeamPlan, i: int, extra: _Point | None = None):
+        if extra is not None:  # a lift-off / landing point between waypoints
+            return extra.q, T_bw @ extra.T, (sp.seam.name, extra.s)
         return (
             sp.states.candidates.q[sp.chosen[i]],
             T_bw @ sp.tcp_poses(i, i)[0],
             (sp.seam.name, sp.states.s[i]),
         )
 
+    compute, eps = _candidates_fn(ctx), ctx.cell.planner.eps_cont
     segments: list = []
     q0, T0, at0 = end(tracks[0][0], tracks[0][1])
     say("bridges: approach")
     where = f"approach from home to {at0[0]} s={at0[1]:.4f} m"
     b, note = _robust(approach, ctx.home, q0, T0, ctx=ctx, k=0, where=where)
     segments += _bridge_segments(b, where + note, (None, math.nan), at0, ctx)
+    head: _Point | None = None  # where the current track lands (None: at its first waypoint)
     for k, (sp, i0, i1) in enumerate(tracks):
-        st = sp.states
-        segments.append(
-            TrackSegment(
-                seam=sp.seam.name,
-                i0=i0,
-                i1=i1,
-                s=st.s[i0 : i1 + 1],
-                q=st.candidates.q[sp.chosen[i0 : i1 + 1]],
-                T_world_tcp=sp.tcp_poses(i0, i1),
-                state=int(st.state[sp.chosen[i0]]),
-            )
-        )
+        tail = next_head = None
+        bridge_segs: list = []
         q_a, T_a, at_a = end(sp, i1)
         if k + 1 < len(tracks):
             nsp, n0, _ = tracks[k + 1]
-            q_b, T_b, at_b = end(nsp, n0)
-            if nsp is sp:
-                reason = f"reconfiguration at s={at_a[1]:.4f} m on {at_a[0]}"
-                if i1 + 1 < n0:
-                    reason = f"unreachable gap s={at_a[1]:.4f}..{at_b[1]:.4f} m on {at_a[0]}"
-            else:
-                reason = f"transfer from {at_a[0]} to {at_b[0]}"
             say(f"bridges: {k + 1}/{len(tracks) - 1}")
-            b, note = _robust(bridge, q_a, T_a, q_b, T_b, ctx=ctx, k=k + 1, where=reason)
-            segments += _bridge_segments(b, reason + note, at_a, at_b, ctx)
+            if nsp is sp and n0 == i1 + 1:  # a reconfiguration: land where the torch lifts off
+                tail, next_head = _junction(sp, i1, compute, eps)
+                q_a, T_a, at_a = end(sp, i1, tail)
+                q_b, T_b, at_b = end(nsp, n0, next_head)
+                reason = f"reconfiguration at s={at_a[1]:.4f} m on {at_a[0]}"
+                if at_b[1] > at_a[1]:
+                    reason = _hole_reason(at_a, at_b, "no point both configurations reach")
+                try:
+                    b, note = _robust(bridge, q_a, T_a, q_b, T_b, ctx=ctx, k=k + 1, where=reason)
+                except PlanningError as err:
+                    if tail is None and next_head is None:
+                        raise
+                    # the bridge at the shared point failed: fall back to the waypoints (a hole between)
+                    tail = next_head = None
+                    q_a, T_a, at_a = end(sp, i1)
+                    q_b, T_b, at_b = end(nsp, n0)
+                    reason = _hole_reason(at_a, at_b, f"the bridge at the shared point failed: {err}")
+                    try:
+                        b, note = _robust(bridge, q_a, T_a, q_b, T_b, ctx=ctx, k=k + 1, where=reason)
+                    except PlanningError:
+                        raise err from None
+            else:
+                q_b, T_b, at_b = end(nsp, n0)
+                if nsp is sp:
+                    reason = f"unreachable gap s={at_a[1]:.4f}..{at_b[1]:.4f} m on {at_a[0]}"
+                else:
+                    reason = f"transfer from {at_a[0]} to {at_b[0]}"
+                b, note = _robust(bridge, q_a, T_a, q_b, T_b, ctx=ctx, k=k + 1, where=reason)
+            bridge_segs = _bridge_segments(b, reason + note, at_a, at_b, ctx)
+        segments.append(_track(sp, i0, i1, head, tail))
+        segments += bridge_segs
+        head = next_head
     where = f"return to home from {at_a[0]} s={at_a[1]:.4f} m"
     b, note = _robust(retreat, q_a, T_a, ctx.home, ctx=ctx, k=len(tracks), where=where)
     segments += _bridge_segments(b, where + note, at_a, (None, math.nan), ctx)

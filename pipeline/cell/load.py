@@ -314,6 +314,7 @@ def _convert(m: SpecM, source: Path, rep: Reporter) -> Cell:
         path_jerk=d("process", "path_jerk", pr.path_jerk, L),
         path_tolerance=d("process", "path_tolerance", pr.path_tolerance, L),
         angle_tolerance=d("process", "angle_tolerance", pr.angle_tolerance, A),
+        overlap=d("process", "overlap", pr.overlap, L),
     )
     if abs(process.work_angle) >= math.pi / 2 or abs(process.travel_angle) >= math.pi / 2:
         which = "work_angle" if abs(process.work_angle) >= math.pi / 2 else "travel_angle"

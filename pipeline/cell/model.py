@@ -125,6 +125,9 @@ class Process:
         path_jerk: TCP jerk limit along the seam [m/s^3].
         path_tolerance: allowed TCP position deviation from the seam while welding [m] (verify).
         angle_tolerance: allowed TCP orientation deviation while welding [rad] (verify).
+        overlap: closed seams only: the last track continues past s = length by this arc length [m],
+            re-welding the start (planned as real waypoints, s beyond length wrapping around); open
+            seams ignore it.
     """
 
     travel_speed: float = 0.01
@@ -136,6 +139,7 @@ class Process:
     path_jerk: float = 5.0
     path_tolerance: float = 5e-4
     angle_tolerance: float = 0.5 * math.pi / 180
+    overlap: float = 0.0
 
 
 @dataclass(frozen=True)

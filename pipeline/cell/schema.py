@@ -147,6 +147,7 @@ class ProcessM(_M):
     path_jerk: Pos | None = None
     path_tolerance: Pos | None = None
     angle_tolerance: Pos | None = None
+    overlap: NonNeg | None = None
 
 
 class ToolSpinM(_M):
