@@ -31,14 +31,25 @@ fractions), both weighted by probability and unweighted over the leaves of the c
 paper's statistics);
 one seeded sample of the policy (:func:`random_greedy_path`) is also measured like the other methods.
 
+**Physical labels** (:mod:`pipeline.planning.physical`): configurations equal modulo 2π (the up to 32
+twins a UR joint's ±2π limits give each IK solution) are one, continuity is judged with wrapped
+differences. ``num_optimal`` counts optimal lists with twins distinct; ``num_optimal_physical`` counts
+the distinct physical branch lists among them. ``random_greedy`` picks among the planner's states
+(twins distinct); ``random_greedy_physical`` is the same policy on physical labels — the paper's model
+of IK solutions, so its unweighted statistics over the leaves of the choice tree are the ones to set
+against the paper's Table II ("Mean", "chance of optimal"). Its ``optimum`` is the minimum on physical
+labels, where a switch between twins is free: it can be lower than ``optimum``.
+
 JSON (:meth:`Comparison.to_dict`): ``{name, spec, robot, tool, max_step, seams: [{seam, length,
-waypoints, candidates, states, optimum, num_optimal, unreachable, methods: {ours, nearest_ik, ladder,
+waypoints, candidates, states, optimum, num_optimal, num_optimal_physical, unreachable, methods: {ours,
+nearest_ik, ladder,
 random_greedy_sample: {reconfigurations, switches, gaps, estimated_time, track_time, bridge_time,
 seam_tracked_length, tcp_tracking_length, tcp_length, efficiency_t, joint_tracking_length,
 joint_length, joint_length_5, efficiency_j, tcp_bbox, robot_bbox, reconfiguration_s[, seed]}},
 random_greedy: {optimum,
 distribution, distribution_exact, mean, mean_exact, p_optimal, p_optimal_exact, leaves,
-leaf_distribution, leaves_optimal, unweighted_mean, unweighted_p_optimal, unweighted_p_optimal_exact}}]}``;
+leaf_distribution, leaves_optimal, unweighted_mean, unweighted_p_optimal, unweighted_p_optimal_exact},
+random_greedy_physical: {the same keys}}]}`` (the random-greedy entries are null when nothing is reachable);
 a box is ``{min: [x,y,z], max: [x,y,z], size: [dx,dy,dz], volume}`` [m, m^3]; huge integers (leaf
 counts) and exact fractions are strings.
 """
@@ -226,10 +237,14 @@ class SeamComparison:
         candidates: candidate configurations M.
         states: continuity states.
         optimum: minimum reconfigurations (solve_tntp).
-        num_optimal: exact number of optimal run lists.
+        num_optimal: exact number of optimal run lists (2π twins counted as different lists).
         unreachable: (s0, s1) [m] of each unreachable waypoint range.
         methods: method key -> metrics, in :data:`METHODS` order (empty if nothing is reachable).
         random_greedy: exact random-greedy statistics (None if nothing is reachable).
+        num_optimal_physical: distinct physical branch lists among the optimal run lists (2π twins
+            merged, :mod:`pipeline.planning.physical`).
+        random_greedy_physical: the same statistics on physical labels (the paper's Table II model);
+            its ``optimum`` is the physical one, which may be lower (None if nothing is reachable).
     """
 
     seam: str
@@ -242,6 +257,8 @@ class SeamComparison:
     unreachable: tuple[tuple[float, float], ...]
     methods: dict[str, PathMetrics]
     random_greedy: RandomGreedySummary | None
+    num_optimal_physical: int
+    random_greedy_physical: RandomGreedySummary | None
 
     def to_dict(self) -> dict:
         """JSON-ready dict."""
@@ -253,9 +270,13 @@ class SeamComparison:
             "states": self.states,
             "optimum": self.optimum,
             "num_optimal": str(self.num_optimal),
+            "num_optimal_physical": str(self.num_optimal_physical),
             "unreachable": [list(r) for r in self.unreachable],
             "methods": {k: m.to_dict() for k, m in self.methods.items()},
             "random_greedy": None if self.random_greedy is None else self.random_greedy.to_dict(),
+            "random_greedy_physical": (
+                None if self.random_greedy_physical is None else self.random_greedy_physical.to_dict()
+            ),
         }
 
 
@@ -482,9 +503,10 @@ def compare_seam(
         "optimum": int(sp.solution.reconfigurations),
         "num_optimal": int(sp.solution.num_optimal),
         "unreachable": unreachable,
+        "num_optimal_physical": int(sp.physical.num_optimal),
     }
     if not sp.solution.parts:
-        return SeamComparison(**common, methods={}, random_greedy=None)
+        return SeamComparison(**common, methods={}, random_greedy=None, random_greedy_physical=None)
     model = cycle_time_model(ctx, st)
     paths = {
         "ours": sp.best,
@@ -505,7 +527,8 @@ def compare_seam(
         for k, p in paths.items()
     }
     rg = RandomGreedySummary.from_stats(random_greedy_stats(st.state_sets(), exact=True))
-    return SeamComparison(**common, methods=methods, random_greedy=rg)
+    rg_phys = RandomGreedySummary.from_stats(random_greedy_stats(list(sp.physical.state_sets), exact=True))
+    return SeamComparison(**common, methods=methods, random_greedy=rg, random_greedy_physical=rg_phys)
 
 
 def compare_spec(

@@ -125,7 +125,12 @@ def _fin(v: float) -> float | None:
 
 
 def build_summary(ctx: Context, seam_plans: list[SeamPlan], traj: Trajectory, timings: dict) -> dict:
-    """The ``plan.json`` content (JSON-ready; ``num_optimal`` as a decimal string)."""
+    """The ``plan.json`` content (JSON-ready; ``num_optimal``, ``num_optimal_physical`` decimal strings).
+
+    ``num_optimal`` counts the optimal lists of continuity states with 2π twins distinct;
+    ``num_optimal_physical`` the distinct physical branch lists among them (twins merged, see
+    :mod:`pipeline.planning.physical`). Both multiply over the reachable seams.
+    """
     seams = []
     ranges = {sp.seam.name: _ranges(sp) for sp in seam_plans}
     for sp in seam_plans:
@@ -141,6 +146,7 @@ def build_summary(ctx: Context, seam_plans: list[SeamPlan], traj: Trajectory, ti
                 "reconfigurations": int(so.reconfigurations),
                 "gaps": int(so.gaps),
                 "num_optimal": str(so.num_optimal),
+                "num_optimal_physical": str(sp.physical.num_optimal),
                 "estimated_time": float(sp.best.time),
                 "unreachable": ranges[sp.seam.name],
                 "rejections": st.candidates.reason_totals(),
@@ -150,6 +156,8 @@ def build_summary(ctx: Context, seam_plans: list[SeamPlan], traj: Trajectory, ti
         )
     reachable = [sp.solution.num_optimal for sp in seam_plans if sp.solution.parts]
     num_optimal = math.prod(reachable) if reachable else 0  # seams are independent: counts multiply
+    physical = [sp.physical.num_optimal for sp in seam_plans if sp.solution.parts]
+    num_optimal_physical = math.prod(physical) if physical else 0
     segments = []
     for info in traj.segments:
         d = {"kind": info.kind, "t0": info.t0, "t1": info.t1, "label": info.label}
@@ -167,6 +175,7 @@ def build_summary(ctx: Context, seam_plans: list[SeamPlan], traj: Trajectory, ti
         "reconfigurations": sum(int(sp.solution.reconfigurations) for sp in seam_plans),
         "gaps": sum(int(sp.solution.gaps) for sp in seam_plans),
         "num_optimal": str(num_optimal),
+        "num_optimal_physical": str(num_optimal_physical),
         "waypoints": sum(int(sp.states.candidates.n_waypoints) for sp in seam_plans),
         "seam_length": sum(float(sp.seam.length) for sp in seam_plans),
         "welded_length": float(welded),

@@ -26,6 +26,7 @@ from pipeline.motion.plan import BridgeSegment, Plan, TrackSegment
 from pipeline.planning.baselines import min_distance_ladder, nearest_ik_greedy, random_greedy_stats
 from pipeline.planning.candidates import Candidates, compute_candidates, tool_spins
 from pipeline.planning.cost import CandidatePath, CycleTimeModel, best_by_cost
+from pipeline.planning.physical import PhysicalBranches, physical_branches
 from pipeline.planning.states import States, assign_states
 from pipeline.planning.tntp import Solution, solve_tntp
 from pipeline.robot.collision import CollisionWorld
@@ -98,6 +99,9 @@ class SeamPlan:
             ``best.candidate`` (N,) is -1 where unreachable.
         baselines: baseline results for the comparison table (see :func:`compute_baselines`).
         timings: wall time per stage [s].
+        physical: the states with their 2π twins merged and ``num_optimal_physical``, the number of
+            distinct physical branch lists among the optimal ones (:mod:`pipeline.planning.physical`);
+            always set by :func:`plan_seam`.
     """
 
     seam: Seam
@@ -106,6 +110,7 @@ class SeamPlan:
     best: CandidatePath
     baselines: dict
     timings: dict[str, float]
+    physical: PhysicalBranches | None = None
 
     @property
     def chosen(self) -> np.ndarray:
@@ -203,12 +208,15 @@ def plan_seam(ctx: Context, seam: Seam) -> SeamPlan:
     solution = solve_tntp(states.state_sets())
     timings["tntp"] = time.perf_counter() - t0
     t0 = time.perf_counter()
+    physical = physical_branches(states, solution, ctx.cell.planner.eps_cont)
+    timings["physical"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
     c = states.candidates
     model = cycle_time_model(ctx, states)
     if not solution.parts:  # nothing reachable: reported (unreachable ranges), nothing to weld
         n = c.n_waypoints
         best = CandidatePath(np.full(n, -1), 0, 0, 0, 0.0, 0.0, 0.0, 0.0, ())
-        return SeamPlan(seam, states, solution, best, {}, timings)
+        return SeamPlan(seam, states, solution, best, {}, timings, physical)
     best = best_by_cost(c.waypoint, states.state, c.q, model, q_home=ctx.home)
     timings["second_cost"] = time.perf_counter() - t0
     if best.reconfigurations != solution.reconfigurations:
@@ -219,7 +227,7 @@ def plan_seam(ctx: Context, seam: Seam) -> SeamPlan:
     t0 = time.perf_counter()
     baselines = compute_baselines(ctx, states, model)
     timings["baselines"] = time.perf_counter() - t0
-    return SeamPlan(seam, states, solution, best, baselines, timings)
+    return SeamPlan(seam, states, solution, best, baselines, timings, physical)
 
 
 def compute_baselines(ctx: Context, states: States, model: CycleTimeModel) -> dict:

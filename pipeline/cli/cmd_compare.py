@@ -35,7 +35,7 @@ def print_comparison(comp, console: Console) -> None:
         head = (
             f"seam {sc.seam}: {sc.length * 1000:.1f} mm, {sc.waypoints} waypoints, {sc.candidates} "
             f"candidates, {sc.states} states; optimum {sc.optimum} reconfiguration(s), "
-            f"{sc.num_optimal} optimal sequences"
+            f"{sc.num_optimal} optimal sequences ({sc.num_optimal_physical} physical, 2π twins merged)"
         )
         if not sc.methods:
             console.print(head + " - nothing reachable, nothing to compare")
@@ -76,23 +76,37 @@ def print_comparison(comp, console: Console) -> None:
             *(["-"] * 7),
         )
         console.print(t)
+        rp = sc.random_greedy_physical
         console.print(
-            f"random-greedy: mean {float(rg.mean):.3f} reconfigurations, P(optimal) = {_frac(rg.p_optimal)}; "
-            f"over the {rg.leaves:.4g} leaves of its choice tree (paper's statistics): "
-            f"mean {float(rg.unweighted_mean):.3f}, chance of optimal {_frac(rg.unweighted_p_optimal)}"
+            f"random-greedy over the planner's states (2π twins distinct): mean {float(rg.mean):.3f} "
+            f"reconfigurations, P(optimal) = {_frac(rg.p_optimal)}; over the {rg.leaves:.4g} leaves of its "
+            f"choice tree: mean {float(rg.unweighted_mean):.3f}, chance of optimal "
+            f"{_frac(rg.unweighted_p_optimal)}"
+        )
+        free = (
+            ""
+            if rp.optimum == rg.optimum
+            else f"; physical optimum {rp.optimum} < {rg.optimum}: switching between twins is free there"
+        )
+        console.print(
+            f"paper's statistics (Table II), physical labels (2π twins merged): over the {rp.leaves:.4g} "
+            f"leaves of its choice tree mean {float(rp.unweighted_mean):.3f}, chance of optimal "
+            f"{_frac(rp.unweighted_p_optimal)}{free}"
         )
         h = Table(title="random-greedy distribution of reconfigurations (exact)", title_justify="left")
-        for col in ("reconf.", "probability", "leaves", ""):
+        for col in ("reconf.", "probability", "leaves", "leaves, physical", ""):
             h.add_column(col, justify="right" if col else "left")
         pmax = max(float(p) for p in rg.distribution.values())
-        for k, p in rg.distribution.items():
-            pf = max(float(p), 0.0)
+        for k in sorted(set(rg.distribution) | set(rp.leaf_distribution)):
+            pf = max(float(rg.distribution.get(k, 0)), 0.0)
             mark = " ← optimum" if k == rg.optimum else ""
+            mark += " ← physical optimum" if k == rp.optimum != rg.optimum else ""
             bar = "█" * max(int(round(30 * pf / pmax)), 1 if pf > 0 else 0)
             h.add_row(
                 str(k),
-                f"{pf:.4f}" if pf >= 1e-4 else f"{pf:.2e}",
+                f"{pf:.4f}" if pf >= 1e-4 or pf == 0 else f"{pf:.2e}",
                 f"{rg.leaf_distribution.get(k, 0):.3g}",
+                f"{rp.leaf_distribution.get(k, 0):.3g}",
                 bar + mark,
             )
         console.print(h)

@@ -18,7 +18,8 @@ def print_summary(s: dict, console: Console) -> None:
     console.print(f"[bold]{s['name']}[/bold]  robot {s['robot']} + {s['tool']}   {s['waypoints']} waypoints")
     console.print(
         f"reconfigurations [bold]{s['reconfigurations']}[/bold] (gaps {s['gaps']}), "
-        f"optimal branch sequences {s['num_optimal']}, cycle time {s['cycle_time']:.2f} s"
+        f"optimal branch sequences {s['num_optimal']} ({s['num_optimal_physical']} physical, 2π twins "
+        f"merged), cycle time {s['cycle_time']:.2f} s"
     )
     console.print(
         f"welded {s['welded_length'] * 1000:.1f} mm of {s['seam_length'] * 1000:.1f} mm; "
