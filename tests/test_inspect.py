@@ -40,9 +40,13 @@ def test_facts_match_read_mcap(tee_job, inspected):
         if info.kind == "track":
             assert (s["seam"], s["i0"], s["i1"]) == (info.seam, info.i0, info.i1)
     assert sum(s["samples"] for s in d["segments"]) == len(traj)
-    # tracks in the file = the planner's runs
+    # tracks in the file = the planner's runs, each reaching the waypoint where the torch lands
     runs = [(sp.seam.name, i0, i1) for sp in tee_job.seam_plans for i0, i1 in sp.runs()]
-    assert [(s["seam"], s["i0"], s["i1"]) for s in d["segments"] if s["kind"] == "track"] == runs
+    tracks = [(s["seam"], s["i0"], s["i1"]) for s in d["segments"] if s["kind"] == "track"]
+    assert len(tracks) == len(runs)
+    for (seam, r0, r1), (name, i0, i1) in zip(runs, tracks, strict=True):
+        assert seam == name and r0 - 1 <= i0 <= r0 and r1 <= i1 <= r1 + 1
+    assert all(a[2] == b[1] for a, b in zip(tracks[:-1], tracks[1:], strict=True))  # no hole
 
 
 def test_topic_counts(tee_job, inspected):

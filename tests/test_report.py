@@ -290,16 +290,27 @@ def test_state_chart_chosen_path_and_reconfigurations(tee_job, loaded, candidate
             and r.get_x() < s_mm[i] < r.get_x() + r.get_width()
         ]
         assert _bar_waypoints(bar, s_mm) == intervals[int(candidates["state"][ch])], i
-    # one lane per plan.json track, another one after each reconfiguration
+    # one lane per plan.json track, another one after each reconfiguration; consecutive tracks share the
+    # waypoint where the torch lifts off and lands (it belongs to one of the two lanes)
     tracks = _tracks(summary)
+    for g, h in zip(tracks[:-1], tracks[1:], strict=True):
+        assert g["i1"] == h["i0"] and g["s1"] == h["s0"]
+    shared = {g["i1"] for g in tracks[:-1]}
+    lanes = []
     for g in tracks:
         assert x[g["i0"]] == pytest.approx(g["s0"] * 1000) and x[g["i1"]] == pytest.approx(g["s1"] * 1000)
-        assert np.all(y[g["i0"] : g["i1"] + 1] == y[g["i0"]])
-    for g, h in zip(tracks[:-1], tracks[1:], strict=True):
-        assert y[g["i1"]] != y[h["i0"]]
-    # a red dashed vertical line in both panels halfway between the tracks at each reconfiguration
-    mids = [0.5 * (g["s1"] + h["s0"]) * 1000 for g, h in zip(tracks[:-1], tracks[1:], strict=True)]
-    assert len(mids) == summary["reconfigurations"]
+        own = [i for i in range(g["i0"], g["i1"] + 1) if i not in shared]
+        assert len(set(y[own].tolist())) == 1
+        lanes.append(y[own[0]])
+    assert all(a != b for a, b in zip(lanes[:-1], lanes[1:], strict=True))
+    # a red dashed vertical line in both panels at each reconfiguration, halfway between the shared
+    # waypoint and its neighbour on the other lane
+    assert len(shared) == summary["reconfigurations"]
+    mids = []
+    for k in sorted(shared):
+        other = k + 1 if y[k] == y[k - 1] else k - 1
+        assert y[other] != y[k]
+        mids.append(0.5 * (x[k] + x[other]))
     for a in (ax, ax2):
         vlines = [ln for ln in _lines(a, "#c53030", "--") if ln.get_xdata()[0] == ln.get_xdata()[1]]
         assert sorted(ln.get_xdata()[0] for ln in vlines) == pytest.approx(mids, abs=1e-9)

@@ -168,14 +168,18 @@ def test_overlap_plan_passes_verify(ring_overlap):
     assert r.returncode == 0, r.stdout + r.stderr
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="pipeline/app/job.py still sums s1 - s0 over all tracks: the overlap is counted twice "
-    "(needs welded_length clipped to [0, length] and the overlap reported separately)",
-)
 def test_overlap_not_counted_twice_in_welded_length(ring_overlap):
     s = ring_overlap.summary
     assert abs(s["welded_length"] - (s["seam_length"] - s["unreachable_length"])) < 1e-9
+    assert s["hole_length"] == 0.0 and s["holes"] == []
+    # the overlap is reported on its own: the closed seams' tracks past their length
+    beyond = sum(
+        max(0.0, g["s1"] - max(g["s0"], sc["length"]))
+        for sc in s["seams"]
+        for g in s["segments"]
+        if g["kind"] == "track" and g["seam"] == sc["name"]
+    )
+    assert s["overlap_length"] == pytest.approx(beyond, abs=1e-12) and s["overlap_length"] > 0
 
 
 def test_open_seams_ignore_the_overlap(tmp_path):

@@ -78,14 +78,17 @@ def ensure_dir(folder: Path) -> None:
 def _ranges(sp: SeamPlan) -> list[dict]:
     st, c = sp.states, sp.states.candidates
     out = []
+    length = float(sp.seam.length)
     for i0, i1 in st.unreachable:
+        if st.s[i0] >= length:  # past the end of a closed seam (process.overlap): the start again
+            continue
         counts = c.counts[i0 : i1 + 1].sum(axis=0)
         reasons = {r: int(n) for r, n in zip(c.reasons, counts, strict=True) if n and r != "valid"}
         out.append(
             {
                 "seam": sp.seam.name,
                 "s0": float(st.s[i0]),
-                "s1": float(st.s[i1]),
+                "s1": min(float(st.s[i1]), length),
                 "i0": i0,
                 "i1": i1,
                 "reasons": reasons,
@@ -118,6 +121,37 @@ def _baselines(sp: SeamPlan) -> dict:
         "nearest_ik": _path_stats(sp.baselines["nearest_ik"]),
         "ladder": _path_stats(sp.baselines["ladder"]),
     }
+
+
+def _weld_coverage(seam_plans: list[SeamPlan], traj: Trajectory, ranges: dict) -> tuple[float, float, list]:
+    """(welded [m], overlap [m], holes) of the tracks, per seam within [0, length] of its curve.
+
+    ``welded`` is the length of the union of the track intervals inside [0, length]; ``overlap`` what
+    the tracks weld past ``length`` on a closed seam (``process.overlap``, re-welding the start); a
+    *hole* is a stretch of [0, length] no track welds that is not an unreachable range.
+    """
+    welded = overlap = 0.0
+    holes = []
+    for sp in seam_plans:
+        length = float(sp.seam.length)
+        tracks = [seg for seg in traj.segments if seg.kind == "track" and seg.seam == sp.seam.name]
+        spans = sorted((max(0.0, seg.s0), seg.s1) for seg in tracks)
+        overlap += sum(max(0.0, s1 - max(s0, length)) for s0, s1 in spans)
+        covered = []
+        for s0, s1 in ((s0, min(s1, length)) for s0, s1 in spans):
+            if s1 <= s0:
+                continue
+            if covered and s0 <= covered[-1][1]:
+                covered[-1][1] = max(covered[-1][1], s1)
+            else:
+                covered.append([s0, s1])
+        welded += sum(s1 - s0 for s0, s1 in covered)
+        bounds = [0.0] + [x for c in covered for x in c] + [length]
+        unreach = [(r["s0"], r["s1"]) for r in ranges[sp.seam.name]]
+        for h0, h1 in zip(bounds[::2], bounds[1::2], strict=True):
+            if h1 - h0 > 1e-12 and not any(u0 <= h1 and u1 >= h0 for u0, u1 in unreach):
+                holes.append({"seam": sp.seam.name, "s0": h0, "s1": h1})
+    return welded, overlap, holes
 
 
 def _fin(v: float) -> float | None:
@@ -166,7 +200,7 @@ def build_summary(ctx: Context, seam_plans: list[SeamPlan], traj: Trajectory, ti
         else:
             d["reason"] = info.reason
         segments.append(d)
-    welded = sum(seg.s1 - seg.s0 for seg in traj.segments if seg.kind == "track")
+    welded, overlap, holes = _weld_coverage(seam_plans, traj, ranges)
     return {
         "name": ctx.cell.name,
         "spec": str(ctx.cell.source),
@@ -179,6 +213,9 @@ def build_summary(ctx: Context, seam_plans: list[SeamPlan], traj: Trajectory, ti
         "waypoints": sum(int(sp.states.candidates.n_waypoints) for sp in seam_plans),
         "seam_length": sum(float(sp.seam.length) for sp in seam_plans),
         "welded_length": float(welded),
+        "overlap_length": float(overlap),
+        "holes": holes,
+        "hole_length": sum(h["s1"] - h["s0"] for h in holes),
         "unreachable": [r for rs in ranges.values() for r in rs],
         "unreachable_length": sum(r["s1"] - r["s0"] for rs in ranges.values() for r in rs),
         "cycle_time": float(traj.duration),

@@ -100,7 +100,12 @@ def _safe(name: str) -> str:
 def _consistency(traj, charts) -> list[str]:
     planned = sorted((c.seam, i0, i1) for c in charts for i0, i1 in c.runs())
     in_file = sorted((i.seam, i.i0, i.i1) for i in traj.segments if i.kind == "track")
-    if planned != in_file:
+    # a track may reach one waypoint further than its run at each end: the torch lands where it lifted off
+    same = len(planned) == len(in_file) and all(
+        a[0] == b[0] and abs(a[1] - b[1]) <= 1 and abs(a[2] - b[2]) <= 1
+        for a, b in zip(planned, in_file, strict=True)
+    )
+    if not same:
         return [
             "the state charts' tracks differ from the file's track segments (the spec or the planner "
             f"changed since the file was written): charts {planned}, file {in_file}"
