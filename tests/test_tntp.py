@@ -465,6 +465,158 @@ def test_second_cost_picks_the_cheap_switch_point():
 
 
 # ------------------------------------------------------------------------------------------------------
+# second cost with the full model: jerk-limited moves, lifts, track ramps, rounding, welded switch steps
+# ------------------------------------------------------------------------------------------------------
+
+VT, PA, PJ = 0.01, 0.5, 5.0  # travel speed [m/s], path acceleration and jerk
+
+
+def synthetic_lift(Q):
+    """A smooth, configuration-dependent lift-off displacement (K, 6) [rad]."""
+    return 0.04 * np.sin(Q + np.arange(6)) + 0.02
+
+
+def full_model(rng, n, period=0.008):
+    vmax = rng.uniform(1.0, 3.0, 6)
+    return CycleTimeModel(
+        track_dt=rng.uniform(0.01, 0.1, n - 1),
+        vmax=vmax,
+        amax=rng.uniform(4.0, 12.0, 6),
+        jmax=rng.uniform(50.0, 300.0, 6),
+        bridge_overhead=0.05,
+        lift=synthetic_lift,
+        travel_speed=VT,
+        path_acc=PA,
+        path_jerk=PJ,
+        period=period,
+        switch_tracked=True,
+    )
+
+
+def oracle_full_time(wp, state, q, model, choice, home=None):
+    """Reconfigurations and time under the full model by plain loops (closed form only per move).
+
+    Each track pays a start ramp along its state's run forward from its first candidate and a stop
+    ramp along the run backward from its last one (the model's per-candidate definition).
+    """
+    from pipeline.planning.cost import rest_to_rest_time
+
+    lut = {(int(w), int(s)): m for m, (w, s) in enumerate(zip(wp.tolist(), state.tolist(), strict=True))}
+
+    def move(dq):  # straight rest-to-rest joint move on u in [0, 1], rounded up to whole periods
+        ad = np.abs(dq)
+        if ad.max() == 0:
+            return 0.0
+        lim = [min(m[d] / ad[d] for d in range(6) if ad[d] > 0) for m in (model.vmax, model.amax, model.jmax)]
+        t = float(rest_to_rest_time(np.ones(1), *lim)[0])
+        return math.ceil(t / model.period - 1e-9) * model.period
+
+    def limits(i, q0, q1):  # step i -> i+1: length and path bounds
+        h = model.track_dt[i] * VT
+        d1 = np.abs(q1 - q0) / h
+        A = min([PA] + [model.amax[d] / (2 * d1[d]) for d in range(6) if d1[d] > 0])
+        J = min([PJ] + [model.jmax[d] / (3 * d1[d]) for d in range(6) if d1[d] > 0])
+        return h, A, J
+
+    def run_steps(m, direction):  # steps along m's run, away from m
+        out, cur = [], m
+        while (int(wp[cur]) + direction, int(state[cur])) in lut:
+            nx = lut[(int(wp[cur]) + direction, int(state[cur]))]
+            a, b = (cur, nx) if direction > 0 else (nx, cur)
+            out.append(limits(int(wp[a]), q[a], q[b]))
+            cur = nx
+        return out
+
+    def ramp(steps):
+        a = j = math.inf
+        cum = 0.0
+        for h, A, J in steps:
+            a, j, cum = min(a, A), min(j, J), cum + h
+            t = VT / a + a / j if VT >= a * a / j else 2 * math.sqrt(VT / j)
+            if cum >= 0.5 * VT * t:
+                return 0.5 * t
+        if not steps:
+            return 0.0
+        return 0.5 * (float(rest_to_rest_time(np.array([cum]), VT, a, j)[0]) - cum / VT)
+
+    def start_ramp(m):
+        steps = run_steps(m, +1)
+        return ramp(steps) + (0.5 * model.period if steps else 0.0)
+
+    idx = sorted(choice)
+    rec, time = 0, start_ramp(choice[idx[0]])
+    for i, k in itertools.pairwise(idx):
+        m0, m1 = choice[i], choice[k]
+        if k == i + 1 and state[m0] == state[m1]:
+            dq = np.abs(q[m1] - q[m0])
+            time += max(model.track_dt[i], max(dq[d] / model.vmax[d] for d in range(6)))
+            continue
+        rec += 1
+        l0, l1 = synthetic_lift(q[m0][None])[0], synthetic_lift(q[m1][None])[0]
+        time += move(l0) + move(q[m1] + l1 - q[m0] - l0) + move(l1) + model.bridge_overhead
+        time += model.track_dt[i] if k == i + 1 else 0.0  # the switch step is welded
+        time += ramp(run_steps(m0, -1)) + start_ramp(m1)
+    time += ramp(run_steps(choice[idx[-1]], -1))
+    if home is not None:
+        for m in (choice[idx[0]], choice[idx[-1]]):
+            lm = synthetic_lift(q[m][None])[0]
+            time += move(q[m] + lm - home) + move(lm)
+    return rec, time
+
+
+def test_full_model_evaluate_and_best_by_cost_vs_brute_force():
+    """The DP minimises the full model exactly (ramps, lifts and rounding enter as per-candidate terms)."""
+    rng = np.random.default_rng(31)
+    checked = 0
+    for trial in range(120):
+        n = int(rng.integers(2, 7))
+        wp, state, q, _ = candidate_instance(
+            rng, n, int(rng.integers(1, 6)), gaps=trial % 2 == 1, step=[0.01, 0.08, 0.3][trial % 3]
+        )
+        if wp.size == 0 or np.prod([max(1, int(np.sum(wp == i))) for i in range(n)]) > 5_000:
+            continue
+        model = full_model(rng, n)
+        home = rng.uniform(-3, 3, 6)
+        costs = [(oracle_full_time(wp, state, q, model, ch, home), ch) for ch in all_choices(wp, n)]
+        rmin = min(c[0][0] for c in costs)
+        tmin = min(c[0][1] for c in costs if c[0][0] == rmin)
+        best = best_by_cost(wp, state, q, model, q_home=home)
+        r, t = oracle_full_time(wp, state, q, model, to_choice(best.candidate), home)
+        assert best.reconfigurations == r == rmin
+        assert t == pytest.approx(tmin, abs=1e-9)  # the least time among the minimal sequences
+        r_seam, t_seam = oracle_full_time(wp, state, q, model, to_choice(best.candidate))
+        assert best.time == pytest.approx(t_seam, abs=1e-9)  # the returned time is the seam's alone
+        assert best.time == pytest.approx(best.track_time + best.bridge_time)
+        checked += 1
+    assert checked > 60
+
+
+def test_full_model_reduces_to_the_velocity_model():
+    """Without acceleration, jerk, lift, ramps or rounding every move is max_j |dq_j| / v_j."""
+    rng = np.random.default_rng(2)
+    q0, q1 = rng.uniform(-3, 3, (50, 6)), rng.uniform(-3, 3, (50, 6))
+    model = CycleTimeModel(track_dt=np.full(3, 0.1), vmax=rng.uniform(1, 3, 6), bridge_overhead=0.5)
+    want = np.max(np.abs(q1 - q0) / model.vmax, axis=1)
+    np.testing.assert_allclose(model.move_time(q1 - q0), want, rtol=1e-15)
+    np.testing.assert_allclose(model.bridge_time(q0, q1), want + 0.5, rtol=1e-15)
+    np.testing.assert_allclose(model.home_time(q0[0], q1), np.max(np.abs(q1 - q0[0]) / model.vmax, axis=1))
+
+
+def test_full_model_validation():
+    ok = {"track_dt": np.full(2, 0.1), "vmax": np.ones(6)}
+    with pytest.raises(PlanningError, match="together"):
+        CycleTimeModel(**ok, amax=np.ones(6))
+    with pytest.raises(PlanningError, match="jmax"):
+        CycleTimeModel(**ok, amax=np.ones(6), jmax=-np.ones(6))
+    with pytest.raises(PlanningError, match="travel_speed"):
+        CycleTimeModel(**ok, travel_speed=0.01, path_acc=math.inf)
+    with pytest.raises(PlanningError, match="period"):
+        CycleTimeModel(**ok, period=-1.0)
+    with pytest.raises(PlanningError, match="lift"):
+        CycleTimeModel(**ok, lift=3.0)
+
+
+# ------------------------------------------------------------------------------------------------------
 # random-greedy baseline
 # ------------------------------------------------------------------------------------------------------
 

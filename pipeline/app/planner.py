@@ -13,6 +13,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import partial
 
 import numpy as np
 
@@ -21,11 +22,11 @@ from pipeline.cell.workpiece import Workpiece, build_workpiece
 from pipeline.errors import PlanningError, SpecError
 from pipeline.geometry.transforms import inv_T, rot_z
 from pipeline.motion.bridge import Bridge, approach, bridge, retreat
-from pipeline.motion.paths import DEFAULT_RESOLUTION, first_invalid_segment
+from pipeline.motion.paths import DEFAULT_MAX_STEP, DEFAULT_RESOLUTION, first_invalid_segment
 from pipeline.motion.plan import BridgeSegment, Plan, TrackSegment
 from pipeline.planning.baselines import min_distance_ladder, nearest_ik_greedy, random_greedy_stats
 from pipeline.planning.candidates import Candidates, compute_candidates, tool_spins
-from pipeline.planning.cost import CandidatePath, CycleTimeModel, best_by_cost
+from pipeline.planning.cost import CandidatePath, CycleTimeModel, best_by_cost, lift_displacement
 from pipeline.planning.physical import PhysicalBranches, physical_branches
 from pipeline.planning.states import States, assign_states
 from pipeline.planning.tntp import Solution, solve_tntp
@@ -33,9 +34,6 @@ from pipeline.robot.collision import CollisionWorld
 from pipeline.robot.description import Tool, load_tool
 from pipeline.robot.model import Robot, load_robot
 from pipeline.seams.extract import Seam, extract_seams
-
-LIFT_TIME = 1.0
-"""Estimated time of one lift-off plus one landing [s], used by the cycle-time estimate."""
 
 Progress = Callable[[str], None]
 
@@ -160,11 +158,35 @@ def _candidates_fn(ctx: Context) -> Callable[[np.ndarray], Candidates]:
 
 
 def cycle_time_model(ctx: Context, states: States) -> CycleTimeModel:
-    """The cycle-time model of a seam's (refined) waypoints: travel speed, joint speeds, lift time."""
+    """The cycle-time model of a seam's (refined) waypoints, with the limits the timing stage uses.
+
+    Travel speed and the process's path acceleration/jerk (track ramps), the robot's joint speed,
+    acceleration and jerk limits (rest-to-rest joint moves), lift-offs and landings of
+    ``planner.clearance`` along -z_tcp (Jacobian estimate, with the retries at 1/2 and 1/4 of it where
+    the lift would leave the branch, the reachable space or the limits), the controller period of the
+    output rate (rounding) and welded switch steps: see :class:`~pipeline.planning.cost.CycleTimeModel`.
+    """
+    pr, robot = ctx.cell.process, ctx.robot
+    rate = ctx.cell.output.rate or robot.controller_rate
     return CycleTimeModel(
-        track_dt=np.diff(states.s) / ctx.cell.process.travel_speed,
-        vmax=ctx.robot.vel,
-        bridge_overhead=LIFT_TIME,
+        track_dt=np.diff(states.s) / pr.travel_speed,
+        vmax=robot.vel,
+        amax=robot.acc,
+        jmax=robot.jerk,
+        lift=partial(
+            lift_displacement,
+            robot,
+            ctx.tool,
+            clearance=ctx.cell.planner.clearance,
+            lower=robot.lower,
+            upper=robot.upper,
+            max_step=DEFAULT_MAX_STEP,
+        ),
+        travel_speed=pr.travel_speed,
+        path_acc=pr.path_acc,
+        path_jerk=pr.path_jerk,
+        period=1.0 / rate,
+        switch_tracked=True,
     )
 
 

@@ -3,12 +3,35 @@
 :func:`best_by_cost` picks, among the per-waypoint candidate sequences with the fewest reconfigurations,
 the one with the smallest estimated cycle time (:class:`CycleTimeModel`), by Viterbi restricted to the
 runs that lie on a minimal list (:mod:`pipeline.planning.tntp`). :func:`evaluate_path` scores any
-candidate sequence with the same model.
+candidate sequence with the same model; :func:`cycle_time_estimate` adds the moves from and to home and
+between seams (the whole plan, home to home).
+
+The estimate mirrors what the timing stage (``pipeline.motion.timing``) will do with the plan:
+
+* every straight joint move (lift-off, transfer, landing, approach, return) is a jerk-limited
+  rest-to-rest profile on its parameter u in [0, 1] with the limits ``min_j vmax_j/|dq_j|`` etc. — the
+  closed form :func:`rest_to_rest_time` — rounded up to whole controller periods;
+* a lift-off (landing) is a straight joint move by the Jacobian estimate of the clearance along
+  -z_tcp (:func:`lift_displacement`);
+* a track cruises at travel speed (slowed per step where a joint would exceed its speed) and starts
+  and stops with the timing stage's ramps: one jerk-limited speed change each, with the lowest path
+  bounds ``min(path_acc, amax_j / (2 |q'_j|))`` and ``min(path_jerk, jmax_j / (3 |q'_j|))`` over the
+  steps it touches (:meth:`CycleTimeModel.ramp_overhead`); plus half a controller period of rounding
+  per track;
+* the seam step across a state switch is welded too (the torch lands where it lifted off), at its
+  nominal travel time (``switch_tracked``).
+
+What it leaves out: OMPL detours around obstacles (the transfer is estimated as the straight move),
+lifts shortened when the full clearance fails, and decelerations inside a track where a joint's
+acceleration or jerk (not only its speed) limits the path speed.
 """
 
 from __future__ import annotations
 
+import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -20,8 +43,161 @@ from pipeline.planning.tntp import solve_runs
 WHERE = "pipeline.planning.cost"
 
 # ----------------------------------------------------------------------------------------------------------
+# Jerk-limited profiles (closed form)
+# ----------------------------------------------------------------------------------------------------------
+
+
+def rest_to_rest_time(distance, vmax, amax, jmax) -> np.ndarray:
+    """Duration [s] of the time-optimal jerk-limited 1-D move over ``distance`` from rest to rest.
+
+    Zero velocity and acceleration at both ends; |v| <= vmax, |a| <= amax, |j| <= jmax (what ruckig
+    computes for one DoF). With ``t_v`` the time to reach vmax from rest (``vmax/amax + amax/jmax`` if
+    ``vmax jmax >= amax^2``, else ``2 sqrt(vmax/jmax)``):
+
+    * ``D >= vmax t_v`` (cruise reached): ``T = D/vmax + t_v``;
+    * else ``D >= 2 amax^3/jmax^2`` (amax reached): peak speed ``v_p`` solves
+      ``v_p^2/amax + v_p amax/jmax = D`` and ``T = 2 (v_p/amax + amax/jmax)``;
+    * else (jerk phases only): ``T = 4 (D / (2 jmax))^(1/3)``.
+
+    Args:
+        distance: (K,) distances >= 0 (any unit; limits in the same unit per s, s^2, s^3).
+        vmax: (K,) or scalar speed limits > 0, finite.
+        amax: (K,) or scalar acceleration limits > 0, finite.
+        jmax: (K,) or scalar jerk limits > 0, finite.
+
+    Returns:
+        (K,) durations [s] (0 where distance is 0).
+    """
+    D = np.asarray(distance, dtype=float)
+    V, A, J = (np.broadcast_to(np.asarray(x, dtype=float), D.shape) for x in (vmax, amax, jmax))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t_v = np.where(V * J >= A * A, V / A + A / J, 2.0 * np.sqrt(V / J))
+        r = A / J
+        v_p = 2.0 * D / (r + np.sqrt(r * r + 4.0 * D / A))  # root of v^2/A + v A/J - D = 0, stable form
+        T = np.where(
+            D >= V * t_v,
+            D / V + t_v,
+            np.where(D >= 2.0 * A * r * r, 2.0 * (v_p / A + r), 4.0 * np.cbrt(D / (2.0 * J))),
+        )
+    return np.where(D > 0.0, T, 0.0)
+
+
+def _change_time(dv: np.ndarray, a: np.ndarray, j: np.ndarray) -> np.ndarray:
+    """Fastest jerk-limited speed change by dv >= 0 with zero acceleration at both ends [s]."""
+    with np.errstate(invalid="ignore"):
+        return np.where(dv >= a * a / j, dv / a + a / j, 2.0 * np.sqrt(dv / j))
+
+
+LIFT_FALLBACK = (1.0, 0.5, 0.25, 0.0)
+"""Fractions of the clearance the bridge planner tries in turn when a lift fails (as
+``pipeline.app.planner``'s retries: full, 1/2, 1/4, none)."""
+
+_LIFT_NONLINEAR = 0.15  # relative change of the midpoint estimate beyond which a lift is integrated finely
+
+
+def lift_displacement(
+    robot,
+    tool,
+    Q,
+    clearance: float,
+    *,
+    lower=None,
+    upper=None,
+    max_step: float = 0.1,
+    step: float = 1e-3,
+    substep: float = 2.5e-3,
+) -> np.ndarray:
+    """Joint displacement (K, D) [rad] of a lift-off by ``clearance`` [m] along -z_tcp from Q (K, D).
+
+    The TCP translates along its own -z axis with the orientation held (``pipeline.motion.lift``):
+    the twist is constant in the world, so the displacement is the integral of J(q)^-1 [v; 0]. It is
+    estimated by the midpoint rule (J at q + dq_0 / 2, dq_0 from J at q), second-order accurate in the
+    clearance. Where that estimate is strongly nonlinear (the midpoint changes it by more than
+    ``_LIFT_NONLINEAR``: near a singularity or the edge of the workspace) or ends outside the joint
+    limits, the lift is integrated in midpoint steps of about
+    ``substep`` with the checks of the real lift — a joint rate that would make a step of ``step``
+    reach ``max_step`` (the branch is left), a sign change of det J (the pose leaves the reachable
+    space: no IK solution) or leaving the joint
+    limits — and the lift the bridge planner would fall back to is returned: the first of
+    :data:`LIFT_FALLBACK` x clearance that passes (zero if none). A landing onto q moves by the same
+    amount in reverse. Collisions are not checked.
+
+    Args:
+        robot: :class:`~pipeline.robot.model.Robot` (``jacobian_batch``, ``fk_tcp_batch``).
+        tool: :class:`~pipeline.robot.description.Tool`.
+        Q: (K, D) configurations [rad].
+        clearance: lift distance [m] >= 0.
+        lower: optional (D,) lower joint limits [rad].
+        upper: optional (D,) upper joint limits [rad].
+        max_step: largest joint step between lift samples [rad] (``pipeline.motion.paths.DEFAULT_MAX_STEP``).
+        step: spacing of the lift samples [m] (1 mm in ``pipeline.motion.lift``).
+        substep: integration step of a nonlinear lift [m].
+    """
+    Q = np.asarray(Q, dtype=float).reshape(-1, 6)
+    if clearance == 0.0 or Q.shape[0] == 0:
+        return np.zeros_like(Q)
+    unit = np.zeros((Q.shape[0], 6, 1))
+    unit[:, :3, 0] = -robot.fk_tcp_batch(Q, tool)[:, :3, 2]  # TCP velocity per metre of lift
+
+    def rate(Qs: np.ndarray, rows) -> tuple[np.ndarray, np.ndarray]:
+        """Joint rate [rad/m] of the lift at Qs, and det J."""
+        Js = robot.jacobian_batch(Qs, tool)
+        try:
+            d = np.linalg.solve(Js, unit[rows])[:, :, 0]
+        except np.linalg.LinAlgError:  # an exactly singular row: least squares for all
+            d = (np.linalg.pinv(Js) @ unit[rows])[:, :, 0]
+        return d, np.linalg.det(Js)
+
+    every = np.arange(Q.shape[0])
+    d0, det0 = rate(Q, every)
+    dq = clearance * rate(Q + 0.5 * clearance * d0, every)[0]
+    lo = np.full(6, -np.inf) if lower is None else np.asarray(lower, dtype=float)
+    hi = np.full(6, np.inf) if upper is None else np.asarray(upper, dtype=float)
+    change = np.abs(dq - clearance * d0).max(axis=1)
+    rough = change > _LIFT_NONLINEAR * np.abs(clearance * d0).max(axis=1)
+    rough |= np.any((Q + dq < lo) | (Q + dq > hi), axis=1)  # leaves the limits: find where
+    rough = np.flatnonzero(rough)
+    if rough.size == 0:
+        return dq
+    n = 4 * max(1, math.ceil(clearance / (4.0 * substep)))  # the fallback levels fall on steps
+    h = clearance / n
+    levels = {round(f * n): f for f in LIFT_FALLBACK if f > 0.0}
+    q = Q[rough].copy()
+    ok = np.ones(rough.size, dtype=bool)  # no failure yet
+    at = {f: np.zeros_like(q) for f in levels.values()}
+    sign0 = np.sign(det0[rough])
+    top = max_step / step  # joint rate [rad/m] at which a lift sample step reaches max_step
+    for k in range(1, n + 1):
+        r0, _ = rate(q, rough)
+        r1, det = rate(q + 0.5 * h * r0, rough)
+        q = q + h * r1
+        ok &= (np.abs(r0).max(axis=1) < top) & (np.abs(r1).max(axis=1) < top) & (np.sign(det) == sign0)
+        ok &= np.all((q >= lo) & (q <= hi), axis=1)
+        if k in levels:
+            at[levels[k]] = np.where(ok[:, None], q - Q[rough], np.nan)
+    out = np.zeros((rough.size, 6))  # no level passes: no lift
+    done = np.zeros(rough.size, dtype=bool)
+    for f in sorted(at, reverse=True):  # the first level that passes, as the planner's retries
+        take = ~done & ~np.isnan(at[f][:, 0])
+        out[take] = at[f][take]
+        done |= take
+    dq[rough] = out
+    return dq
+
+
+# ----------------------------------------------------------------------------------------------------------
 # Candidate level: cost model, evaluation, best by cost
 # ----------------------------------------------------------------------------------------------------------
+
+
+class LiftRows(NamedTuple):
+    """Lift-offs of K configurations: joint displacement ``dq`` (K, D) [rad], duration ``time`` (K,) [s]."""
+
+    dq: np.ndarray
+    time: np.ndarray
+
+
+_RAMP_STEPS = 64  # most seam steps a start/stop ramp looks at for its path bounds
 
 
 @dataclass(frozen=True, eq=False)
@@ -30,26 +206,52 @@ class CycleTimeModel:
 
     * Tracking step i -> i+1 inside one state: ``max(track_dt[i], max_j |dq_j| / vmax_j)`` if
       ``joint_limited_tracking`` (the travel speed, slowed where a joint would exceed its speed),
-      else ``track_dt[i]``.
+      else ``track_dt[i]``. With ``travel_speed`` set, every track (maximal same-state stretch) also
+      pays its start and stop ramps (:meth:`ramp_overhead`) and half a controller period of rounding.
     * Reconfiguration (state switch at step i -> i+1, or across an unreachable gap from the last
-      waypoint before it to the first after it): ``max_j |dq_j| / vmax_j + bridge_overhead`` (joint
-      motion at full speed between lift-off and landing configurations, plus lift-off/landing time).
-      The tracking time of a switch step is not added (the bridge replaces it); steps into, inside and
-      out of an unreachable gap cost nothing.
+      waypoint before it to the first after it): lift-off from q0, straight joint move between the
+      lifted configurations, landing on q1 (:meth:`bridge_time`), plus ``bridge_overhead``. The
+      tracking time of a switch step is not added (the bridge replaces it) unless ``switch_tracked``
+      (then its nominal ``track_dt[i]``: the plan welds the step, landing where it lifted off); steps
+      into, inside and out of an unreachable gap cost nothing.
+    * Every straight joint move takes :meth:`move_time`: the jerk-limited rest-to-rest duration if
+      ``amax`` and ``jmax`` are given, else ``max_j |dq_j| / vmax_j``; rounded up to whole periods if
+      ``period`` > 0.
 
-    Subclasses may override :meth:`track_time` and :meth:`bridge_time` (both elementwise over rows).
+    The defaults (no amax/jmax, lift, travel_speed or period) give the plain velocity model:
+    bridge = ``max_j |dq_j| / vmax_j + bridge_overhead``. Subclasses may override :meth:`track_time`
+    and :meth:`bridge_time` (both elementwise over rows).
 
     Attributes:
         track_dt: (N-1,) nominal time of each seam step at travel speed [s], >= 0.
         vmax: (D,) joint speed limits [rad/s], > 0 (D = 6 for a UR arm).
-        bridge_overhead: time added to every reconfiguration (lift-off + landing) [s], >= 0.
+        bridge_overhead: time added to every reconfiguration [s], >= 0.
         joint_limited_tracking: see above.
+        amax: (D,) joint acceleration limits [rad/s^2] or None (unlimited); given together with jmax.
+        jmax: (D,) joint jerk limits [rad/s^3] or None.
+        lift: ``lift(Q (K, D)) -> (K, D)`` joint displacement of a lift-off from each row [rad] (e.g.
+            :func:`lift_displacement`), or None (no lift-off/landing moves).
+        travel_speed: path speed of ``track_dt`` [m/s] (step length = track_dt * travel_speed), or
+            None (no ramps).
+        path_acc: path acceleration limit [m/s^2] of the ramps.
+        path_jerk: path jerk limit [m/s^3] of the ramps.
+        period: controller period [s] (moves are rounded up to whole periods), 0 = no rounding.
+        switch_tracked: a state switch between consecutive waypoints also costs the step's
+            ``track_dt`` (counted in ``track_time``).
     """
 
     track_dt: np.ndarray
     vmax: np.ndarray
     bridge_overhead: float = 0.0
     joint_limited_tracking: bool = True
+    amax: np.ndarray | None = None
+    jmax: np.ndarray | None = None
+    lift: Callable[[np.ndarray], np.ndarray] | None = None
+    travel_speed: float | None = None
+    path_acc: float = math.inf
+    path_jerk: float = math.inf
+    period: float = 0.0
+    switch_tracked: bool = False
 
     def __post_init__(self) -> None:
         w = f"{WHERE}.CycleTimeModel"
@@ -65,6 +267,26 @@ class CycleTimeModel:
             raise PlanningError(
                 f"{w}.bridge_overhead must be finite and >= 0 [s], got {self.bridge_overhead}"
             )
+        if (self.amax is None) != (self.jmax is None):
+            raise PlanningError(f"{w}: amax and jmax must be given together")
+        for name in ("amax", "jmax"):
+            lim = getattr(self, name)
+            if lim is not None:
+                a = np.array(lim, dtype=float)
+                if a.shape != v.shape or not np.all(np.isfinite(a)) or np.any(a <= 0):
+                    raise PlanningError(f"{w}.{name} must be {v.size} finite values > 0")
+                object.__setattr__(self, name, readonly(a))
+        if self.lift is not None and not callable(self.lift):
+            raise PlanningError(f"{w}.lift must be callable (Q (K, D) -> (K, D)) or None")
+        if self.travel_speed is not None:
+            ok = math.isfinite(self.travel_speed) and self.travel_speed > 0
+            ok = ok and all(math.isfinite(x) and x > 0 for x in (self.path_acc, self.path_jerk))
+            if not ok:
+                raise PlanningError(
+                    f"{w}: travel_speed, path_acc and path_jerk must be finite and > 0 for the ramps"
+                )
+        if not (math.isfinite(self.period) and self.period >= 0):
+            raise PlanningError(f"{w}.period must be finite and >= 0 [s], got {self.period}")
         object.__setattr__(self, "track_dt", readonly(dt))
         object.__setattr__(self, "vmax", readonly(v))
         object.__setattr__(self, "bridge_overhead", float(self.bridge_overhead))
@@ -74,12 +296,48 @@ class CycleTimeModel:
         """N = len(track_dt) + 1."""
         return int(self.track_dt.size) + 1
 
+    @property
+    def ramps(self) -> bool:
+        """True if tracks pay start/stop ramps (``travel_speed`` given)."""
+        return self.travel_speed is not None
+
     def joint_time(self, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
         """(K,) time [s] to move from q0 (K, D) to q1 (K, D) [rad] at full joint speed: max_j |dq_j| / v_j."""
         out = np.abs(q1[:, 0] - q0[:, 0]) / self.vmax[0]
         for j in range(1, self.vmax.size):
             np.maximum(out, np.abs(q1[:, j] - q0[:, j]) / self.vmax[j], out=out)
         return out
+
+    def _round(self, t: np.ndarray) -> np.ndarray:
+        """Rounded up to whole controller periods (as the timing stage holds each segment's end)."""
+        if self.period <= 0.0:
+            return t
+        return np.where(t > 0.0, np.ceil(t / self.period - 1e-9) * self.period, 0.0)
+
+    def move_time(self, dq: np.ndarray) -> np.ndarray:
+        """(K,) time [s] of straight rest-to-rest joint moves by dq (K, D) [rad] (see the class doc)."""
+        ad = np.abs(np.asarray(dq, dtype=float))
+        if self.amax is None:
+            return self._round(self.joint_time(np.zeros_like(ad), ad))
+        # per-joint limits on the move parameter u in [0, 1]: u-limit = min_j lim_j / |dq_j| = 1 / x
+        xs = []
+        for lim in (self.vmax, self.amax, self.jmax):
+            x = ad[:, 0] / lim[0]
+            for j in range(1, lim.size):
+                np.maximum(x, ad[:, j] / lim[j], out=x)
+            xs.append(x)
+        moving = xs[0] > 0.0
+        with np.errstate(divide="ignore"):
+            vu, au, ju = (np.where(moving, 1.0 / np.where(moving, x, 1.0), 1.0) for x in xs)
+        return self._round(rest_to_rest_time(moving.astype(float), vu, au, ju))
+
+    def lifts(self, q: np.ndarray) -> LiftRows:
+        """Lift-off of each row of q (K, D): displacement and time (zeros without a lift model)."""
+        q = np.asarray(q, dtype=float)
+        if self.lift is None or q.shape[0] == 0:
+            return LiftRows(np.zeros_like(q), np.zeros(q.shape[0]))
+        dq = np.asarray(self.lift(q), dtype=float).reshape(q.shape)
+        return LiftRows(dq, self.move_time(dq))
 
     def track_time(self, step: np.ndarray, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
         """(K,) tracking time [s] of steps ``step`` (K,) from q0 (K, D) to q1 (K, D) [rad]."""
@@ -88,9 +346,134 @@ class CycleTimeModel:
             t = np.maximum(t, self.joint_time(q0, q1))
         return t
 
-    def bridge_time(self, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
-        """(K,) reconfiguration time estimate [s] from q0 (K, D) to q1 (K, D) [rad] (pairwise rows)."""
-        return self.joint_time(q0, q1) + self.bridge_overhead
+    @property
+    def _plain(self) -> bool:
+        return self.lift is None and self.amax is None and self.period <= 0.0
+
+    def bridge_time(
+        self, q0: np.ndarray, q1: np.ndarray, lift0: LiftRows | None = None, lift1: LiftRows | None = None
+    ) -> np.ndarray:
+        """(K,) reconfiguration time estimate [s] from q0 (K, D) to q1 (K, D) [rad] (pairwise rows).
+
+        Lift-off from q0, straight move between the lifted configurations, landing on q1, plus
+        ``bridge_overhead``. ``lift0``/``lift1``: precomputed :meth:`lifts` of q0/q1.
+        """
+        if self._plain:
+            return self.joint_time(q0, q1) + self.bridge_overhead  # the plain model, fast path
+        l0 = self.lifts(q0) if lift0 is None else lift0
+        l1 = self.lifts(q1) if lift1 is None else lift1
+        return self.move_time(q1 + l1.dq - q0 - l0.dq) + l0.time + l1.time + self.bridge_overhead
+
+    def home_time(self, q_home: np.ndarray, q: np.ndarray, lift: LiftRows | None = None) -> np.ndarray:
+        """(K,) time [s] between home (D,) and seam configurations q (K, D): straight move + landing.
+
+        The same for the approach (home -> above q -> q) and the return (q -> above q -> home).
+        ``lift``: precomputed :meth:`lifts` of q.
+        """
+        q = np.asarray(q, dtype=float)
+        h = np.broadcast_to(np.asarray(q_home, dtype=float), q.shape)
+        if self._plain:
+            return self.joint_time(h, q)
+        lq = self.lifts(q) if lift is None else lift
+        return self.move_time(q + lq.dq - h) + lq.time
+
+    def step_limits(self, step: np.ndarray, q0: np.ndarray, q1: np.ndarray):
+        """Per-step ramp data: length h (K,) [m], path acceleration A (K,) and jerk J (K,) bounds.
+
+        As the timing stage: ``A = min(path_acc, min_j amax_j / (2 |q'_j|))``, ``J = min(path_jerk,
+        min_j jmax_j / (3 |q'_j|))`` with q' estimated by the chord (q1 - q0) / h.
+        """
+        h = self.track_dt[step] * self.travel_speed
+        A = np.full(h.shape, float(self.path_acc))
+        J = np.full(h.shape, float(self.path_jerk))
+        if self.amax is not None and h.size:
+            with np.errstate(divide="ignore", invalid="ignore"):
+                d1 = np.abs(q1 - q0) / h[:, None]
+                A = np.minimum(A, np.min(np.where(d1 > 0, 0.5 * self.amax / d1, np.inf), axis=1))
+                J = np.minimum(J, np.min(np.where(d1 > 0, self.jmax / (3.0 * d1), np.inf), axis=1))
+        return h, A, J
+
+    def ramp_overhead(self, start: np.ndarray, link: np.ndarray, h, A, J) -> np.ndarray:
+        """(K,) extra time [s] of ramping from rest to travel speed along chains of seam steps.
+
+        Chain k visits elements ``start[k], link[start[k]], ...`` (-1 ends it; start -1 = no step),
+        element e standing for one step of length h[e] with path bounds A[e], J[e]. As in the timing
+        stage, a ramp is one jerk-limited speed change 0 -> travel speed with the lowest bounds over the
+        steps it touches (a fixed point: lower bounds lengthen the ramp, which may touch more steps); its
+        overhead over cruising is half its duration. A chain that ends before the ramp does (a track too
+        short to reach travel speed) gets half the rest-to-rest overhead over its whole length, so the
+        start and stop ramps of such a track add up to it. A ramp that touches more than
+        ``_RAMP_STEPS`` steps keeps the bounds it has seen by then. Read backwards, the same chain gives
+        the stop ramp.
+        """
+        start = np.asarray(start, dtype=np.int64)
+        out = np.zeros(start.size)
+        if not self.ramps:
+            return out
+        vt = float(self.travel_speed)
+        lanes = np.flatnonzero(start >= 0)
+        cur = start[lanes]
+        a = np.full(lanes.size, np.inf)
+        j = np.full(lanes.size, np.inf)
+        cum = np.zeros(lanes.size)
+        for _ in range(_RAMP_STEPS):
+            a, j = np.minimum(a, A[cur]), np.minimum(j, J[cur])
+            cum = cum + h[cur]
+            t = _change_time(np.full(lanes.size, vt), a, j)
+            reached = cum >= 0.5 * vt * t  # the next step starts beyond the ramp: not touched
+            nxt = link[cur]
+            short = ~reached & (nxt < 0)
+            out[lanes[reached]] = 0.5 * t[reached]
+            out[lanes[short]] = 0.5 * (
+                rest_to_rest_time(cum[short], vt, a[short], j[short]) - cum[short] / vt
+            )
+            keep = ~(reached | short)
+            lanes, cur, a, j, cum = lanes[keep], nxt[keep], a[keep], j[keep], cum[keep]
+            if not lanes.size:
+                return out
+        out[lanes] = 0.5 * _change_time(np.full(lanes.size, vt), a, j)
+        return out
+
+    def run_ramps(
+        self, elem_step, q_prev, q_elem, inner, prev, nxt, lanes_in=None, lanes_out=None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Start ramp (+ half a period of rounding) and stop ramp [s] of a track at each element.
+
+        Elements are candidates on runs (maximal same-state stretches of waypoints). The start ramp of
+        a track that begins at an element follows its run forward from there, the stop ramp of one that
+        ends there follows it backward: a per-candidate term (the run continues deterministically), so
+        the DP minimises it exactly. A track shorter than its ramps inside a longer run is thereby
+        overestimated.
+
+        Args:
+            elem_step: (E,) step index of each inner element (the waypoint of its predecessor).
+            q_prev: (E, D) configuration of each inner element's predecessor [rad] (other rows ignored).
+            q_elem: (E, D) configuration of each element [rad].
+            inner: (E,) the element has a same-run predecessor.
+            prev: (E,) same-run predecessor or -1.
+            nxt: (E,) same-run successor or -1.
+            lanes_in: elements (K,) whose start ramp is wanted (default all).
+            lanes_out: elements (K',) whose stop ramp is wanted (default all).
+
+        Returns:
+            (ramp_in (K,), ramp_out (K',)): the extra time of a track that starts at (ends at) the element.
+        """
+        E = inner.size
+        lanes_in = np.arange(E) if lanes_in is None else np.asarray(lanes_in, dtype=np.int64)
+        lanes_out = np.arange(E) if lanes_out is None else np.asarray(lanes_out, dtype=np.int64)
+        if not self.ramps or E == 0:
+            return np.zeros(lanes_in.size), np.zeros(lanes_out.size)
+        h = np.zeros(E)
+        A = np.full(E, float(self.path_acc))
+        J = np.full(E, float(self.path_jerk))
+        hi, Ai, Ji = self.step_limits(elem_step[inner], q_prev[inner], q_elem[inner])
+        h[inner], A[inner], J[inner] = hi, Ai, Ji
+        first = nxt[lanes_in]
+        ramp_in = self.ramp_overhead(first, nxt, h, A, J) + np.where(first >= 0, 0.5 * self.period, 0.0)
+        back = np.where(inner, prev, -1)
+        back = np.where(back >= 0, np.where(inner[np.maximum(back, 0)], back, -1), -1)
+        ramp_out = self.ramp_overhead(np.where(inner[lanes_out], lanes_out, -1), back, h, A, J)
+        return ramp_in, ramp_out
 
 
 @dataclass(frozen=True, eq=False)
@@ -102,8 +485,9 @@ class CandidatePath:
         reconfigurations: state switches + unreachable gaps.
         switches: state switches between consecutive reachable waypoints.
         gaps: unreachable gaps crossed.
-        time: estimated cycle time [s] under the model (track_time + bridge_time).
-        track_time: sum of tracking steps [s].
+        time: estimated cycle time [s] of the seam under the model (track_time + bridge_time; the
+            moves from and to home are not included, see :func:`cycle_time_estimate`).
+        track_time: sum of tracking steps plus the tracks' start/stop ramps [s].
         bridge_time: sum of reconfiguration estimates [s].
         joint_distance: sum of joint-space L2 distances between consecutive chosen candidates,
             including across switches and gaps [rad].
@@ -151,6 +535,18 @@ def check_candidates(waypoint, state, q, n: int, dof: int, where: str):
     return wp, st, qq, offsets
 
 
+def _run_links(wp: np.ndarray, runs) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Same-run neighbours of every candidate: (inner (M,), prev (M,), nxt (M,)); -1 where none."""
+    r = runs.elem_run
+    pos = wp - runs.first[r]
+    base = runs.run_start[r]
+    inner = pos > 0
+    prev = np.where(inner, runs.elem_order[np.where(inner, base + pos - 1, 0)], -1)
+    more = wp < runs.last[r]
+    nxt = np.where(more, runs.elem_order[np.where(more, base + pos + 1, 0)], -1)
+    return inner, prev, nxt
+
+
 def evaluate_path(waypoint, state, q, model: CycleTimeModel, candidate) -> CandidatePath:
     """Reconfigurations, cycle-time estimate and joint distance of a given candidate choice.
 
@@ -191,6 +587,17 @@ def evaluate_path(waypoint, state, q, model: CycleTimeModel, candidate) -> Candi
     recon = ~same
     tt = model.track_time(i0[same], qq[m0[same]], qq[m1[same]])
     bt = model.bridge_time(qq[m0[recon]], qq[m1[recon]])
+    ramps = 0.0
+    if model.ramps:  # start and stop ramps of every track, along its state's run (CycleTimeModel.run_ramps)
+        inner, prev, nxt = _run_links(wp, build_runs(wp, st, n, elements=True, dedupe=False, where=where))
+        starts = ch[~np.concatenate([[False], same])]  # first candidate of each track
+        ends = ch[~np.concatenate([same, [False]])]  # last candidate of each track
+        step = np.where(inner, wp - 1, 0)
+        r_in, r_out = model.run_ramps(step, qq[np.maximum(prev, 0)], qq, inner, prev, nxt, starts, ends)
+        ramps = float(r_in.sum() + r_out.sum())
+    track = float(tt.sum()) + ramps
+    if model.switch_tracked:
+        track += float(model.track_dt[i0[recon & consecutive]].sum())
     dist = float(np.linalg.norm(qq[m1] - qq[m0], axis=1).sum())
     steps = tuple(zip(i0[recon].tolist(), i1[recon].tolist(), strict=True))
     return CandidatePath(
@@ -198,8 +605,8 @@ def evaluate_path(waypoint, state, q, model: CycleTimeModel, candidate) -> Candi
         reconfigurations=int(recon.sum()),
         switches=int((recon & consecutive).sum()),
         gaps=int((~consecutive).sum()),
-        time=float(tt.sum() + bt.sum()),
-        track_time=float(tt.sum()),
+        time=track + float(bt.sum()),
+        track_time=track,
         bridge_time=float(bt.sum()),
         joint_distance=dist,
         reconfiguration_steps=steps,
@@ -227,6 +634,7 @@ def _switch_in(
     rows_wp: np.ndarray,
     cols: np.ndarray,
     cols_src_wp: np.ndarray,
+    lift: _LiftCache | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Best reconfiguration into each column: min over rows at waypoint cols_src_wp of V[row] + bridge.
 
@@ -238,6 +646,7 @@ def _switch_in(
         rows_wp: (P,) their waypoints.
         cols: (C,) target candidates.
         cols_src_wp: (C,) waypoint the bridge into each column starts from.
+        lift: optional lift-offs by candidate index (a :class:`_LiftCache` of q)
 
     Returns:
         (C,) best value (inf if no row), (C,) arg row (-1 if none; first row on ties).
@@ -258,7 +667,8 @@ def _switch_in(
             cz = c[nz]
             pr = rows[concat_ranges(ra[start:end][nz], rb[start:end][nz])]
             pc = np.repeat(cols[start:end][nz], cz)
-            vals = V[pr] + model.bridge_time(q[pr], q[pc])
+            lifts = (None, None) if lift is None else (lift(pr), lift(pc))
+            vals = V[pr] + model.bridge_time(q[pr], q[pc], *lifts)
             seg = np.cumsum(cz) - cz
             m = np.minimum.reduceat(vals, seg)
             hit = np.flatnonzero(vals == np.repeat(m, cz))
@@ -296,6 +706,30 @@ def _segmented_min_scan(x: np.ndarray, seg: np.ndarray, max_len: int) -> np.ndar
     return src
 
 
+class _LiftCache:
+    """Lift-offs (:meth:`CycleTimeModel.lifts`) of candidates q (U, D), each computed on first use.
+
+    Only bridge ends and the seam's first and last candidates need one (a small part of U).
+    """
+
+    def __init__(self, model: CycleTimeModel, q: np.ndarray) -> None:
+        self.model, self.q = model, q
+        self.dq = np.zeros_like(q)
+        self.t = np.zeros(q.shape[0])
+        self.have = np.zeros(q.shape[0], dtype=bool)
+
+    def __call__(self, idx: np.ndarray) -> LiftRows:
+        miss = np.unique(idx[~self.have[idx]])
+        if miss.size:
+            r = self.model.lifts(self.q[miss])
+            self.dq[miss], self.t[miss], self.have[miss] = r.dq, r.time, True
+        return LiftRows(self.dq[idx], self.t[idx])
+
+
+def _rows(lift: _LiftCache | None, idx: np.ndarray) -> LiftRows | None:
+    return None if lift is None else lift(idx)
+
+
 def best_by_cost(waypoint, state, q, model: CycleTimeModel, q_home=None) -> CandidatePath:
     """Among the candidate sequences with the fewest reconfigurations, the one with the smallest cycle time.
 
@@ -313,9 +747,14 @@ def best_by_cost(waypoint, state, q, model: CycleTimeModel, q_home=None) -> Cand
         q: (M, D) joint values [rad].
         model: cost model; N = model.num_waypoints.
         q_home: optional (D,) home configuration [rad]: the move from home to the first candidate and
-            from the last one back home (``model.joint_time``) is added to the objective, so among
+            from the last one back home (``model.home_time``) is added to the objective, so among
             otherwise equal sequences (e.g. 2π twins of one branch) the one nearest home wins. The
             returned ``time`` stays the seam-only estimate.
+
+    Track ramps (``model.ramps``) depend on the first and last steps of a track, which are fixed by the
+    candidate a track starts or ends at (its run continues deterministically), so they enter the DP
+    exactly as per-candidate terms: the start ramp on the way into a run's candidate, the stop ramp on
+    the way out of one.
 
     Returns:
         The :class:`CandidatePath`; its ``reconfigurations`` equals ``solve_tntp``'s.
@@ -348,6 +787,10 @@ def best_by_cost(waypoint, state, q, model: CycleTimeModel, q_home=None) -> Cand
     prev = np.where(inner, loc[prev_m], -1)  # same run: useful as well
     tcost = np.zeros(U.size)
     tcost[inner] = model.track_time(uwp[inner] - 1, uq[prev[inner]], uq[inner])
+    ulift = _LiftCache(model, uq) if model.lift is not None else None  # per candidate, not per pair
+    nxt = np.full(U.size, -1, dtype=np.int64)
+    nxt[prev[inner]] = np.flatnonzero(inner)
+    r_in, r_out = model.run_ramps(np.where(inner, uwp - 1, 0), uq[np.maximum(prev, 0)], uq, inner, prev, nxt)
     scan = np.lexsort((uwp, r_u, glayer))  # by (global layer, run, waypoint)
     g_sorted = glayer[scan]
     n_layers = int(lv.part_offset[-1] + lv.part_layers[-1])
@@ -367,19 +810,18 @@ def best_by_cost(waypoint, state, q, model: CycleTimeModel, q_home=None) -> Cand
             S = np.full(L.size, np.inf)
             arg = np.full(L.size, -1, dtype=np.int64)
             if g == 0:
-                S[at_p] = (
-                    0.0
-                    if home is None
-                    else model.joint_time(np.broadcast_to(home, (at_p.size, home.size)), uq[L[at_p]])
-                )
+                S[at_p] = 0.0 if home is None else model.home_time(home, uq[L[at_p]], _rows(ulift, L[at_p]))
             else:  # across the gap from the previous part's last waypoint
                 q_prev = int(runs.part_last[pp - 1])
                 ends = prev_rows[prev_rows_wp == q_prev]
                 S[at_p], arg[at_p] = _switch_in(
-                    V, uq, model, ends, uwp[ends], L[at_p], np.full(at_p.size, q_prev)
+                    V + r_out, uq, model, ends, uwp[ends], L[at_p], np.full(at_p.size, q_prev), ulift
                 )
         else:
-            S, arg = _switch_in(V, uq, model, prev_rows, prev_rows_wp, L, lw - 1)
+            S, arg = _switch_in(V + r_out, uq, model, prev_rows, prev_rows_wp, L, lw - 1, ulift)
+            if model.switch_tracked:
+                S = S + model.track_dt[lw - 1]
+        S = S + r_in[L]  # the start ramp of the track a switch begins
         seg_start = np.ones(L.size, dtype=bool)
         seg_start[1:] = r_u[L[1:]] != r_u[L[:-1]]
         seg = np.cumsum(seg_start) - 1
@@ -399,15 +841,44 @@ def best_by_cost(waypoint, state, q, model: CycleTimeModel, q_home=None) -> Cand
         prev_rows, prev_rows_wp = L[order], lw[order]
     q_end = int(runs.part_last[-1])
     ends = prev_rows[prev_rows_wp == q_end]
-    home_cost = (
-        0.0 if home is None else model.joint_time(uq[ends], np.broadcast_to(home, (ends.size, home.size)))
-    )
-    best = int(ends[np.argmin(V[ends] + home_cost)])
+    home_cost = 0.0 if home is None else model.home_time(home, uq[ends], _rows(ulift, ends))
+    best = int(ends[np.argmin(V[ends] + r_out[ends] + home_cost)])
     cand = np.full(n, -1, dtype=np.int64)
     while best >= 0:
         cand[uwp[best]] = U[best]
         best = int(back[best])
     return evaluate_path(wp, st, qq, model, cand)
+
+
+def cycle_time_estimate(
+    model: CycleTimeModel, q_home, seams: Sequence[tuple[float, np.ndarray, np.ndarray]]
+) -> float:
+    """Home-to-home cycle-time estimate of a plan (the scope of the timed trajectory's duration).
+
+    Approach from home to the first seam (straight move + landing), every seam's own estimate (its
+    tracks, ramps and reconfigurations: :attr:`CandidatePath.time`), a bridge between consecutive seams
+    (:meth:`CycleTimeModel.bridge_time`) and the return home (lift-off + straight move).
+
+    Args:
+        model: the cost model (only its joint-move, lift and rounding parts are used: they are the same
+            for every seam of a cell).
+        q_home: (D,) home configuration [rad].
+        seams: ``(time [s], q_first (D,), q_last (D,))`` of each seam with something to weld, in plan
+            order (first and last chosen configurations).
+
+    Returns:
+        The estimate [s]; 0 without seams.
+    """
+    if not seams:
+        return 0.0
+    home = np.asarray(q_home, dtype=float)
+    first = np.array([np.asarray(f, dtype=float) for _t, f, _l in seams])
+    last = np.array([np.asarray(lq, dtype=float) for _t, _f, lq in seams])
+    t = float(sum(float(tt) for tt, _f, _l in seams))
+    t += float(model.home_time(home, first[:1])[0] + model.home_time(home, last[-1:])[0])
+    if len(seams) > 1:
+        t += float(model.bridge_time(last[:-1], first[1:]).sum())
+    return t
 
 
 __all__ = [
@@ -416,5 +887,8 @@ __all__ = [
     "backtrack",
     "best_by_cost",
     "check_candidates",
+    "cycle_time_estimate",
     "evaluate_path",
+    "lift_displacement",
+    "rest_to_rest_time",
 ]
