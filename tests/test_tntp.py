@@ -666,8 +666,48 @@ def test_random_greedy_exact_equals_choice_tree(inst):
     assert stats.p_optimal == dist.get(opt, 0)
     assert stats.unweighted_p_optimal == Fraction(leaves.get(opt, 0), sum(leaves.values()))
     flt = random_greedy_stats(given_sets)
+    assert set(flt.distribution) == set(dist)  # no round-off counts, none missing
     for c, p in dist.items():
         assert flt.distribution[c] == pytest.approx(float(p), abs=1e-12)
+
+
+def twin_instance(seed):
+    """Random intervals, each repeated as up to 32 identical runs (like 2π twins): float round-off food."""
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(30, 200))
+    sets = [set() for _ in range(n)]
+    lab = 0
+    for _ in range(int(rng.integers(3, 12))):
+        a = int(rng.integers(0, n))
+        b = min(n - 1, a + int(rng.integers(0, n)))
+        for _ in range(int(rng.integers(1, 33))):
+            for i in range(a, b + 1):
+                sets[i].add(lab)
+            lab += 1
+    return sets
+
+
+def test_random_greedy_float_probabilities_nonnegative_and_normalised():
+    """Float distribution: every probability >= 0, they sum to 1, on the exact support, close to exact."""
+    from pipeline.planning.baselines import _greedy_dp
+    from pipeline.planning.runs import build_runs, flatten_state_sets
+
+    raw_negative = 0
+    for seed in range(270, 300):
+        sets = twin_instance(seed)
+        flt = random_greedy_stats(sets)
+        assert all(p >= 0.0 for p in flt.distribution.values()), seed
+        assert math.fsum(flt.distribution.values()) == pytest.approx(1.0, abs=1e-14), seed
+        assert set(flt.distribution) == set(flt.leaf_distribution), seed
+        exact = random_greedy_stats(sets, exact=True)
+        assert set(exact.distribution) == set(flt.distribution), seed
+        for k, p in exact.distribution.items():
+            assert flt.distribution[k] == pytest.approx(float(p), abs=1e-12), (seed, k)
+        assert flt.mean == pytest.approx(float(exact.mean), abs=1e-12)
+        wp, st_, n, _ = flatten_state_sets(sets, "test")
+        raw, _ = _greedy_dp(build_runs(wp, st_, n, elements=False, dedupe=True, where="test"), "float")
+        raw_negative += int(np.any(raw < 0))
+    assert raw_negative >= 3  # the plain float DP does go negative on these instances
 
 
 def simulate_random_greedy(sets, n_samples, seed):

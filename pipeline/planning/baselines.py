@@ -7,6 +7,7 @@ probabilities), :func:`nearest_ik_greedy` (MoveIt-like) and :func:`min_distance_
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from fractions import Fraction
@@ -158,7 +159,9 @@ def random_greedy_stats(state_sets: Sequence, *, exact: bool = False) -> RandomG
         state_sets: as for :func:`solve_tntp`.
         exact: probabilities as :class:`fractions.Fraction` instead of float. Computed with integers over
             a common denominator (product of n_t over pick waypoints), which grows with the seam: about
-            15x slower than float (1,000 waypoints x 256 candidates: ~9 s vs ~0.6 s).
+            15x slower than float (1,000 waypoints x 256 candidates: ~9 s vs ~0.6 s). Float
+            probabilities are given on the exact support (the counts some greedy run reaches), clipped
+            at 0 and renormalised to sum 1 (round-off in the DP's subtractions is otherwise visible).
 
     Returns:
         The :class:`RandomGreedyStats`.
@@ -174,11 +177,19 @@ def random_greedy_stats(state_sets: Sequence, *, exact: bool = False) -> RandomG
     opt = solve_runs(runs).reconfigurations
     probs, denom = _greedy_dp(runs, "exact" if exact else "float")
     leaves, _ = _greedy_dp(runs, "leaves")
+    ldist = {c: int(v) for c, v in enumerate(leaves.tolist()) if v != 0}
     if exact:
         dist = {c: Fraction(int(p), denom) for c, p in enumerate(probs.tolist()) if p != 0}
     else:
-        dist = {c: float(p) for c, p in enumerate(probs.tolist()) if p != 0}
-    ldist = {c: int(v) for c, v in enumerate(leaves.tolist()) if v != 0}
+        # Floats cancel in the DP's subtractions (e.g. -2.8e-16 where the exact value is 0). A count has
+        # a positive probability iff some leaf has it (every greedy run has probability > 0), so keep
+        # exactly those counts, clip at 0 and renormalise to sum 1.
+        p = np.zeros(max(ldist) + 1)
+        n = min(p.size, probs.size)
+        p[:n] = np.maximum(np.asarray(probs[:n], dtype=float), 0.0)
+        support = np.array(sorted(ldist))
+        total = math.fsum(p[support].tolist())
+        dist = {int(c): float(p[c]) / total for c in support}
     n_leaves = sum(ldist.values())
     mean = sum(c * p for c, p in dist.items())
     umean = Fraction(sum(c * v for c, v in ldist.items()), n_leaves)
