@@ -34,6 +34,24 @@ def test_ours_is_optimal_and_never_worse_than_a_baseline(planned):
     assert list(sc.methods) == list(METHODS)
 
 
+def test_estimated_times_are_home_to_home_and_ours_is_least(planned):
+    """Every method's time = its seam estimate + home moves re-derived from its end configurations;
+    ours minimises exactly that among the sequences with its (minimal) reconfiguration count."""
+    ctx, sp, sc = planned
+    model = cycle_time_model(ctx, sp.states)
+    c = sp.states.candidates
+    paths = {"ours": sp.best, "nearest_ik": sp.baselines["nearest_ik"], "ladder": sp.baselines["ladder"]}
+    for k, p in paths.items():
+        seam = tntp.evaluate_path(c.waypoint, sp.states.state, c.q, model, p.candidate)
+        q = c.q[p.candidate[p.candidate >= 0]]
+        home = model.home_time(ctx.home, q[[0, -1]]).sum()
+        assert sc.methods[k].estimated_time == pytest.approx(seam.time + home, rel=1e-12), k
+    ours = sc.methods["ours"]
+    for k in BASELINES:
+        if sc.methods[k].reconfigurations == ours.reconfigurations:
+            assert ours.estimated_time <= sc.methods[k].estimated_time + 1e-9, k
+
+
 def test_random_greedy_distribution_is_exact_and_consistent(planned):
     _ctx, sp, sc = planned
     rg = sc.random_greedy
@@ -80,7 +98,8 @@ def test_efficiencies_in_unit_interval_and_lengths_consistent(planned):
         assert m.joint_tracking_length <= m.joint_length
         assert m.joint_length_5 <= m.joint_length + 1e-12
         assert len(m.reconfiguration_s) == m.reconfigurations
-        assert m.estimated_time == pytest.approx(m.track_time + m.bridge_time)
+        assert m.estimated_time == pytest.approx(m.track_time + m.bridge_time + m.home_time)
+        assert m.home_time > 0  # every method pays the approach from and the return to home
     # joint length = tntp's own sum of L2 steps
     assert sc.methods["ours"].joint_length == pytest.approx(sp.best.joint_distance, rel=1e-12)
     assert sc.methods["ladder"].joint_length == pytest.approx(
@@ -169,6 +188,7 @@ def test_cli_json_has_documented_keys(planned):
     keys = {
         "reconfigurations",
         "estimated_time",
+        "home_time",
         "tcp_tracking_length",
         "tcp_length",
         "efficiency_t",

@@ -4,14 +4,19 @@ Every method is judged on the same seam candidates (``pipeline.app.planner.plan_
 metrics, computed here from its candidate sequence (one configuration per reachable waypoint):
 
 * **reconfigurations**: state switches + unreachable gaps crossed (``CandidatePath``).
-* **estimated time** [s]: the planner's :class:`~pipeline.planning.cost.CycleTimeModel` (tracking at travel
-  speed, slowed where a joint would exceed its speed; each reconfiguration = joint move at full speed
-  + ``planner.LIFT_TIME``). The real ruckig cycle time of our plan is what ``seamplan plan`` reports;
-  baselines are never timed with ruckig (they have no bridges), so the comparison uses the estimate.
+* **estimated time** [s]: home to home, the planner's :class:`~pipeline.planning.cost.CycleTimeModel`
+  (``planner.cycle_time_model``: tracking at travel speed, slowed where a joint would exceed its
+  speed, with start/stop ramps; each reconfiguration = lift-off, straight jerk-limited joint move,
+  landing) plus the approach from home to the first configuration and the return from the last
+  (``CycleTimeModel.home_time``), for every method alike: ``estimated_time = track_time + bridge_time
+  + home_time``. Ours minimises exactly that among the sequences with the fewest reconfigurations,
+  so no method with as few reconfigurations shows a smaller time. The real ruckig cycle time of our
+  plan is what ``seamplan plan`` reports; baselines are never timed with ruckig (they have no bridges),
+  so the comparison uses the estimate.
 * **motion model** of a sequence: consecutive chosen configurations are joined by straight lines in
   joint space. A *tracking step* joins two consecutive waypoints on the same state; every other step
   (a switch, or across an unreachable gap) is a *reconfiguration move*. Approach from and return to
-  home are not included (they are the same kind of motion for every method).
+  home count in the estimated time only (not in the path lengths and boxes below).
 * **TCP path** [m]: tracking steps contribute the chord between the TCP positions (FK) of their two
   configurations (waypoints are ~1 mm apart; the chord sum is the seam polyline). Reconfiguration moves
   are sampled densely (max joint step ``max_step`` rad) and FK'd (``robot.fk_tcp_batch``); their
@@ -44,7 +49,7 @@ JSON (:meth:`Comparison.to_dict`): ``{name, spec, robot, tool, max_step, seams: 
 waypoints, candidates, states, optimum, num_optimal, num_optimal_physical, unreachable, methods: {ours,
 nearest_ik, ladder,
 random_greedy_sample: {reconfigurations, switches, gaps, estimated_time, track_time, bridge_time,
-seam_tracked_length, tcp_tracking_length, tcp_length, efficiency_t, joint_tracking_length,
+home_time, seam_tracked_length, tcp_tracking_length, tcp_length, efficiency_t, joint_tracking_length,
 joint_length, joint_length_5, efficiency_j, tcp_bbox, robot_bbox, reconfiguration_s[, seed]}},
 random_greedy: {optimum,
 distribution, distribution_exact, mean, mean_exact, p_optimal, p_optimal_exact, leaves,
@@ -95,9 +100,10 @@ class PathMetrics:
         reconfigurations: switches + gaps.
         switches: state switches between consecutive waypoints.
         gaps: unreachable gaps crossed.
-        estimated_time: cycle-time estimate [s] (CycleTimeModel: track_time + bridge_time).
-        track_time: tracking part of the estimate [s].
+        estimated_time: home-to-home cycle-time estimate [s]: track_time + bridge_time + home_time.
+        track_time: tracking part of the estimate (with the tracks' ramps) [s].
         bridge_time: reconfiguration part of the estimate [s].
+        home_time: approach from home to the first configuration plus return from the last [s].
         seam_tracked_length: seam arc length covered by tracking steps [m].
         tcp_tracking_length: TCP path length while tracking [m] (differs from the seam length by the
             stand-off and torch angles).
@@ -120,6 +126,7 @@ class PathMetrics:
     estimated_time: float
     track_time: float
     bridge_time: float
+    home_time: float
     seam_tracked_length: float
     tcp_tracking_length: float
     tcp_length: float
@@ -149,6 +156,7 @@ class PathMetrics:
             "estimated_time": self.estimated_time,
             "track_time": self.track_time,
             "bridge_time": self.bridge_time,
+            "home_time": self.home_time,
             "seam_tracked_length": self.seam_tracked_length,
             "tcp_tracking_length": self.tcp_tracking_length,
             "tcp_length": self.tcp_length,
@@ -374,6 +382,8 @@ def path_metrics(
     *,
     max_step: float = DEFAULT_MAX_STEP,
     seed: int | None = None,
+    model: CycleTimeModel | None = None,
+    q_home=None,
 ) -> PathMetrics:
     """Measure one candidate sequence (definitions in the module docstring).
 
@@ -385,10 +395,14 @@ def path_metrics(
         tool: :class:`~pipeline.robot.description.Tool` (TCP).
         max_step: joint sampling step of reconfiguration moves [rad].
         seed: recorded for sampled paths.
+        model: the cycle-time model; with ``q_home`` the moves from and to home are timed
+            (:func:`home_moves_time`), else ``home_time`` is 0.
+        q_home: (D,) home configuration [rad].
 
     Returns:
         The :class:`PathMetrics`.
     """
+    home_time = 0.0 if model is None or q_home is None else home_moves_time(model, q_home, states, path)
     c, s = states.candidates, states.s
     ch = np.asarray(path.candidate)
     idx = np.flatnonzero(ch >= 0)  # reachable waypoints
@@ -424,9 +438,10 @@ def path_metrics(
         reconfigurations=int(path.reconfigurations),
         switches=int(path.switches),
         gaps=int(path.gaps),
-        estimated_time=float(path.time),
+        estimated_time=float(path.time) + home_time,
         track_time=float(path.track_time),
         bridge_time=float(path.bridge_time),
+        home_time=home_time,
         seam_tracked_length=float((s[i1] - s[i0])[track].sum()),
         tcp_tracking_length=tcp_track,
         tcp_length=tcp_total,
@@ -440,6 +455,20 @@ def path_metrics(
         reconfiguration_s=recon_s,
         seed=seed,
     )
+
+
+def home_moves_time(model: CycleTimeModel, q_home, states, path: CandidatePath) -> float:
+    """Estimated approach from home to the path's first configuration plus return from its last [s].
+
+    The terms :func:`~pipeline.planning.cost.best_by_cost` adds to its objective
+    (:meth:`~pipeline.planning.cost.CycleTimeModel.home_time`); 0 for a path with nothing reachable.
+    """
+    ch = np.asarray(path.candidate)
+    idx = np.flatnonzero(ch >= 0)
+    if idx.size == 0:
+        return 0.0
+    ends = states.candidates.q[ch[idx[[0, -1]]]]
+    return float(model.home_time(np.asarray(q_home, dtype=float), ends).sum())
 
 
 def random_greedy_path(states, model: CycleTimeModel, seed: int) -> CandidatePath:
@@ -523,6 +552,8 @@ def compare_seam(
             ctx.tool,
             max_step=max_step,
             seed=seed if k == "random_greedy_sample" else None,
+            model=model,
+            q_home=ctx.home,
         )
         for k, p in paths.items()
     }
@@ -580,6 +611,7 @@ __all__ = [
     "box_dict",
     "compare_seam",
     "compare_spec",
+    "home_moves_time",
     "path_metrics",
     "random_greedy_path",
     "straight_moves",

@@ -30,6 +30,7 @@ from pipeline.io.scene import scene_box, scene_cylinder, scene_line, scene_mesh,
 from pipeline.motion.plan import Plan
 from pipeline.motion.timing import build_trajectory
 from pipeline.motion.trajectory import SegmentInfo, Trajectory
+from pipeline.planning.cost import cycle_time_estimate
 from pipeline.testhooks import checkpoint
 
 TF_RATE = 50.0  # [Hz] /tf publishing rate (joint states go at the controller rate)
@@ -201,6 +202,18 @@ def build_summary(ctx: Context, seam_plans: list[SeamPlan], traj: Trajectory, ti
             d["reason"] = info.reason
         segments.append(d)
     welded, overlap, holes = _weld_coverage(seam_plans, traj, ranges)
+    # the second cost's estimate of the chosen plan, same scope as cycle_time (home to home)
+    welds = [sp for sp in seam_plans if np.any(sp.chosen >= 0)]
+    ends = [sp.states.candidates.q[sp.chosen[sp.chosen >= 0][[0, -1]]] for sp in welds]
+    estimated = (
+        cycle_time_estimate(
+            planner.cycle_time_model(ctx, welds[0].states),
+            ctx.home,
+            [(sp.best.time, e[0], e[1]) for sp, e in zip(welds, ends, strict=True)],
+        )
+        if welds
+        else 0.0
+    )
     return {
         "name": ctx.cell.name,
         "spec": str(ctx.cell.source),
@@ -219,6 +232,7 @@ def build_summary(ctx: Context, seam_plans: list[SeamPlan], traj: Trajectory, ti
         "unreachable": [r for rs in ranges.values() for r in rs],
         "unreachable_length": sum(r["s1"] - r["s0"] for rs in ranges.values() for r in rs),
         "cycle_time": float(traj.duration),
+        "estimated_cycle_time": float(estimated),
         "segments": segments,
         "slowdowns": [
             {

@@ -44,7 +44,7 @@ def print_comparison(comp, console: Console) -> None:
         for col, just in (
             ("method", "left"),
             ("reconf.", "right"),
-            ("est. time [s]", "right"),
+            ("est. time home to home [s]", "right"),
             ("TCP track / total [m]", "right"),
             ("eff. T", "right"),
             ("joint track / 5-dim / total [rad]", "right"),
@@ -123,7 +123,8 @@ def compare_cmd(
 ) -> None:
     """Compare our plan with random-greedy, nearest-IK and min-joint-distance baselines (paper Table II).
 
-    Metrics per method: reconfigurations, estimated cycle time, TCP and joint path lengths with the
+    Metrics per method: reconfigurations, estimated cycle time (home to home: approach, seam, return;
+    the same model for every method), TCP and joint path lengths with the
     tracking share (efficiency T and J), and the workspace bounding boxes; plus the exact distribution
     of the random-greedy policy. See `pipeline/app/compare.py` for the precise definitions.
     """
