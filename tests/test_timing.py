@@ -97,8 +97,10 @@ def test_track_within_joint_limits_random(seed):
     s = np.cumsum(rng.uniform(1e-3, 3e-3, 150)) - 1e-3
     seg = make_track(smooth_q(rng, s, amp=rng.uniform(0.2, 2.0)), s)
     speed = rng.uniform(0.01, 0.2)
-    ts, _ = time_track(seg, speed, 0.5, 5.0, VMAX, AMAX, JMAX, RATE)
+    ts, slow = time_track(seg, speed, 0.5, 5.0, VMAX, AMAX, JMAX, RATE)
     check_limits(ts.q, ts.qd, ts.qdd)
+    if at_speed_span(np.diff(ts.s) / DT, speed) is not None:
+        assert_slow_inside_slowdowns(ts.s, np.diff(ts.s) / DT, speed, slow)
     # reported derivatives agree with finite differences of the samples (central, O(dt^2))
     fd = (ts.q[2:] - ts.q[:-2]) / (2 * DT)
     assert np.max(np.abs(fd - ts.qd[1:-1])) < 0.02 * VMAX.max()
@@ -131,6 +133,8 @@ def test_track_slowdown_for_fast_joint():
     assert ts.sd[near].min() <= sd.v_min * (1 + 1e-9)
     # duration exceeds the constant-speed time
     assert ts.duration > seg.length / speed
+    # everything slower than the travel speed (ds/dt by finite differences) is a ramp or reported
+    assert_slow_inside_slowdowns(ts.s, np.diff(ts.s) / DT, speed, slow)
 
 
 @pytest.mark.parametrize("with_bump", [False, True])
@@ -299,3 +303,136 @@ def test_build_trajectory_is_deterministic():
     b = build_trajectory(demo_plan(np.random.default_rng(9)), VMAX, AMAX, JMAX, travel_speed=0.03,
                          path_acc=0.5, path_jerk=5.0, rate=500.0)
     assert np.array_equal(a.q, b.q) and np.array_equal(a.qdd, b.qdd) and a.segments == b.segments
+
+
+# ------------------------------------------------------------------ travel speed whatever the spacing
+
+
+def ramp_time(v, a, j):
+    """Analytic duration of a jerk-limited ramp 0 -> v with zero start/end acceleration."""
+    return v / a + a / j if v >= a * a / j else 2 * math.sqrt(v / j)
+
+
+def at_speed_span(v_fd, speed):
+    """Indices of the first and last sample pairs moving at ``speed`` (1e-6 relative), or None."""
+    at = np.flatnonzero(np.abs(v_fd - speed) <= 1e-6 * speed)
+    return (int(at[0]), int(at[-1])) if at.size else None
+
+
+def assert_slow_inside_slowdowns(s, v_fd, speed, slowdowns):
+    """Every sample pair slower than ``speed`` is in the start/stop ramp or meets a reported slowdown."""
+    first, last = at_speed_span(v_fd, speed)
+    for k in np.flatnonzero(v_fd[first:last] < speed * (1 - 1e-6)) + first:
+        assert any(s[k + 1] > sd.s0 and s[k] < sd.s1 for sd in slowdowns), (k, s[k], v_fd[k])
+
+
+def plateau_track(h, length=0.3, a=0.1, b=0.2, slope=300.0, w=0.005, seed=3):
+    """Waypoints every ``h`` m; joint 5 turns at ``slope`` rad/m on [a, b] (smooth edges of width w)."""
+    s = np.linspace(0.0, length, int(round(length / h)) + 1)
+    q = smooth_q(np.random.default_rng(seed), s, amp=0.05)
+    lc = lambda x: np.logaddexp(x, -x) - math.log(2.0)  # noqa: E731  log cosh, overflow-free
+    q[:, 5] = 0.5 * slope * w * (lc((s - a) / w) - lc((s - b) / w))
+    return make_track(q, s)
+
+
+@pytest.mark.parametrize("h", [2e-5, 2e-4, 2e-3])
+def test_joint_velocity_limit_slowdown_is_reported(h):
+    speed, slope = 0.02, 300.0
+    seg = plateau_track(h, slope=slope)
+    v_lim = VMAX[5] / slope  # joint 5's velocity limit allows only this path speed on the plateau
+    assert v_lim < 0.6 * speed
+    ts, slow = time_track(seg, speed, 0.5, 5.0, VMAX, AMAX, JMAX, RATE)
+    check_limits(ts.q, ts.qd, ts.qdd)
+    assert len(slow) == 1
+    sd = slow[0]
+    assert (sd.seam, sd.joint, sd.limit) == ("seam0", 5, "velocity")
+    assert sd.s0 < 0.1 and sd.s1 > 0.2  # the whole plateau, with the ramps into and out of it
+    assert sd.v_min == pytest.approx(v_lim, rel=1e-5)
+    # ds/dt by finite differences of the sampled arc length: the slowest stretch runs at v_min
+    v_fd = np.diff(ts.s) / DT
+    inside = (ts.s[:-1] >= sd.s0) & (ts.s[1:] <= sd.s1)
+    assert v_fd[inside].min() == pytest.approx(sd.v_min, rel=1e-6)
+    assert np.sum(np.abs(v_fd[inside] - sd.v_min) <= 1e-6 * sd.v_min) * DT > 0.5 * 0.1 / v_lim
+    assert np.max(np.abs(ts.qd[:, 5])) > 0.999 * VMAX[5]  # the limit really is what slows it
+    assert_slow_inside_slowdowns(ts.s, v_fd, speed, slow)
+    # everywhere else the cruise holds the travel speed exactly
+    first, last = at_speed_span(v_fd, speed)
+    cruise = np.arange(first, last + 1)
+    cruise = cruise[(ts.s[cruise + 1] <= sd.s0) | (ts.s[cruise] >= sd.s1)]
+    assert np.all(np.abs(v_fd[cruise] - speed) <= 1e-6 * speed)
+    # the start and stop ramps: the joints move slowly near the ends, so the path limits bind there
+    assert ts.s[first] - seg.s[0] <= ramp_distance(speed, 0.5, 5.0) + speed * DT
+    assert seg.s[-1] - ts.s[last + 1] <= ramp_distance(speed, 0.5, 5.0) + speed * DT
+
+
+def test_duration_independent_of_waypoint_spacing():
+    """The same joint path sampled every 0.01 mm or every 2 mm takes the same time (within 1 %)."""
+    speed = 0.02
+
+    def bump(h):
+        return bump_track(np.random.default_rng(7), n=int(round(0.4 / h)), length=0.4)
+
+    for make in (plateau_track, bump):
+        dur = {}
+        for h in (1e-5, 2e-4, 2e-3):
+            ts, slow = time_track(make(h), speed, 0.5, 5.0, VMAX, AMAX, JMAX, RATE)
+            dur[h] = ts.duration
+            assert len(slow) == 1
+        assert max(dur.values()) <= 1.01 * min(dur.values()), dur
+    # and the plain cruise (no limit near): the travel-speed time plus one ramp up and one down
+    for h in (1e-5, 1e-4, 1e-3):
+        s = np.linspace(0.0, 0.2, int(round(0.2 / h)) + 1)
+        seg = make_track(smooth_q(np.random.default_rng(4), s, amp=0.05), s)
+        ts, slow = time_track(seg, speed, 0.5, 5.0, VMAX * 50, AMAX * 50, JMAX * 50, RATE)
+        assert slow == ()
+        # a symmetric ramp loses half its duration against cruising; generous joint limits leave the
+        # path limits as the binding ones, so up + down lose exactly one analytic ramp time
+        assert ts.duration - 0.2 / speed == pytest.approx(ramp_time(speed, 0.5, 5.0), rel=1e-6)
+
+
+def tee_at_spacing(tmp_path, spacing_mm: str):
+    import re
+
+    from pipeline.app.job import run_plan
+    from pipeline.resources import workpieces_dir
+
+    text = (workpieces_dir() / "tee.yaml").read_text()
+    text, n = re.subn(r"(?m)^(\s*spacing:\s*)\S+", rf"\g<1>{spacing_mm}", text)
+    assert n == 1
+    spec = tmp_path / "tee.yaml"
+    spec.write_text(text)
+    return run_plan(spec, tmp_path / "tee.mcap")
+
+
+@pytest.mark.parametrize("spacing_mm", ["0.01", "0.1", "1", "4"])
+def test_tee_tracks_at_travel_speed_at_any_spacing(tmp_path, spacing_mm):
+    job = tee_at_spacing(tmp_path, spacing_mm)
+    tr, pr, robot = job.trajectory, job.cell.process, job.context.robot
+    speed = pr.travel_speed
+    assert speed == pytest.approx(0.008)  # tee.yaml: travel_speed 8 mm/s
+    assert tr.slowdowns == ()  # no joint limit is near at 8 mm/s on the tee
+    tracks = [(i, seg) for i, seg in zip(tr.segments, job.plan.segments, strict=True) if i.kind == "track"]
+    assert len(tracks) >= 1
+    for info, seg in tracks:
+        n = round((info.t1 - info.t0) * tr.rate)
+        assert n > 100
+        # samples k0 .. k0+n; the last one (the track's end, at rest) is the next segment's first
+        s = np.append(tr.s[info.k0 : info.k0 + n], info.s1)
+        v_fd = np.diff(s) * tr.rate
+        assert np.all(v_fd <= speed * (1 + 1e-9))
+        first, last = at_speed_span(v_fd, speed)
+        # between the start and the stop ramp every sample pair moves at exactly the travel speed
+        assert np.all(np.abs(v_fd[first : last + 1] - speed) <= 1e-6 * speed)
+        assert (s[last + 1] - s[first]) / ((last + 1 - first) / tr.rate) == pytest.approx(speed, rel=1e-6)
+        # the ramps: no faster than the path limits allow, and (a performance bound) no slower than a
+        # ramp at the acceleration/jerk the weakest joint allows at max |dq/ds|, estimated from the
+        # waypoint configurations (chords; 1.5x for the spline's overshoot)
+        d1 = 1.5 * np.max(np.abs(np.diff(seg.q, axis=0)) / np.diff(seg.s)[:, None], axis=0)
+        a_lo = min(pr.path_acc, float(np.min(robot.acc / (2 * d1))))
+        j_lo = min(pr.path_jerk, float(np.min(robot.jerk / (3 * d1))))
+        t_fast, t_slow = ramp_time(speed, pr.path_acc, pr.path_jerk), ramp_time(speed, a_lo, j_lo)
+        assert first / tr.rate <= t_slow + 1 / tr.rate  # start ramp
+        assert (len(v_fd) - 1 - last) / tr.rate <= t_slow + 1 / tr.rate  # stop ramp
+        # each symmetric ramp loses half its duration against cruising: one ramp up and down in all
+        lost = (info.t1 - info.t0) - (info.s1 - info.s0) / speed
+        assert t_fast * (1 - 1e-6) <= lost <= t_slow + 1 / tr.rate

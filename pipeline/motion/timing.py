@@ -8,22 +8,38 @@ Tracking segments (:func:`time_track`)
 
     Per waypoint interval ``i`` the spline's derivative maxima ``d1 = max|q'_j|``, ``d2 = max|q''_j|``,
     ``d3 = |q'''_j|`` are computed *exactly* (q' is a quadratic, q'' linear, q''' constant per
-    interval). The interval gets a path acceleration bound ``A_i = min(path_acc, min_j amax_j / (2 d1))``,
+    interval). The interval gets a path acceleration bound
+    ``A_i = min(path_acc, min_j amax_j / (2 d1), min_j jmax_j / (9 d2 v1))`` (v1: the speed the other
+    limits allow, at most travel_speed: the jerk term ``3 q'' sd sdd`` gets at most a third of jmax,
+    else, where q' vanishes but q'' does not, a large A_i would force a needlessly low jerk cap),
     a path jerk bound ``J_i = min(path_jerk, min_j jmax_j / (3 d1))`` and a speed cap
     ``V_i = min(travel_speed, vmax_j / d1, sqrt((amax_j - d1 A_i) / d2), root of
     d3 V^3 + 3 d2 A_i V = jmax_j - d1 J_i)`` over joints j. Whenever ``sd <= V_i``, ``|sdd| <= A_i`` and
     ``|sddd| <= J_i`` inside interval i, the triangle inequality bounds every joint's velocity,
     acceleration *and jerk* by its limit for every s in the interval, not only at samples.
 
-    Speeds at the interval boundaries come from a forward/backward pass (like a time-optimal path
+    The intervals are grouped into regions; a region's limits are the lowest (V, A, J) over its
+    intervals, so they hold on each of them. A maximal run of intervals capped at the travel speed is
+    one region however many waypoints it spans; a run of slower intervals is cut into regions whose
+    caps differ by at most ``_CAP_GROUP`` (5 %). So the regions follow how the caps vary along s, not
+    the waypoint spacing (zero path acceleration at every waypoint would turn the ramps into
+    staircases that, at fine spacing, never reach the travel speed).
+
+    Speeds at the region boundaries come from a forward/backward pass (like a time-optimal path
     parameterisation, but with the closed-form jerk-limited distance needed to change speed between
-    two rest-acceleration states), starting and ending at rest. Each interval is then one ruckig
-    state-to-state problem ``(s_i, v_i, 0) -> (s_{i+1}, v_{i+1}, 0)`` with limits ``(V_i, A_i, J_i)``,
-    or, when both boundary speeds equal the cap, an exact constant-speed piece (so the cruise runs at
-    exactly ``travel_speed``). Path acceleration is zero at every interval boundary, so the chain is
-    continuous in s, sd and sdd and the joint trajectory is continuous in q, qd, qdd; joint jerk is
-    bounded (piecewise continuous). A stretch whose cap is below travel speed is reported as a
-    :class:`~pipeline.motion.trajectory.Slowdown`, together with the ramps into and out of it.
+    two rest-acceleration states), starting and ending at rest. A region is then timed as a ramp from
+    its entry speed up to its cap, an exact constant-speed cruise at the cap (so the cruise runs at
+    exactly ``travel_speed``) and a ramp down to its exit speed. Each ramp is one ruckig
+    velocity-interface problem (the fastest change between two zero-acceleration states, no target
+    position, so never a near-degenerate position problem) whose A and J are the lowest over the
+    intervals it touches (a fixed point: lower limits lengthen the ramp). In a region too short for
+    both ramps the cruise speed is the highest p below the cap for which both fit with the region's
+    limits (bisection on the closed-form distances; the passes guarantee one). Path acceleration is
+    zero wherever pieces meet, so the chain is continuous in s, sd and sdd and the joint trajectory
+    is continuous in q, qd, qdd; joint jerk is bounded (piecewise continuous). Every maximal stretch
+    below travel speed that touches a region capped below it is reported as a
+    :class:`~pipeline.motion.trajectory.Slowdown`, from the start of the ramp down into it to the end
+    of the ramp back up; only a track's start and stop ramps are not slowdowns.
 
 Bridges (:func:`time_bridge`)
     Chained rest-to-rest ruckig problems between consecutive via points (zero via velocities). Each
@@ -61,6 +77,9 @@ _LIMIT_SHRINK = 1e-7
 # Interval lengths are shrunk by this relative amount in the forward/backward pass so that each
 # ruckig problem is strictly (not marginally) feasible.
 _LENGTH_SHRINK = 1e-6
+# Consecutive intervals capped below travel speed form one timing region while their caps lie within
+# this relative spread (the region moves at the lowest of them).
+_CAP_GROUP = 0.05
 _LIMIT_KINDS = ("velocity", "acceleration", "jerk")
 
 
@@ -177,26 +196,31 @@ def _speed_caps(d1, d2, d3, travel_speed, path_acc, path_jerk, vmax, amax, jmax)
     """Per-interval path limits: A (M,), J (M,), cap V (M,), limiting joint (M,), limit kind (M,)."""
     with np.errstate(divide="ignore", invalid="ignore"):
         a_int = np.min(np.where(d1 > 0.0, 0.5 * amax / d1, np.inf), axis=1)
+        # the jerk term 3 d2 sd sdd gets at most a third of jmax at the speed v1 the other terms allow
+        # (else, where q' vanishes but q'' does not, a large A would force a needlessly low jerk cap)
+        v_other = np.minimum(np.minimum(vmax / d1, np.sqrt(0.5 * amax / d2)), np.cbrt(jmax / (3.0 * d3)))
+        v1 = np.minimum(travel_speed, np.min(v_other, axis=1))
+        a_int = np.minimum(a_int, np.min(jmax / (9.0 * d2 * v1[:, None]), axis=1))
         j_int = np.min(np.where(d1 > 0.0, jmax / (3.0 * d1), np.inf), axis=1)
         a_int = np.minimum(path_acc, a_int)
         j_int = np.minimum(path_jerk, j_int)
         v_vel = np.where(d1 > 0.0, vmax / d1, np.inf)
         v_acc = np.where(d2 > 0.0, np.sqrt(np.maximum(amax - d1 * a_int[:, None], 0.0) / d2), np.inf)
-    # jerk: d3 V^3 + 3 d2 A V <= jmax - d1 J; monotone in V, bisection on [0, travel_speed]
-    rhs = jmax - d1 * j_int[:, None]
+    # jerk: d3 V^3 + 3 d2 A V <= jmax - d1 J; monotone in V, bisection on [0, travel_speed] where the
+    # travel speed itself violates it (rare: only those entries are bisected)
+    rhs = np.broadcast_to(jmax, d1.shape) - d1 * j_int[:, None]
     coef_lin = 3.0 * d2 * a_int[:, None]
-
-    def f(v):
-        return d3 * v**3 + coef_lin * v - rhs
-
-    ok_at_top = f(np.full_like(d1, travel_speed)) <= 0.0
-    lo, hi = np.zeros_like(d1), np.full_like(d1, travel_speed)
-    for _ in range(64):
-        mid = 0.5 * (lo + hi)
-        good = f(mid) <= 0.0
-        lo = np.where(good, mid, lo)
-        hi = np.where(good, hi, mid)
-    v_jerk = np.where(ok_at_top, np.inf, lo)
+    v_jerk = np.full_like(d1, np.inf)
+    over = d3 * travel_speed**3 + coef_lin * travel_speed - rhs > 0.0
+    if np.any(over):
+        c3, c1, c0 = d3[over], coef_lin[over], rhs[over]
+        lo, hi = np.zeros_like(c3), np.full_like(c3, travel_speed)
+        for _ in range(64):
+            mid = 0.5 * (lo + hi)
+            good = c3 * mid**3 + c1 * mid - c0 <= 0.0
+            lo = np.where(good, mid, lo)
+            hi = np.where(good, hi, mid)
+        v_jerk[over] = lo
     stack = np.stack([v_vel, v_acc, v_jerk], axis=-1)  # (M, n_dof, 3)
     flat = stack.reshape(stack.shape[0], -1)
     arg = np.argmin(flat, axis=1)
@@ -222,8 +246,30 @@ def _ruckig_1d(p0, v0, p1, v1, vmax, amax, jmax) -> ruckig.Trajectory:
     return traj
 
 
+def _ruckig_ramp(v0, v1, vmax, amax, jmax, *, origin: float) -> ruckig.Trajectory:
+    """The fastest change of path speed (0, v0, 0) -> (v1, 0) (velocity interface: no target position)."""
+    otg = ruckig.Ruckig(1)
+    inp = ruckig.InputParameter(1)
+    inp.control_interface = ruckig.ControlInterface.Velocity
+    inp.current_position, inp.current_velocity, inp.current_acceleration = [0.0], [v0], [0.0]
+    inp.target_velocity, inp.target_acceleration = [v1], [0.0]
+    inp.max_velocity, inp.max_acceleration, inp.max_jerk = [vmax], [amax], [jmax]
+    traj = ruckig.Trajectory(1)
+    res = otg.calculate(inp, traj)
+    if res != ruckig.Result.Working:
+        raise PlanningError(
+            f"pipeline.motion.timing: ruckig failed ({res}) on the speed change at s={origin:.6g} m from "
+            f"v={v0:.3g} to v={v1:.3g} with limits a={amax:.3g}, j={jmax:.3g}"
+        )
+    return traj
+
+
 def _eval_path(pieces, t: np.ndarray):
-    """Evaluate the chained 1-D path at times t [s]: s, sd, sdd (each (len(t),))."""
+    """Evaluate the chained 1-D path at times t [s]: s, sd, sdd (each (len(t),)).
+
+    A piece is (t_start, ruckig trajectory | None, s_start, v_const, duration, region); s = s_start +
+    v_const tau on a constant-speed piece, s = s_start + p(tau) on a ruckig piece (timed from p = 0).
+    """
     starts = np.array([p[0] for p in pieces])
     idx = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(pieces) - 1)
     s = np.empty_like(t)
@@ -239,8 +285,124 @@ def _eval_path(pieces, t: np.ndarray):
     sd[m] = v_const[idx[m]]
     for k in np.flatnonzero(~m):
         p, v, a = pieces[idx[k]][1].at_time(float(tau[k]))
-        s[k], sd[k], sdd[k] = p[0], v[0], a[0]
+        s[k], sd[k], sdd[k] = s_start[idx[k]] + p[0], v[0], a[0]
     return s, sd, sdd
+
+
+def _regions(cap: np.ndarray, travel_speed: float) -> np.ndarray:
+    """Timing regions: boundaries as interval indices, 0 = b_0 < ... < b_R = M; shape (R+1,).
+
+    A maximal run of intervals whose cap is the travel speed is one region (cruise, ramps at its ends),
+    however many waypoints it spans. A run of slower intervals is cut greedily into regions (each moves
+    at its lowest cap) whose caps lie within a factor ``1 + _CAP_GROUP`` of each other. So the regions
+    depend on how the cap varies along s, not on the waypoint spacing.
+    """
+    m = cap.shape[0]
+    fast = cap >= travel_speed
+    cuts = np.flatnonzero(fast[1:] != fast[:-1]) + 1
+    bounds = [0]
+    for a, b in zip(np.concatenate([[0], cuts]), np.concatenate([cuts, [m]]), strict=True):
+        if fast[a]:
+            bounds.append(int(b))
+            continue
+        i = int(a)
+        while i < b:
+            lo_c = hi_c = float(cap[i])
+            j = i + 1
+            while j < b:
+                lo_n, hi_n = min(lo_c, float(cap[j])), max(hi_c, float(cap[j]))
+                if hi_n > lo_n * (1.0 + _CAP_GROUP):
+                    break
+                lo_c, hi_c = lo_n, hi_n
+                j += 1
+            bounds.append(j)
+            i = j
+    return np.array(bounds, dtype=np.int64)
+
+
+def _ramp(s_k, a_int, j_int, lo: int, hi: int, u: float, v: float, *, forward: bool):
+    """The fastest speed change between ``u`` and the cap ``v`` at one end of region [lo, hi).
+
+    ``forward``: from ``u`` at the region's start up to ``v``; else from ``v`` down to ``u`` at its
+    end. The path limits are the lowest (A_i, J_i) over every interval the ramp touches (a fixed
+    point: lower limits lengthen the ramp, which may touch more intervals).
+
+    Returns:
+        (distance [m], padded by ``_LENGTH_SHRINK``, A, J); the distance may exceed the region, then
+        the caller lowers the region's cruise speed instead.
+    """
+    a_seq, j_seq = (a_int[lo:hi], j_int[lo:hi]) if forward else (a_int[lo:hi][::-1], j_int[lo:hi][::-1])
+    a_c, j_c = np.minimum.accumulate(a_seq), np.minimum.accumulate(j_seq)
+    n = 1
+    while True:
+        acc, jerk = float(a_c[n - 1]), float(j_c[n - 1])
+        d = _speed_change_distance(u, v, acc, jerk) / (1.0 - _LENGTH_SHRINK)
+        if forward:  # intervals lo .. k-1 start before s_lo + d
+            need = int(np.searchsorted(s_k, s_k[lo] + d, side="left")) - lo
+        else:  # interval k contains s_hi - d; intervals k .. hi-1
+            need = hi - (int(np.searchsorted(s_k, s_k[hi] - d, side="right")) - 1)
+        need = min(max(need, 1), hi - lo)
+        if need <= n:
+            return d, acc, jerk
+        n = need
+
+
+def _peak(u: float, w: float, v: float, length: float, a: float, j: float) -> float:
+    """Highest speed p in [max(u, w), v] from which ramps u -> p -> w fit in ``length`` [m] (bisection)."""
+    lo, hi = max(u, w), v
+
+    def fits(p):
+        return _speed_change_distance(u, p, a, j) + _speed_change_distance(p, w, a, j) <= length
+
+    if fits(hi):
+        return hi
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if not lo < mid < hi:
+            break
+        if fits(mid):
+            lo = mid
+        else:
+            hi = mid
+    if lo <= 0.0:
+        raise PlanningError(
+            f"pipeline.motion.timing: a path stretch of {length:.3g} m is too short to move along"
+        )
+    return lo
+
+
+def _slowdowns(seam, pieces, s_end, travel_speed, regions, r_cap, cap, lim_joint, lim_kind):
+    """Every maximal run of path pieces not at travel speed that touches a region capped below it.
+
+    A run that touches no such region is the start or stop ramp (or a track too short to reach the
+    travel speed): not a slowdown.
+    """
+    at_speed = [p[1] is None and p[3] >= travel_speed for p in pieces]
+    out = []
+    k = 0
+    while k < len(pieces):
+        if at_speed[k]:
+            k += 1
+            continue
+        e = k
+        while e + 1 < len(pieces) and not at_speed[e + 1]:
+            e += 1
+        limited = [r for r in range(pieces[k][5], pieces[e][5] + 1) if r_cap[r] < travel_speed]
+        if limited:
+            r = min(limited, key=lambda r: r_cap[r])
+            i = int(regions[r]) + int(np.argmin(cap[regions[r] : regions[r + 1]]))
+            out.append(
+                Slowdown(
+                    seam=seam,
+                    s0=float(pieces[k][2]),
+                    s1=float(pieces[e + 1][2] if e + 1 < len(pieces) else s_end),
+                    v_min=float(r_cap[r]),
+                    joint=int(lim_joint[i]),
+                    limit=_LIMIT_KINDS[int(lim_kind[i])],
+                )
+            )
+        k = e + 1
+    return tuple(out)
 
 
 def joint_path(seg: TrackSegment) -> CubicSpline:
@@ -308,40 +470,56 @@ def time_track(
     a_int, j_int, cap, lim_joint, lim_kind = _speed_caps(
         d1, d2, d3, travel_speed, path_acc, path_jerk, vmax, amax, jmax
     )
-    # regions: maximal runs of intervals with identical limits (cap, A, J) form one ruckig problem each,
-    # so a ramp is not cut into a staircase where the limits do not change
-    change = (cap[1:] != cap[:-1]) | (a_int[1:] != a_int[:-1]) | (j_int[1:] != j_int[:-1])
-    first = np.concatenate([[0], np.flatnonzero(change) + 1])
-    sb = s_k[np.concatenate([first, [h.shape[0]]])]  # region boundaries [m], (R+1,)
-    cap, a_int, j_int = cap[first], a_int[first], j_int[first]
-    lim_joint, lim_kind = lim_joint[first], lim_kind[first]
-    m = first.shape[0]
+    regions = _regions(cap, travel_speed)
+    m = regions.shape[0] - 1
+    sb = s_k[regions]  # region boundaries [m], (R+1,)
+    r_cap = np.minimum.reduceat(cap, regions[:-1])  # a region's limits hold on each of its intervals
+    r_a = np.minimum.reduceat(a_int, regions[:-1])
+    r_j = np.minimum.reduceat(j_int, regions[:-1])
     length = np.diff(sb) * (1.0 - _LENGTH_SHRINK)
     vb = np.zeros(m + 1)
-    vb[1:m] = np.minimum(cap[:-1], cap[1:])
+    vb[1:m] = np.minimum(r_cap[:-1], r_cap[1:])
     for i in range(1, m):  # forward: reachable by accelerating through region i-1
-        vb[i] = min(vb[i], _reach(vb[i - 1], length[i - 1], a_int[i - 1], j_int[i - 1]))
+        vb[i] = min(vb[i], _reach(vb[i - 1], length[i - 1], r_a[i - 1], r_j[i - 1]))
     for i in range(m - 1, 0, -1):  # backward: able to slow down to vb[i+1] within region i
-        vb[i] = min(vb[i], _reach(vb[i + 1], length[i], a_int[i], j_int[i]))
+        vb[i] = min(vb[i], _reach(vb[i + 1], length[i], r_a[i], r_j[i]))
 
-    # pieces: (t_start, ruckig trajectory | None for constant speed, s_start, v_const, duration)
+    # pieces: (t_start, ruckig trajectory | None for constant speed, s_start, v_const, duration, region)
     pieces = []
     t0 = 0.0
-    i = 0
-    while i < m:
-        if vb[i] > 0.0 and vb[i] == vb[i + 1] and vb[i] >= cap[i]:
-            j = i
-            while j + 1 < m and vb[j + 1] == vb[i] and vb[j + 2] == vb[i] and vb[j + 1] >= cap[j + 1]:
-                j += 1
-            dur = (sb[j + 1] - sb[i]) / vb[i]
-            pieces.append((t0, None, sb[i], vb[i], dur))
-            i = j + 1
-        else:
-            tr = _ruckig_1d(sb[i], vb[i], sb[i + 1], vb[i + 1], cap[i], a_int[i], j_int[i])
-            dur = tr.duration
-            pieces.append((t0, tr, sb[i], 0.0, dur))
-            i += 1
+
+    def add(tr, s_start, v_const, dur, r):
+        nonlocal t0
+        pieces.append((t0, tr, s_start, v_const, dur, r))
         t0 += dur
+
+    for r in range(m):
+        lo, hi, v = int(regions[r]), int(regions[r + 1]), float(r_cap[r])
+        u, w, a, b = float(vb[r]), float(vb[r + 1]), float(sb[r]), float(sb[r + 1])
+        p, lim_in, lim_out = v, (float(r_a[r]), float(r_j[r])), (float(r_a[r]), float(r_j[r]))
+        d_in = d_out = 0.0
+        if u < v:
+            d_in, *lim_in = _ramp(s_k, a_int, j_int, lo, hi, u, v, forward=True)
+        if w < v:
+            d_out, *lim_out = _ramp(s_k, a_int, j_int, lo, hi, w, v, forward=False)
+        if a + d_in > b - d_out:  # too short to reach the cap: peak lower, with the region's limits
+            lim_in = lim_out = (float(r_a[r]), float(r_j[r]))
+            p = _peak(u, w, v, (b - a) * (1.0 - _LENGTH_SHRINK), *lim_in)
+        # ramp u -> p, cruise at p, ramp p -> w; the ramps' own distances place the cruise
+        c0, c1, tr_out = a, b, None
+        if p > u:
+            tr = _ruckig_ramp(u, p, p, *lim_in, origin=a)
+            c0 = a + float(tr.at_time(tr.duration)[0][0])
+            add(tr, a, 0.0, tr.duration, r)
+        if p > w:
+            tr_out = _ruckig_ramp(p, w, p, *lim_out, origin=b)
+            c1 = b - float(tr_out.at_time(tr_out.duration)[0][0])
+        if c1 > c0:
+            add(None, c0, p, (c1 - c0) / p, r)
+        else:  # round-off only: the ramps fill the region
+            c1 = c0
+        if tr_out is not None:
+            add(tr_out, c1, 0.0, tr_out.duration, r)
     duration = t0
     n = _n_periods(duration, rate)
     t = np.arange(n + 1) / rate
@@ -357,33 +535,8 @@ def time_track(
     q[hold] = seg.q[-1]
     qd[hold] = 0.0
     qdd[hold] = 0.0
-
-    # slowdowns: runs of samples slower than travel speed that overlap a region whose cap is below it
-    # (the start/stop ramps alone are not slowdowns); reported from the last full-speed sample before
-    # the run to the first one after it
-    tol = travel_speed * (1.0 - 1e-9)
-    limited = np.flatnonzero(cap < tol)
-    slowdowns = []
-    if limited.size:
-        slow = np.concatenate([[False], sd < tol, [False]])
-        edges = np.flatnonzero(np.diff(slow.astype(np.int8)))
-        for ka, kb in zip(edges[0::2], edges[1::2], strict=True):  # samples ka..kb-1 are slow
-            s0 = float(s[max(ka - 1, 0)])
-            s1 = float(s[min(kb, n)])
-            hit = limited[(sb[limited] < s1) & (sb[limited + 1] > s0)]
-            if hit.size:
-                r = hit[int(np.argmin(cap[hit]))]
-                slowdowns.append(
-                    Slowdown(
-                        seam=seg.seam,
-                        s0=s0,
-                        s1=s1,
-                        v_min=float(cap[r]),
-                        joint=int(lim_joint[r]),
-                        limit=_LIMIT_KINDS[int(lim_kind[r])],
-                    )
-                )
-    return TimedSegment(t, q, qd, qdd, s, sd, duration, n), tuple(slowdowns)
+    slowdowns = _slowdowns(seg.seam, pieces, s_k[-1], travel_speed, regions, r_cap, cap, lim_joint, lim_kind)
+    return TimedSegment(t, q, qd, qdd, s, sd, duration, n), slowdowns
 
 
 # ----------------------------------------------------------------------------------------------
