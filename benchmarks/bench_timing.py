@@ -1,12 +1,15 @@
 """Benchmark: ruckig timing + MCAP export of a 1,000-waypoint track with 3 bridges.
 
-Run from the repository root: ``python benchmarks/bench_timing.py [--repeat 5]``.
-Prints median wall-clock times [ms] per stage, sample counts and the file size.
+Run from the repository root: ``python benchmarks/bench_timing.py [--repeat 5] [--no-tee]``.
+Prints median wall-clock times [ms] per stage, sample counts and the file size; then the bundled tee
+planned at waypoint spacings 0.01-4 mm (``--no-tee`` skips it): track time, mean seam speed along
+the tracks (travel speed 8 mm/s), slowdowns and the median wall time of ``build_trajectory``.
 """
 
 from __future__ import annotations
 
 import argparse
+import re
 import statistics
 import tempfile
 import time
@@ -49,7 +52,7 @@ def make_plan(n=1000, spacing=1e-3, seed=0):
     rng = np.random.default_rng(seed)
     s = np.arange(n) * spacing
     q = np.stack([0.5 * np.sin(2 * np.pi * s / (0.3 + 0.1 * j) + j) for j in range(6)], axis=1)
-    q[:, 5] += 2.5 * np.exp(-(((s - 0.6) / 0.01) ** 2))  # one fast wrist flip: a local slowdown
+    q[:, 5] += 2.5 * np.exp(-(((s - 0.6) / 0.01) ** 2))  # one fast wrist flip (2.2 rad/s at 10 mm/s)
     cut = n // 2
     t1 = TrackSegment("seam", 0, cut - 1, s[:cut], q[:cut], np.tile(np.eye(4), (cut, 1, 1)))
     t2 = TrackSegment("seam", cut, n - 1, s[cut:], q[cut:] + 0.3, np.tile(np.eye(4), (n - cut, 1, 1)))
@@ -74,9 +77,41 @@ def median_ms(fn, repeat):
     return statistics.median(times), out
 
 
+def tee_rows(repeat):
+    """The bundled tee at several waypoint spacings: its tracks' timing (plans once per spacing)."""
+    from pipeline.app.job import run_plan
+    from pipeline.resources import workpieces_dir
+
+    text = (workpieces_dir() / "tee.yaml").read_text()
+    print("tee (travel speed 8 mm/s) at waypoint spacing:")
+    for spacing in ("0.01", "0.1", "1", "4"):
+        with tempfile.TemporaryDirectory() as d:
+            spec = Path(d) / "tee.yaml"
+            spec.write_text(re.sub(r"(?m)^(\s*spacing:\s*)\S+", rf"\g<1>{spacing}", text, count=1))
+            job = run_plan(spec, Path(d) / "tee.mcap")
+        pr, robot = job.cell.process, job.context.robot
+        rate = job.cell.output.rate or robot.controller_rate
+        ms, traj = median_ms(
+            lambda job=job, pr=pr, robot=robot, rate=rate: build_trajectory(
+                job.plan, robot.vel, robot.acc, robot.jerk, travel_speed=pr.travel_speed,
+                path_acc=pr.path_acc, path_jerk=pr.path_jerk, rate=rate),
+            repeat,
+        )
+        tracks = [i for i in traj.segments if i.kind == "track"]
+        t_track = sum(i.t1 - i.t0 for i in tracks)
+        length = sum(i.s1 - i.s0 for i in tracks)
+        print(
+            f"  {float(spacing):5.2f} mm: track time {t_track:6.2f} s "
+            f"(at travel speed {length / pr.travel_speed:6.2f} s), "
+            f"mean seam speed {length / t_track * 1e3:5.2f} mm/s, slowdowns {len(traj.slowdowns)}, "
+            f"build_trajectory {ms:6.1f} ms"
+        )
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--no-tee", action="store_true", help="skip planning the tee at several spacings")
     args = ap.parse_args()
     plan = make_plan()
     speed = 0.01
@@ -111,6 +146,8 @@ def main():
             f"  read_mcap                             {ms_read:7.1f} ms"
         )
         del slow
+    if not args.no_tee:
+        tee_rows(args.repeat)
 
 
 if __name__ == "__main__":
