@@ -7,7 +7,7 @@
 # different stretch of that side (~10 mm each), so the planner must switch configurations once there.
 # Without the wall: 0 reconfigurations. Measured (UR5 + torch22, spacing 1 mm): 1 reconfiguration,
 # 0 gaps, 1024 optimal state sequences, 206 waypoints (193 + 13 inserted by rule 3), seam 191.8 mm,
-# 0 mm unreachable, cycle 30.9 s (24.4 s of welding); `seamplan verify` ok.
+# 0 mm unreachable, welded 191.8 of 191.8 mm, cycle 30.87 s; `seamplan verify` ok.
 name: tee
 units: {length: mm, angle: deg}
 robot: ur5

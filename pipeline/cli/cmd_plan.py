@@ -19,12 +19,16 @@ def print_summary(s: dict, console: Console) -> None:
     console.print(
         f"reconfigurations [bold]{s['reconfigurations']}[/bold] (gaps {s['gaps']}), "
         f"optimal branch sequences {s['num_optimal']} ({s['num_optimal_physical']} physical, 2π twins "
-        f"merged), cycle time {s['cycle_time']:.2f} s"
+        "merged)"
     )
+    console.print(f"cycle time {s['cycle_time']:.2f} s (estimated {s['estimated_cycle_time']:.2f} s)")
+    extra = f"; overlap {s['overlap_length'] * 1000:.1f} mm" if s["overlap_length"] else ""
     console.print(
         f"welded {s['welded_length'] * 1000:.1f} mm of {s['seam_length'] * 1000:.1f} mm; "
-        f"unreachable {s['unreachable_length'] * 1000:.1f} mm"
+        f"unreachable {s['unreachable_length'] * 1000:.1f} mm; holes {s['hole_length'] * 1000:.1f} mm{extra}"
     )
+    for h in s["holes"]:
+        console.print(f"  hole {h['seam']} s={h['s0'] * 1000:.2f}..{h['s1'] * 1000:.2f} mm (not welded)")
     for r in s["unreachable"]:
         why = ", ".join(f"{k} {v}" for k, v in sorted(r["reasons"].items(), key=lambda kv: -kv[1]))
         console.print(f"  unreachable {r['seam']} s={r['s0'] * 1000:.1f}..{r['s1'] * 1000:.1f} mm: {why}")
