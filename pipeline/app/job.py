@@ -8,6 +8,7 @@ into place), so an interrupted run leaves nothing partial behind.
 from __future__ import annotations
 
 import math
+import os
 import platform
 import time
 from collections.abc import Callable
@@ -21,8 +22,8 @@ from pipeline.app.planner import Context, Progress, SeamPlan
 from pipeline.app.recorded import record_of_plan
 from pipeline.cell.load import load_spec
 from pipeline.cell.model import Cell
-from pipeline.errors import ExitCode, ExportError
-from pipeline.io.atomic import check_writable
+from pipeline.errors import ExitCode, ExportError, SeamplanError, SpecError
+from pipeline.io.atomic import check_writable, output_set
 from pipeline.io.mcap_write import TfFrames, write_mcap
 from pipeline.io.npz import write_npz
 from pipeline.io.plan_json import plan_json_path, without_timings, write_json
@@ -31,6 +32,7 @@ from pipeline.motion.plan import Plan
 from pipeline.motion.timing import build_trajectory
 from pipeline.motion.trajectory import SegmentInfo, Trajectory
 from pipeline.planning.cost import cycle_time_estimate
+from pipeline.robot.description import resolve_model_file
 from pipeline.testhooks import checkpoint
 
 TF_RATE = 50.0  # [Hz] /tf publishing rate (joint states go at the controller rate)
@@ -62,8 +64,103 @@ class JobResult:
 
 
 def default_output(cell: Cell) -> Path:
-    """``outputs/<name>.mcap`` in the current folder."""
-    return Path("outputs") / f"{cell.name}.mcap"
+    """``outputs/<name>.mcap`` in the current folder; never outside ``outputs/``.
+
+    The spec loader already refuses unsafe names; here, as a second line of defence, every path
+    separator and control character of the name becomes ``_`` and leading dots are dropped
+    (``../../x`` → ``_.._x``, ``/abs/x`` → ``_abs_x``), so the result is always a direct child of
+    ``outputs``.
+    """
+    name = "".join("_" if ch in "/\\" or not ch.isprintable() else ch for ch in str(cell.name))
+    name = name.lstrip(".") or "plan"
+    return Path("outputs") / f"{name}.mcap"
+
+
+MAX_SAMPLES = 2_000_000
+"""Refuse a plan whose trajectory would have more samples than this (``BYTES_PER_SAMPLE`` each in the
+MCAP: ~0.8 GB, and several times that in memory while timing and writing): almost always a unit
+mistake in ``process.travel_speed`` or ``output.rate``."""
+
+BYTES_PER_SAMPLE = 400
+"""MCAP bytes per trajectory sample (joint state, its share of /tf at 50 Hz, indexes): the bundled
+tee writes 1.4 MiB for 3860 samples."""
+
+
+class OutputPathError(SeamplanError):
+    """An output path is unusable as given (wrong suffix, equal to an input or another output)."""
+
+    exit_code = ExitCode.BAD_INPUT
+
+
+def check_mcap_suffix(mcap: Path) -> None:
+    """``-o`` must name an ``.mcap`` file (OutputPathError otherwise)."""
+    if mcap.suffix.lower() != ".mcap":
+        raise OutputPathError(f"{mcap}: -o must end in .mcap (the plan.json goes beside it)")
+
+
+def _same(a: Path, b: Path) -> bool:
+    try:
+        if a.exists() and b.exists():
+            return a.samefile(b)
+    except OSError:
+        pass
+    return os.path.abspath(a) == os.path.abspath(b)
+
+
+def input_files(cell: Cell) -> list[tuple[str, Path]]:
+    """(role, path) of every file the plan reads: spec, mesh files, robot and tool files."""
+    out: list[tuple[str, Path]] = [("the spec", Path(cell.source))]
+    out += [(f"mesh of {s.key or s.name}", Path(s.file)) for s in cell.solids if s.file is not None]
+    try:  # obstacle meshes are not kept in the Cell: read their file keys from the spec itself
+        import yaml
+
+        data = yaml.safe_load(Path(cell.source).read_text()) or {}
+        for i, ob in enumerate(data.get("obstacles") or []):
+            for v in ob.values() if isinstance(ob, dict) else ():
+                if isinstance(v, dict) and isinstance(v.get("file"), str):
+                    f = Path(v["file"])
+                    out.append((f"mesh of obstacles[{i}]", f if f.is_absolute() else cell.source.parent / f))
+    except Exception:  # noqa: BLE001 - the spec loaded already; this is only an extra safety net
+        pass
+    for role, name in (("robot", cell.robot), ("tool", cell.tool)):
+        try:
+            out.append((f"the {role} file", resolve_model_file(name, role)))
+        except SeamplanError:
+            pass
+    return out
+
+
+def check_outputs_distinct(cell: Cell, outputs: list[Path]) -> None:
+    """No output may be an input file or another output (OutputPathError naming both)."""
+    for i, o in enumerate(outputs):
+        for role, f in input_files(cell):
+            if _same(o, f):
+                raise OutputPathError(f"{o}: output would overwrite an input ({role} {f}); choose another -o")
+        for o2 in outputs[:i]:
+            if _same(o, o2):
+                raise OutputPathError(f"{o}: the same file as another output ({o2}); choose another path")
+
+
+def check_size(cell: Cell, seam_plans: list[SeamPlan], rate: float) -> None:
+    """Refuse before timing/export when the trajectory would be huge (SpecError naming the cause).
+
+    A lower bound of the sample count: the tracked arc length at ``process.travel_speed`` (bridges,
+    approach and return only add to it) times the output rate.
+    """
+    tracked = 0.0
+    for sp in seam_plans:
+        s = sp.states.s
+        tracked += sum(float(s[i1] - s[i0]) for i0, i1 in sp.runs())
+    v = cell.process.travel_speed
+    n = tracked / v * rate if v > 0 else math.inf
+    if n > MAX_SAMPLES:
+        mb = n * BYTES_PER_SAMPLE / 1e6
+        raise SpecError(
+            f"{cell.source}: the trajectory would have at least {n:,.0f} samples ({tracked * 1000:.1f} mm "
+            f"of seam at process.travel_speed {v * 1000:g} mm/s, {rate:g} Hz; an MCAP of ~{mb:,.0f} MB) "
+            f"> the limit of {MAX_SAMPLES:,}: check the units of process.travel_speed (mm/s in a mm "
+            "spec) and output.rate"
+        )
 
 
 def ensure_dir(folder: Path) -> None:
@@ -391,11 +488,16 @@ def run_plan(
     report = progress or (lambda _m: None)
     t_all = time.perf_counter()
     timings: dict[str, float] = {}
+    if out is not None:
+        check_mcap_suffix(Path(out))
     report("spec")
     t0 = time.perf_counter()
     cell = load_spec(spec)
     timings["spec"] = time.perf_counter() - t0
     mcap = Path(out) if out is not None else default_output(cell)
+    check_outputs_distinct(
+        cell, [mcap, plan_json_path(mcap), *([Path(candidates)] if candidates is not None else [])]
+    )
 
     def say(stage: str) -> None:
         report(stage)
@@ -418,6 +520,7 @@ def run_plan(
     pr, robot = cell.process, ctx.robot
     rate = cell.output.rate or robot.controller_rate
     if any(sp.runs() for sp in seam_plans):
+        check_size(cell, seam_plans, rate)
         say("bridges")
         t0 = time.perf_counter()
         plan = planner.build_plan(ctx, seam_plans, progress=say)
@@ -456,29 +559,34 @@ def run_plan(
         "reconfigurations": str(summary["reconfigurations"]),
         "num_optimal": summary["num_optimal"],
     }
-    write_mcap(
-        mcap,
-        traj,
-        urdf=robot.urdf,
-        tf_frames=_tf(ctx),
-        scene=_scene(ctx, seam_plans),
-        metadata=metadata,
-        summary=without_timings(summary),  # plan.json minus wall-clock times: the MCAP stays deterministic
-        record=record_of_plan(ctx, seam_plans),
-        tf_max_rate=TF_RATE,
-    )
-    if candidates is not None:
-        write_candidates(Path(candidates), ctx, seam_plans)
-    timings["export"] = time.perf_counter() - t0
-    timings["total"] = time.perf_counter() - t_all
-    summary["timings"] = {k: round(v, 6) for k, v in timings.items()}
-    pj = write_json(plan_json_path(mcap), summary)
+    # one set: MCAP, --candidates and plan.json appear together (renamed in this order) or not at all
+    with output_set():
+        write_mcap(
+            mcap,
+            traj,
+            urdf=robot.urdf,
+            tf_frames=_tf(ctx),
+            scene=_scene(ctx, seam_plans),
+            metadata=metadata,
+            # plan.json minus wall-clock times: the MCAP stays deterministic
+            summary=without_timings(summary),
+            record=record_of_plan(ctx, seam_plans),
+            tf_max_rate=TF_RATE,
+        )
+        if candidates is not None:
+            write_candidates(Path(candidates), ctx, seam_plans)
+        timings["export"] = time.perf_counter() - t0
+        timings["total"] = time.perf_counter() - t_all
+        summary["timings"] = {k: round(v, 6) for k, v in timings.items()}
+        pj = write_json(plan_json_path(mcap), summary)
     return JobResult(cell, ctx, tuple(seam_plans), plan, traj, summary, mcap, pj)
 
 
 __all__ = [
+    "MAX_SAMPLES",
     "NOTHING_REACHABLE_EXIT",
     "JobResult",
+    "OutputPathError",
     "build_summary",
     "default_output",
     "run_plan",

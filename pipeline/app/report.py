@@ -26,11 +26,13 @@ instead, and a mismatch with the file's track segments is reported as a warning)
   (the part clipped to that box with manifold3d).
 * ``index.html``: facts of the plan and every picture (relative links).
 
-The pictures are drawn by :mod:`pipeline.app.figures`; every file is written atomically.
+The pictures are drawn by :mod:`pipeline.app.figures`; the files are written as one set
+(:func:`pipeline.io.atomic.output_set`): all of them are replaced, or none is.
 """
 
 from __future__ import annotations
 
+import contextlib
 import html
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -45,7 +47,7 @@ from pipeline.app.figures import (
 )
 from pipeline.app.recorded import planned_cell
 from pipeline.errors import ExportError
-from pipeline.io.atomic import one_line, write_atomic
+from pipeline.io.atomic import one_line, output_set, write_atomic
 from pipeline.io.mcap_read import read_mcap
 
 Progress = Callable[[str], None]
@@ -213,13 +215,11 @@ def make_report(
     )
     say("render")
     rendered = [(h, f, cap, png_bytes(fig)) for h, f, cap, fig in figures]
+    created = not out.exists()
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as err:
         raise ExportError(f"{out}: cannot create the output folder ({one_line(err)})") from None
-    images = []
-    for _h, f, _cap, data in rendered:
-        images.append(write_atomic(out / f, lambda fh, d=data: fh.write(d)))
     s = loaded.summary
     facts = [
         ("file", str(mcap)),
@@ -238,7 +238,17 @@ def make_report(
         [(h, f, c) for h, f, c, _ in rendered],
         warnings,
     )
-    index = write_atomic(out / "index.html", lambda fh: fh.write(page.encode()))
+    images = []
+    try:  # one set: every picture and index.html appear together (index.html last) or none does
+        with output_set():
+            for _h, f, _cap, data in rendered:
+                images.append(write_atomic(out / f, lambda fh, d=data: fh.write(d)))
+            index = write_atomic(out / "index.html", lambda fh: fh.write(page.encode()))
+    except BaseException:
+        if created:  # leave no empty folder behind either
+            with contextlib.suppress(OSError):
+                out.rmdir()
+        raise
     return ReportResult(out_dir=out, index=index, images=tuple(images), warnings=tuple(warnings))
 
 

@@ -11,6 +11,8 @@ accelerations are also re-derived by finite differences of the sampled positions
 
 from __future__ import annotations
 
+import json
+import sys
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -20,6 +22,7 @@ import numpy as np
 from pipeline.app.recorded import PlannedCell, planned_cell
 from pipeline.geometry.transforms import rotation_angle
 from pipeline.io.mcap_read import read_mcap
+from pipeline.io.plan_json import plan_json_path, without_timings
 
 # tolerances
 LIMIT_TOL = 1e-6  # [rad], [rad/s], [rad/s^2]
@@ -164,17 +167,44 @@ def verify_trajectory(
     return Verification(tuple(checks), len(t), float(t[-1]))
 
 
-def verify_file(mcap: str | Path, spec: str | Path | None = None) -> tuple[Verification, PlannedCell]:
+def plan_json_warning(mcap: str | Path, embedded: Mapping) -> str | None:
+    """One line if ``<OUT>.plan.json`` beside ``mcap`` is missing or not this file's summary, else None.
+
+    ``embedded`` is the summary the MCAP stores (metadata ``seamplan.summary``: plan.json without its
+    timings); a file without one (written by an old seamplan) gives None.
+    """
+    if not embedded:
+        return None
+    pj = plan_json_path(mcap)
+    try:
+        data = json.loads(pj.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        return f"{pj}: missing (the plan summary of {mcap} should be beside it)"
+    except (OSError, ValueError) as err:
+        return f"{pj}: unreadable ({type(err).__name__}); it does not describe {mcap}"
+    if not isinstance(data, dict) or without_timings(data) != dict(embedded):
+        return f"{pj}: differs from the summary embedded in {mcap} (written by another plan run)"
+    return None
+
+
+def verify_file(
+    mcap: str | Path, spec: str | Path | None = None, *, warn: Callable[[str], None] | None = None
+) -> tuple[Verification, PlannedCell]:
     """Verify a trajectory file against the cell it was planned for (its plan record), or ``spec``.
 
     The tolerances are the cell's (``process.path_tolerance`` / ``angle_tolerance`` of the spec the file
-    was planned from, or of ``spec``).
+    was planned from, or of ``spec``). If the ``plan.json`` beside the file is missing or belongs to
+    another plan, ``warn`` gets one line (default: ``seamplan: warning: ...`` on stderr); the checks
+    and the exit code do not change.
 
     Raises:
         ExportError: the file cannot be read. SpecError: ``spec`` is invalid (or needed and missing).
     """
     loaded = read_mcap(mcap)
     cell = planned_cell(loaded, mcap, spec)
+    w = plan_json_warning(mcap, loaded.summary)
+    if w is not None:
+        (warn or (lambda m: print(f"seamplan: warning: {m}", file=sys.stderr)))(w)
     res = verify_trajectory(
         loaded.trajectory,
         cell.robot,
@@ -188,4 +218,4 @@ def verify_file(mcap: str | Path, spec: str | Path | None = None) -> tuple[Verif
     return res, cell
 
 
-__all__ = ["Check", "Verification", "verify_file", "verify_trajectory"]
+__all__ = ["Check", "Verification", "plan_json_warning", "verify_file", "verify_trajectory"]
