@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import difflib
 import re
+import stat
 import typing
 from pathlib import Path
 from typing import Any
@@ -40,6 +41,82 @@ Loader.add_implicit_resolver(
     ),
     list("-+0123456789."),
 )
+
+
+#: Deepest nesting of sequences/mappings a YAML file may have (a spec needs about 6 levels).
+MAX_YAML_DEPTH = 64
+#: Most nodes a YAML file may have once every alias is expanded (a "billion laughs" file has 10^9).
+MAX_YAML_NODES = 1_000_000
+
+
+class _YAMLLimit(Exception):
+    """A YAML file over :data:`MAX_YAML_DEPTH` / :data:`MAX_YAML_NODES` (problem, mark or None)."""
+
+    def __init__(self, problem: str, mark=None) -> None:
+        super().__init__(problem)
+        self.problem, self.mark = problem, mark
+
+
+class _BoundedLoader(Loader):
+    """:class:`Loader` composing at most :data:`MAX_YAML_DEPTH` levels deep."""
+
+    _depth = 0
+
+    def compose_node(self, parent, index):  # noqa: D102 - PyYAML's composer, with a depth bound
+        self._depth += 1
+        try:
+            if self._depth > MAX_YAML_DEPTH:
+                raise _YAMLLimit(
+                    f"nesting deeper than {MAX_YAML_DEPTH} levels (valid: at most {MAX_YAML_DEPTH})",
+                    self.peek_event().start_mark,
+                )
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+
+
+def _expanded_size(root: yaml.Node | None) -> None:
+    """Refuse a node graph over :data:`MAX_YAML_NODES` nodes with aliases expanded, or a cyclic one.
+
+    Iterative and memoised per node (an alias shares its anchor's node), so a billion-laughs file is
+    measured in microseconds, not expanded.
+    """
+    if root is None:
+        return
+    size: dict[int, int] = {}
+    on_path: set[int] = set()
+    stack: list[tuple[yaml.Node, bool]] = [(root, False)]
+    while stack:
+        node, done = stack.pop()
+        nid = id(node)
+        kids: list[yaml.Node] = []
+        if isinstance(node, yaml.SequenceNode):
+            kids = list(node.value)
+        elif isinstance(node, yaml.MappingNode):
+            kids = [x for kv in node.value for x in kv]
+        if done:
+            on_path.discard(nid)
+            n = 1 + sum(size[id(k)] for k in kids)
+            if n > MAX_YAML_NODES:
+                raise _YAMLLimit(
+                    f"more than {MAX_YAML_NODES} nodes once aliases are expanded (anchors/aliases nested "
+                    f"too deep; valid: at most {MAX_YAML_NODES} nodes)",
+                    node.start_mark,
+                )
+            size[nid] = n
+            continue
+        if nid in size:
+            continue
+        on_path.add(nid)
+        stack.append((node, True))
+        for k in kids:
+            if id(k) in on_path:
+                raise _YAMLLimit(
+                    "an alias refers to a node that contains it (recursive anchor)",
+                    k.start_mark,
+                )
+            if id(k) not in size:
+                stack.append((k, False))
 
 
 class StrictModel(BaseModel):
@@ -175,8 +252,10 @@ def read_yaml(
     With ``text`` the YAML is that text (e.g. a copy stored in a plan file) and ``path`` only names it
     in messages; the file system is not touched.
 
-    Raises ``cls`` (one line) for an unreadable file, a YAML syntax error (with line and column) and a
-    duplicate key (YAML itself keeps the last one silently).
+    Raises ``cls`` (one line) for an unreadable file, a YAML syntax error (with line and column), a
+    duplicate key (YAML itself keeps the last one silently), nesting deeper than
+    :data:`MAX_YAML_DEPTH` and more than :data:`MAX_YAML_NODES` nodes with aliases expanded (a
+    "billion laughs" file) or a recursive alias.
     """
     if text is not None:
         source = Path(path)
@@ -186,14 +265,26 @@ def read_yaml(
         except (RuntimeError, OSError) as e:  # e.g. a symlink loop
             raise cls(f"{path}: cannot resolve the {what} path ({e})") from None
         try:
+            if not stat.S_ISREG(source.stat().st_mode):  # stat, not open: opening a FIFO blocks
+                raise cls(f"{source}: not a regular file (a device, FIFO or folder); give a {what} file")
             text = source.read_text(encoding="utf-8")
         except FileNotFoundError:
             raise cls(f"{source}: file not found") from None
         except (OSError, UnicodeDecodeError) as e:
             raise cls(f"{source}: cannot read: {e}") from None
     try:
-        root = yaml.compose(text, Loader=Loader)
-        data = yaml.load(text, Loader=Loader)  # noqa: S506 - a SafeLoader subclass
+        loader = _BoundedLoader(text)
+        try:
+            root = loader.get_single_node()
+            _expanded_size(root)
+            data = None if root is None else loader.construct_document(root)
+        finally:
+            loader.dispose()
+    except _YAMLLimit as e:
+        where = f" [line {e.mark.line + 1}]" if e.mark is not None else ""
+        raise cls(f"{source}: <yaml>: {e.problem}{where}") from None
+    except RecursionError:  # not reached within MAX_YAML_DEPTH; a last guard for one line
+        raise cls(f"{source}: <yaml>: nesting too deep (valid: at most {MAX_YAML_DEPTH} levels)") from None
     except yaml.MarkedYAMLError as e:
         mark = e.problem_mark or e.context_mark
         where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else "unknown position"
@@ -224,4 +315,13 @@ def validate(model: type[BaseModel], data: Any, rep: Reporter, what: str = "file
         raise rep.error(loc, problem, valid) from None
 
 
-__all__ = ["Reporter", "StrictModel", "check_duplicate_keys", "keypath", "read_yaml", "validate"]
+__all__ = [
+    "MAX_YAML_DEPTH",
+    "MAX_YAML_NODES",
+    "Reporter",
+    "StrictModel",
+    "check_duplicate_keys",
+    "keypath",
+    "read_yaml",
+    "validate",
+]
