@@ -16,6 +16,8 @@ from __future__ import annotations
 
 import difflib
 import math
+import re
+import stat
 from pathlib import Path
 from typing import Any
 
@@ -27,6 +29,7 @@ from pipeline.cell.model import (
     LENGTH_UNITS,
     MAX_PART_SIZE,
     MIN_PART_SIZE,
+    PLAUSIBLE,
     TOOL_FLANGE,
     Cell,
     Output,
@@ -63,15 +66,20 @@ def _load_mesh(path: Path, rep: Reporter, key: str, watertight: bool) -> tuple[n
     """Vertices (V, 3) (file units) and faces (F, 3) of an STL/OBJ/PLY file via trimesh."""
     import trimesh
 
+    _check_stl(path, rep, key)
     try:
-        m = trimesh.load(str(path), force="mesh")
+        m = trimesh.load(str(path), force="mesh", process=False)  # unprocessed: NaN vertices still there
     except Exception as e:  # noqa: BLE001 - trimesh raises many types for corrupt files
         raise rep.error(key, f"cannot read mesh {path}: {type(e).__name__}: {e}", cls=MeshError) from None
     if not isinstance(m, trimesh.Trimesh) or len(m.faces) == 0 or len(m.vertices) == 0:
         raise rep.error(key, f"mesh {path} is empty (no triangles)", cls=MeshError)
     v = np.asarray(m.vertices, dtype=float)
     if not np.all(np.isfinite(v)):
-        raise rep.error(key, f"mesh {path} has NaN/inf vertices", cls=MeshError)
+        bad = int(np.count_nonzero(~np.isfinite(v).all(axis=1)))
+        raise rep.error(
+            key, f"mesh {path} has {bad} NaN/inf vertices", "finite vertex coordinates", cls=MeshError
+        )
+    m = trimesh.Trimesh(vertices=v, faces=np.asarray(m.faces), process=True)  # merged, as trimesh.load does
     if watertight and not m.is_watertight:
         raise rep.error(
             key,
@@ -83,9 +91,95 @@ def _load_mesh(path: Path, rep: Reporter, key: str, watertight: bool) -> tuple[n
     return np.asarray(m.vertices, dtype=float), np.asarray(m.faces, dtype=np.int64)
 
 
+def _check_stl(path: Path, rep: Reporter, key: str) -> None:
+    """Refuse a binary STL whose size disagrees with its triangle count (trimesh's message misleads).
+
+    A binary STL is an 80-byte header, a uint32 triangle count N and N 50-byte records: 84 + 50 N
+    bytes. A file whose size matches is binary (its NaN/inf coordinates are counted here); one that does
+    not and does not read as ASCII STL (``solid`` ... ``facet``) is truncated or invalid.
+    """
+    if path.suffix.lower() != ".stl":
+        return
+    size = path.stat().st_size
+    with path.open("rb") as f:
+        head = f.read(84)
+        if len(head) >= 84:
+            n = int(np.frombuffer(head[80:84], dtype="<u4")[0])
+            if 84 + 50 * n == size:
+                return
+        else:
+            n = None
+        f.seek(0)
+        start = f.read(4096)
+    if start.lstrip().lower().startswith(b"solid") and b"facet" in start.lower():
+        return  # ASCII STL: trimesh reads it
+    found = f"found {size} bytes"
+    if n is None:
+        expected = "at least 84 bytes (80-byte header, uint32 triangle count)"
+    else:
+        expected = f"expected 84 + 50 x {n} = {84 + 50 * n} bytes for its {n} triangles"
+    raise rep.error(
+        key,
+        f"mesh {path} is a truncated or invalid binary STL: {expected}, {found}",
+        "a binary STL of 84 + 50 N bytes, or an ASCII STL",
+        cls=MeshError,
+    )
+
+
+#: How docs/spec.md shows each plausible range: (scale from SI, unit shown).
+_SHOWN = {
+    "process.travel_speed": (1e3, "mm/s"),
+    "process.spacing": (1e3, "mm"),
+    "process.path_acc": (1.0, "m/s^2"),
+    "process.path_jerk": (1.0, "m/s^3"),
+    "planner.eps_cont": (1.0, "rad"),
+    "output.rate": (1.0, "Hz"),
+}
+
+
+def _check_plausible(key: str, raw: float | None, si: float, units: dict[str, str], rep: Reporter) -> None:
+    """Refuse a legal but absurd number (:data:`PLAUSIBLE`), with a units hint; ``raw`` as written."""
+    lo, hi, si_unit = PLAUSIBLE[key]
+    if raw is None or lo <= si <= hi:
+        return
+    scale, shown = _SHOWN[key]
+    big = si > hi
+    valid = f"{lo * scale:g} to {hi * scale:g} {shown}"
+    if si_unit == "Hz":
+        problem = f"{raw:g} Hz is implausible for a robot trajectory"
+        valid += "; UR controllers run 125 Hz (CB3) and 500 Hz (e-series); omit it for the robot's rate"
+    elif si_unit == "rad":
+        written = f"{raw:g} {units['angle']}"
+        problem = f"{written} = {si:.4g} rad is implausibly {'large' if big else 'small'}"
+        alt = "deg" if big else "rad"
+        if units["angle"] != alt:
+            problem += f": did you mean {raw:g} {alt}? units: {{angle: {alt}}}"
+        valid += f" ({math.degrees(lo):.3g} to {math.degrees(hi):.3g} deg)"
+    else:
+        suffix = si_unit[1:]  # "/s", "", "/s^2", "/s^3"
+        written = f"{raw:g} {units['length']}{suffix}"
+        if units["length"] != "m":
+            written += f" = {si:.4g} {si_unit}"
+        problem = f"{written} is implausibly {'large' if big else 'small'}"
+        if key == "process.spacing" and not big:  # ~60 kB per waypoint to plan (pipeline.seams.extract)
+            problem += f" ({1 / si:,.0f} waypoints and {60e3 / si / 1e9:,.0f} GB per metre of seam to plan)"
+        alt = "mm" if big else "m"
+        if units["length"] != alt:
+            problem += f": did you mean {raw:g} {alt}{suffix}? units: {{length: {alt}}}"
+        else:
+            problem += ": wrong value?"
+    raise rep.error(tuple(key.split(".")), problem, valid)
+
+
 def _resolve_file(value: str, base: Path, rep: Reporter, loc: tuple) -> Path:
     p = Path(value).expanduser()
     p = p if p.is_absolute() else base / p
+    if p.exists() and not stat.S_ISREG(p.stat().st_mode):  # stat only: opening a FIFO would block
+        raise rep.error(
+            loc,
+            f"not a regular file: {p} (a device, FIFO or folder)",
+            "an existing STL/OBJ/PLY file, relative to the spec",
+        )
     if not p.is_file():
         raise rep.error(loc, f"file not found: {p}", "an existing STL/OBJ/PLY path, relative to the spec")
     return p.resolve()
@@ -120,6 +214,16 @@ def _unit_vec(v, rep: Reporter, loc: tuple) -> np.ndarray:
     if n < 1e-12:
         raise rep.error(loc, "must be a non-zero vector", "any vector with length > 0")
     return a / n
+
+
+#: A cell name that is safe as a file name: ``outputs/<name>.mcap`` cannot leave ``outputs/``.
+_SAFE_NAME = re.compile(r"[A-Za-z0-9_-][A-Za-z0-9._-]*")
+
+
+def _safe_name(name: str) -> str:
+    """``name`` with every character outside letters, digits and ``-_.`` (and a leading dot) as ``_``."""
+    out = re.sub(r"[^A-Za-z0-9._-]", "_", name)
+    return "_" + out[1:] if out.startswith(".") else out or "_"
 
 
 def _convert(m: SpecM, source: Path, rep: Reporter) -> Cell:
@@ -316,6 +420,9 @@ def _convert(m: SpecM, source: Path, rep: Reporter) -> Cell:
         angle_tolerance=d("process", "angle_tolerance", pr.angle_tolerance, A),
         overlap=d("process", "overlap", pr.overlap, L),
     )
+    units = {"length": m.units.length, "angle": m.units.angle}
+    for k in ("travel_speed", "spacing", "path_acc", "path_jerk"):
+        _check_plausible(f"process.{k}", getattr(pr, k), getattr(process, k), units, rep)
     if abs(process.work_angle) >= math.pi / 2 or abs(process.travel_angle) >= math.pi / 2:
         which = "work_angle" if abs(process.work_angle) >= math.pi / 2 else "travel_angle"
         raise rep.error(("process", which), "must be strictly between -90 and 90 deg", "|angle| < 90 deg")
@@ -333,7 +440,10 @@ def _convert(m: SpecM, source: Path, rep: Reporter) -> Cell:
         bridge_time=d("planner", "bridge_time", pl.bridge_time),
         home=None if pl.home is None else np.asarray(pl.home) * A,
     )
+    _check_plausible("planner.eps_cont", pl.eps_cont, planner.eps_cont, units, rep)
     output = Output(rate=m.output.rate)
+    if output.rate is not None:
+        _check_plausible("output.rate", m.output.rate, output.rate, units, rep)
 
     # --- obstacles (world frame) ----------------------------------------------------------------
     obstacles: list[Shape] = []
@@ -366,8 +476,16 @@ def _convert(m: SpecM, source: Path, rep: Reporter) -> Cell:
             shape = Shape(name, "mesh", pose(me.pose), vertices=v * (me.scale * L), faces=f)
         obstacles.append(shape)
 
+    if m.name is not None and not _SAFE_NAME.fullmatch(m.name):
+        raise rep.error(
+            ("name",),
+            f"{m.name!r} cannot name output files (outputs/<name>.mcap must stay in outputs/)",
+            "letters, digits, '-', '_' and '.', not starting with '.'; e.g. "
+            f"{_safe_name(m.name)!r}",
+        )
+
     return Cell(
-        name=m.name or source.stem,
+        name=m.name or _safe_name(source.stem),
         source=source,
         robot=robot,
         tool=tool,

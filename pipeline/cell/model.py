@@ -23,6 +23,17 @@ ANGLE_UNITS: dict[str, float] = {"rad": 1.0, "deg": math.pi / 180.0}
 MAX_PART_SIZE = 10.0
 MIN_PART_SIZE = 1e-3
 
+#: Plausible ranges [SI] of process/planner/output numbers: legal outside them, but almost surely a unit
+#: mistake (``travel_speed: 8`` with ``units: {length: m}`` is 8 m/s). Spec key -> (low, high, SI unit).
+#: Documented in docs/spec.md ("Plausibility bounds").
+PLAUSIBLE: dict[str, tuple[float, float, str]] = {
+    "process.travel_speed": (0.5e-3, 0.1, "m/s"),  # 0.5 to 100 mm/s
+    "process.spacing": (1e-6, 0.05, "m"),  # 0.001 to 50 mm
+    "process.path_acc": (1e-3, 50.0, "m/s^2"),  # 1 mm/s^2 to ~5 g
+    "process.path_jerk": (1e-3, 1e4, "m/s^3"),
+    "planner.eps_cont": (0.005, 0.5, "rad"),  # 0.29 to 28.6 deg
+    "output.rate": (10.0, 1000.0, "Hz"),  # UR: 125 Hz (CB3), 500 Hz (e-series)
+}
 
 TOOL_FLANGE = "flange"
 
@@ -254,6 +265,7 @@ __all__ = [
     "DEFAULTS",
     "LENGTH_UNITS",
     "MAX_PART_SIZE",
+    "PLAUSIBLE",
     "MIN_PART_SIZE",
     "TOOL_FLANGE",
     "Cell",
