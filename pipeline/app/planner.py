@@ -82,6 +82,27 @@ def load_context(cell: Cell, progress: Progress | None = None) -> Context:
     t0 = time.perf_counter()
     world = CollisionWorld(robot, tool, (*wp.shapes, *cell.obstacles), margin=cell.planner.margin)
     timings["collision_world"] = time.perf_counter() - t0
+    # The home is input: check it here (bad input, exit 2) rather than deep in the bridge planner.
+    if cell.planner.home is not None:
+        where, home = f"{cell.source}: planner.home", np.asarray(cell.planner.home, dtype=float)
+        fix = "valid"
+    else:
+        where, home = f"{robot.path}: home (the home of {cell.source})", np.asarray(robot.home, dtype=float)
+        fix = "set planner.home in the spec; valid"
+    shown = "[" + ", ".join(f"{math.degrees(x):.4g}" for x in home) + "] deg"
+    for j in range(6):
+        if not robot.lower[j] <= home[j] <= robot.upper[j]:
+            raise SpecError(
+                f"{where}: joint {j + 1} is {math.degrees(home[j]):.4g} deg, outside the joint limits of "
+                f"{robot.name} ({fix}: within the joint limits [{math.degrees(robot.lower[j]):.4g}, "
+                f"{math.degrees(robot.upper[j]):.4g}] deg of joint {j + 1}, collision-free)"
+            )
+    if not world.is_free(home):
+        pairs = ", ".join(f"{a}-{b}" for a, b in world.colliding_pairs(home)[:3])
+        raise SpecError(
+            f"{where}: {shown} is in collision ({pairs or 'robot, tool, part or obstacles'}"
+            f", margin {cell.planner.margin * 1e3:g} mm) ({fix}: collision-free, within the joint limits)"
+        )
     return Context(cell, robot, tool, wp, world, seams, timings)
 
 
