@@ -139,6 +139,22 @@ class PlannedCell:
         """State charts of the seams with a reachable waypoint."""
         return self.record.charts
 
+    def check_seams(self, trajectory, mcap: str | Path) -> None:
+        """Refuse a cell that lacks a seam the trajectory ``mcap`` tracks (e.g. ``--spec`` of another part).
+
+        Raises:
+            SpecError: one line naming the file's seams and the cell's.
+        """
+        tracked = sorted({seg.seam for seg in trajectory.segments if seg.kind == "track"})
+        have = [s.name for s in self.seams]
+        missing = [n for n in tracked if n not in have]
+        if missing:
+            raise SpecError(
+                f"{self.source}: seams: the spec has no seam {', '.join(map(repr, missing))} that "
+                f"{mcap} tracks (seams of the file: {', '.join(tracked)}; of the spec: "
+                f"{', '.join(have) or 'none'}) (valid: the spec the file was planned from, or omit --spec)"
+            )
+
     def seam_poses(self) -> dict:
         """Seam name -> ``poses_at(s)`` (what :func:`~pipeline.app.verify.verify_trajectory` takes)."""
         return {s.name: s.poses_at for s in self.seams}
@@ -207,10 +223,13 @@ def planned_cell(loaded: LoadedPlan, mcap: str | Path, spec: str | Path | None =
     A file without a record (written by seamplan 0.1) falls back to the spec named in its metadata.
 
     Raises:
-        SpecError: no ``spec``, no record, and the recorded spec file is gone: pass --spec.
+        SpecError: no ``spec``, no record, and the recorded spec file is gone: pass --spec; or
+            ``spec`` lacks a seam the file tracks (:meth:`PlannedCell.check_seams`).
     """
     if spec is not None:
-        return cell_from_spec(spec)
+        cell = cell_from_spec(spec)
+        cell.check_seams(loaded.trajectory, mcap)
+        return cell
     if loaded.record is not None:
         return cell_from_record(loaded.record, str(mcap))
     path = loaded.metadata.get("spec_file", "")
