@@ -20,13 +20,20 @@ from pathlib import Path
 import numpy as np
 
 from pipeline.app.recorded import PlannedCell, planned_cell
+from pipeline.geometry.quaternions import matrix_from_quat
 from pipeline.geometry.transforms import rotation_angle
-from pipeline.io.mcap_read import read_mcap
+from pipeline.io.mcap_read import Published, read_mcap
 from pipeline.io.plan_json import plan_json_path, without_timings
 
 # tolerances
 LIMIT_TOL = 1e-6  # [rad], [rad/s], [rad/s^2]
 FD_TOL = 0.05  # relative slack on finite-difference velocity/acceleration (sampling at the control rate)
+# what viewers are shown (/joint_states, /tf) against the trajectory: the writer copies the same float64
+# values (JointState) and FK of the same URDF (TF; quaternion round trip ~1e-15), so these only leave room
+# for rounding, far below the weld's path tolerance (0.5 mm, 0.5 deg by default)
+JS_TOL = 1e-9  # [rad], [rad/s] /joint_states position and velocity vs the trajectory sample
+TF_POS_TOL = 1e-6  # [m] /tf link position vs pinocchio FK of the trajectory's q
+TF_ANG_TOL = 1e-6  # [rad] /tf link orientation vs FK
 
 
 @dataclass(frozen=True)
@@ -167,6 +174,99 @@ def verify_trajectory(
     return Verification(tuple(checks), len(t), float(t[-1]))
 
 
+def _at_samples(stamps: np.ndarray, sample_ns: np.ndarray) -> np.ndarray:
+    """Index of the trajectory sample with exactly each stamp [ns], -1 where there is none."""
+    k = np.clip(np.searchsorted(sample_ns, stamps), 0, max(len(sample_ns) - 1, 0))
+    return np.where((len(sample_ns) > 0) & (sample_ns[k] == stamps), k, -1)
+
+
+def _diff_row(name: str, d: np.ndarray, limit: float, unit: str, t: np.ndarray) -> Check:
+    """Row over per-message deviations ``d`` (NaN: not comparable, counted by the message row)."""
+    return _row(name, np.nan_to_num(d, nan=0.0), limit, unit, t)
+
+
+def verify_published(traj, robot, pub: Published) -> list[Check]:
+    """Check what a viewer is shown against the trajectory: /joint_states, /tf and /tf_static.
+
+    /joint_states: one message per sample at the sample's stamp (header stamp = log time), the
+    trajectory's joints; position and velocity equal to the sample's (``JS_TOL``) and within the joint
+    limits. /tf: every message at a sample's stamp (header and log time), transforms ``base_link`` ->
+    each URDF link, every link in every message; the poses equal pinocchio FK (``robot.link_poses``) of
+    that sample's q (``TF_POS_TOL``, ``TF_ANG_TOL``); /tf_static: ``world`` -> ``base_link`` identity
+    (the world frame is ``base_link``). The /tf rows are left out when the file has no /tf or /tf_static.
+    """
+    t, sample_ns = traj.t, pub.sample_ns
+    checks = []
+
+    # ---- /joint_states
+    k = _at_samples(pub.js_ns, sample_ns)
+    ok_k = k >= 0
+    kk = np.where(ok_k, k, 0)
+    t_js = t[kk] if len(t) else np.zeros(len(k))
+    q, qd = pub.js_position, pub.js_velocity
+    bad = ~ok_k | (pub.js_log_ns != pub.js_ns) | ~np.isfinite(q).all(axis=1) | ~np.isfinite(qd).all(axis=1)
+    covered = np.zeros(len(t), dtype=bool)
+    covered[k[ok_k]] = True
+    n_bad = int(bad.sum()) + int((~covered).sum())
+    t_bad = float(t_js[np.argmax(bad)]) if bad.any() else float(t[np.argmax(~covered)]) if n_bad else 0.0
+    name = "/joint_states: one per sample, its stamp and joints"
+    checks.append(Check(name, float(n_bad), 0.0, "messages", n_bad, t_bad))
+    dq = np.where(ok_k[:, None], np.abs(q - traj.q[kk]), np.nan).max(axis=1, initial=0.0)
+    dqd = np.where(ok_k[:, None], np.abs(qd - traj.qd[kk]), np.nan).max(axis=1, initial=0.0)
+    checks.append(_diff_row("/joint_states position - trajectory", dq, JS_TOL, "rad", t_js))
+    checks.append(_diff_row("/joint_states velocity - trajectory", dqd, JS_TOL, "rad/s", t_js))
+    out = np.maximum(robot.lower[None] - q, q - robot.upper[None]).max(axis=1, initial=-np.inf)
+    out = np.nan_to_num(out, nan=-np.inf)
+    checks.append(_row("/joint_states position outside limits", out, 0.0, "rad", t_js, LIMIT_TOL))
+    checks.append(_ratio_row("/joint_states velocity", np.nan_to_num(qd, nan=0.0), robot.vel, t_js, 0.0))
+
+    # ---- /tf and /tf_static
+    if not pub.has_tf:
+        return checks
+    links = sorted(nm for nm in robot.link_poses(traj.q[0]) if nm != "base_link") if len(t) else []
+    n_msg = len(pub.tf_log_ns)
+    k_msg = _at_samples(pub.tf_log_ns, sample_ns)  # the sample each message is shown at
+    k_tf = _at_samples(pub.tf_ns, sample_ns)
+    known = np.isin(pub.tf_child, links) & (pub.tf_parent == "base_link")
+    norm = np.linalg.norm(pub.tf_quat, axis=1)
+    finite = np.isfinite(pub.tf_xyz).all(axis=1) & np.isfinite(norm) & (norm > 0)
+    bad_msg = k_msg < 0
+    np.logical_or.at(bad_msg, pub.tf_msg, (k_tf < 0) | (k_tf != k_msg[pub.tf_msg]) | ~known | ~finite)
+    # every link exactly once per message
+    index = {nm: j for j, nm in enumerate(links)}
+    li = np.array([index.get(c, -1) for c in pub.tf_child.tolist()], dtype=np.int64)
+    distinct = np.unique(pub.tf_msg[li >= 0] * len(links) + li[li >= 0]) // max(len(links), 1)
+    full = np.bincount(distinct, minlength=n_msg) == len(links)
+    bad_msg |= ~full | (np.bincount(pub.tf_msg, minlength=n_msg) != len(links))
+    static = list(zip(pub.static_parent, pub.static_child, strict=True))
+    s_norm = np.linalg.norm(pub.static_quat, axis=1)
+    static_ok = static == [("world", "base_link")] and bool(
+        np.isfinite(pub.static_xyz).all() and np.isfinite(s_norm).all() and (s_norm > 0).all()
+    )
+    n_bad = int(bad_msg.sum()) + (0 if static_ok else 1)
+    t_msg = t[np.where(k_msg >= 0, k_msg, 0)] if len(t) else np.zeros(n_msg)
+    t_bad = float(t_msg[np.argmax(bad_msg)]) if bad_msg.any() else 0.0
+    checks.append(
+        Check("/tf: stamps and frames (base_link -> every link)", float(n_bad), 0.0, "messages", n_bad, t_bad)
+    )
+    # poses of the comparable transforms (at a sample's stamp, a URDF link, finite), then /tf_static
+    use = (k_tf >= 0) & known & finite
+    fk = {int(j): robot.link_poses(traj.q[j]) for j in np.unique(k_tf[use])}
+    T_ref = np.repeat(np.eye(4)[None], len(k_tf) + len(static), axis=0)
+    for i in np.flatnonzero(use):
+        T_ref[i] = fk[int(k_tf[i])][pub.tf_child[i]]
+    use = np.concatenate([use, np.full(len(static), static_ok)])
+    xyz = np.concatenate([pub.tf_xyz, pub.static_xyz])
+    quat = np.concatenate([pub.tf_quat, pub.static_quat])
+    t_all = np.concatenate([t_msg[pub.tf_msg], np.zeros(len(static))])
+    quat = np.where(use[:, None], quat, [0.0, 0.0, 0.0, 1.0])
+    dpos = np.where(use, np.linalg.norm(xyz - T_ref[:, :3, 3], axis=1), np.nan)
+    dang = np.where(use, rotation_angle(T_ref[:, :3, :3], matrix_from_quat(quat)), np.nan)
+    checks.append(_diff_row("/tf link position - FK", dpos, TF_POS_TOL, "m", t_all))
+    checks.append(_diff_row("/tf link orientation - FK", dang, TF_ANG_TOL, "rad", t_all))
+    return checks
+
+
 def plan_json_warning(mcap: str | Path, embedded: Mapping) -> str | None:
     """One line if ``<OUT>.plan.json`` beside ``mcap`` is missing or not this file's summary, else None.
 
@@ -200,7 +300,7 @@ def verify_file(
     Raises:
         ExportError: the file cannot be read. SpecError: ``spec`` is invalid (or needed and missing).
     """
-    loaded = read_mcap(mcap)
+    loaded = read_mcap(mcap, published=True)
     cell = planned_cell(loaded, mcap, spec)
     w = plan_json_warning(mcap, loaded.summary)
     if w is not None:
@@ -215,7 +315,16 @@ def verify_file(
         pos_tol=cell.path_tolerance,
         ang_tol=cell.angle_tolerance,
     )
+    shown = verify_published(loaded.trajectory, cell.robot, loaded.published)
+    res = Verification(res.checks + tuple(shown), res.samples, res.duration)
     return res, cell
 
 
-__all__ = ["Check", "Verification", "plan_json_warning", "verify_file", "verify_trajectory"]
+__all__ = [
+    "Check",
+    "Verification",
+    "plan_json_warning",
+    "verify_file",
+    "verify_published",
+    "verify_trajectory",
+]

@@ -17,7 +17,7 @@ from pipeline.errors import ExportError
 from pipeline.io.atomic import one_line
 from pipeline.io.mcap_write import ARC_ATTACHMENT
 from pipeline.io.record import PlanRecord, decode_record
-from pipeline.io.ros2 import CdrReader, decode_joint_trajectory
+from pipeline.io.ros2 import CdrReader, decode_joint_states, decode_joint_trajectory, decode_tf
 from pipeline.motion.trajectory import SegmentInfo, Slowdown, Trajectory
 
 
@@ -38,6 +38,45 @@ class LoadedPlan:
     metadata: dict[str, str]
     summary: dict[str, Any]
     record: PlanRecord | None = None
+    published: Published | None = None
+
+
+@dataclass(frozen=True)
+class Published:
+    """What the file publishes for viewers, decoded (``read_mcap(..., published=True)``).
+
+    Attributes:
+        sample_ns: the stamp [ns] of every trajectory sample, ``start_time_ns + round(t * 1e9)`` (K,).
+        js_ns: /joint_states header stamps [ns] (J,).
+        js_log_ns: /joint_states log times [ns] (J,).
+        js_position: /joint_states positions [rad] in the trajectory's joint order (J, 6); NaN where a
+            message lacks the joint.
+        js_velocity: /joint_states velocities [rad/s], same layout.
+        tf_msg: per transform M of /tf, the message index (M,).
+        tf_log_ns: per /tf message, its log time [ns].
+        tf_ns, tf_parent, tf_child, tf_xyz, tf_quat: per /tf transform: header stamp [ns], frame ids,
+            translation [m] (M, 3), quaternion (x, y, z, w) as stored (M, 4).
+        static_parent, static_child, static_xyz, static_quat: the same for every /tf_static transform.
+        has_tf: the file has a /tf or /tf_static channel.
+    """
+
+    sample_ns: np.ndarray
+    js_ns: np.ndarray
+    js_log_ns: np.ndarray
+    js_position: np.ndarray
+    js_velocity: np.ndarray
+    tf_msg: np.ndarray
+    tf_log_ns: np.ndarray
+    tf_ns: np.ndarray
+    tf_parent: np.ndarray
+    tf_child: np.ndarray
+    tf_xyz: np.ndarray
+    tf_quat: np.ndarray
+    static_parent: np.ndarray
+    static_child: np.ndarray
+    static_xyz: np.ndarray
+    static_quat: np.ndarray
+    has_tf: bool
 
 
 # ----------------------------------------------------------------------------------------------
@@ -65,11 +104,12 @@ def _segment_from_json(d: Mapping) -> SegmentInfo:
     )
 
 
-def read_mcap(path: str | os.PathLike) -> LoadedPlan:
+def read_mcap(path: str | os.PathLike, *, published: bool = False) -> LoadedPlan:
     """Load a file written by :func:`write_mcap` back into a :class:`~pipeline.motion.trajectory.Trajectory`.
 
     Args:
         path: MCAP file [path].
+        published: also decode /joint_states, /tf and /tf_static (:class:`Published`, for verify).
 
     Returns:
         The trajectory (bit-identical arrays), URDF, metadata and summary.
@@ -90,10 +130,17 @@ def read_mcap(path: str | os.PathLike) -> LoadedPlan:
             arc = attachments.get(ARC_ATTACHMENT)
             arc = None if arc is None else np.load(io.BytesIO(arc), allow_pickle=False)
             urdf, jt, segs = "", None, []
-            for _schema, channel, message in reader.iter_messages(
-                topics=["/robot_description", "/joint_trajectory", "/seamplan/segments"]
-            ):
-                if channel.topic == "/robot_description":
+            topics = ["/robot_description", "/joint_trajectory", "/seamplan/segments"]
+            pub = {"/joint_states": [], "/tf": [], "/tf_static": []}
+            if published:
+                topics += list(pub)
+                summ = reader.get_summary()
+                chans = () if summ is None else summ.channels.values()
+                has_tf = any(c.topic in ("/tf", "/tf_static") for c in chans)
+            for _schema, channel, message in reader.iter_messages(topics=topics):
+                if channel.topic in pub:
+                    pub[channel.topic].append((message.log_time, message.data))
+                elif channel.topic == "/robot_description":
                     r = CdrReader(message.data)
                     urdf = r.string()
                 elif channel.topic == "/joint_trajectory":
@@ -141,14 +188,58 @@ def read_mcap(path: str | os.PathLike) -> LoadedPlan:
             slowdowns=slowdowns,
         )
         summary = json.loads(meta.get("seamplan.summary", {}).get("json", "{}"))
+        shown = None
+        if published:
+            sample_ns = int(tmeta.get("start_time_ns", "0")) + np.rint(t * 1e9).astype(np.int64)
+            has_tf = has_tf or bool(pub["/tf"] or pub["/tf_static"])
+            shown = _published(pub, names, sample_ns, has_tf)
     except ExportError:
         raise
     except Exception as err:
         raise ExportError(f"{p}: seamplan content is inconsistent ({one_line(err)})") from None
     record = decode_record(attachments, str(p))
     return LoadedPlan(
-        trajectory=traj, urdf=urdf, metadata=meta.get("seamplan", {}), summary=summary, record=record
+        trajectory=traj,
+        urdf=urdf,
+        metadata=meta.get("seamplan", {}),
+        summary=summary,
+        record=record,
+        published=shown,
     )
 
 
-__all__ = ["LoadedPlan", "read_mcap"]
+def _published(pub: Mapping[str, list], names, sample_ns: np.ndarray, has_tf: bool) -> Published:
+    """Decode the viewer topics collected by :func:`read_mcap` (lists of (log time, payload))."""
+
+    def log_and_data(topic):
+        items = pub[topic]
+        return np.array([x[0] for x in items], dtype=np.int64), [x[1] for x in items]
+
+    js_log, js_data = log_and_data("/joint_states")
+    js_ns, js_q, js_qd = decode_joint_states(js_data, names)
+    tf_log, tf_data = log_and_data("/tf")
+    tf_msg, tf_ns, tf_parent, tf_child, tf_xyz, tf_quat = decode_tf(tf_data)
+    _, st_data = log_and_data("/tf_static")
+    _, _, st_parent, st_child, st_xyz, st_quat = decode_tf(st_data)
+    return Published(
+        sample_ns=sample_ns,
+        js_ns=js_ns,
+        js_log_ns=js_log,
+        js_position=js_q,
+        js_velocity=js_qd,
+        tf_msg=tf_msg,
+        tf_log_ns=tf_log,
+        tf_ns=tf_ns,
+        tf_parent=tf_parent,
+        tf_child=tf_child,
+        tf_xyz=tf_xyz,
+        tf_quat=tf_quat,
+        static_parent=st_parent,
+        static_child=st_child,
+        static_xyz=st_xyz,
+        static_quat=st_quat,
+        has_tf=has_tf,
+    )
+
+
+__all__ = ["LoadedPlan", "Published", "read_mcap"]

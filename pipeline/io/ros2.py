@@ -221,6 +221,151 @@ def encode_joint_states(names, ns: np.ndarray, q, qd) -> np.ndarray:
     return msgs
 
 
+def _uniform_rows(msgs: Sequence[bytes], free: Sequence[tuple[int, int]]) -> np.ndarray | None:
+    """The messages as a (K, L) uint8 array if all have the first one's bytes outside ``free``.
+
+    ``free`` lists the (offset, nbytes) ranges that may differ (stamps, values); None if any message
+    differs elsewhere (length, counts, names, frame ids): the caller then decodes one by one.
+    """
+    lengths = {len(m) for m in msgs}
+    if len(lengths) != 1:
+        return None
+    rows = np.frombuffer(b"".join(msgs), dtype=np.uint8).reshape(len(msgs), -1)
+    fixed = np.ones(rows.shape[1], dtype=bool)
+    for off, nbytes in free:
+        fixed[off : off + nbytes] = False
+    if not np.array_equal(rows[:, fixed], np.broadcast_to(rows[0, fixed], (rows.shape[0], int(fixed.sum())))):
+        return None
+    return rows
+
+
+def _col(rows: np.ndarray, off: int, count: int, dtype: str) -> np.ndarray:
+    """``count`` values of ``dtype`` at byte ``off`` of every row -> (K, count)."""
+    size = np.dtype(dtype).itemsize * count
+    return np.ascontiguousarray(rows[:, off : off + size]).view(dtype).reshape(rows.shape[0], count)
+
+
+def _joint_state_one(data: bytes):
+    """(stamp ns, frame_id, names, position, velocity, [offsets]) of one JointState."""
+    r = CdrReader(data)
+    o_stamp = r.o
+    sec = r.i32()
+    ns = sec * 1_000_000_000 + r.u32()
+    r.string()
+    names = r.strings()
+    pos = r.f64s()
+    o_pos = r.o - 8 * pos.shape[0]
+    vel = r.f64s()
+    o_vel = r.o - 8 * vel.shape[0]
+    eff = r.f64s()
+    o_eff = r.o - 8 * eff.shape[0]
+    return ns, names, pos, vel, (o_stamp, o_pos, o_vel, o_eff, eff.shape[0])
+
+
+def decode_joint_states(msgs: Sequence[bytes], names: Sequence[str]):
+    """Decode sensor_msgs/JointState payloads (vectorised when they share one layout, as written).
+
+    Args:
+        msgs: the K CDR payloads.
+        names: joint order of the result.
+
+    Returns:
+        ``(ns, position, velocity)``: header stamps (K,) [ns] and (K, n) arrays in the order of
+        ``names``; NaN where a message lacks that joint, or its position/velocity array is not as long
+        as its name array (what a viewer could not show).
+
+    Raises:
+        ValueError: a payload is not a decodable JointState.
+    """
+    names = list(names)
+    n, k = len(names), len(msgs)
+    ns = np.zeros(k, dtype=np.int64)
+    pos = np.full((k, n), np.nan)
+    vel = np.full((k, n), np.nan)
+    if k == 0:
+        return ns, pos, vel
+    _ns0, names0, pos0, vel0, (o_st, o_pos, o_vel, o_eff, n_eff) = _joint_state_one(msgs[0])
+    if names0 == names and pos0.shape[0] == n and vel0.shape[0] == n:
+        rows = _uniform_rows(msgs, [(o_st, 8), (o_pos, 8 * n), (o_vel, 8 * n), (o_eff, 8 * n_eff)])
+        if rows is not None:
+            sec = _col(rows, o_st, 1, "<i4")[:, 0].astype(np.int64)
+            ns[:] = sec * 1_000_000_000 + _col(rows, o_st + 4, 1, "<u4")[:, 0]
+            return ns, _col(rows, o_pos, n, "<f8").astype(float), _col(rows, o_vel, n, "<f8").astype(float)
+    where = {nm: j for j, nm in enumerate(names)}
+    for i, data in enumerate(msgs):
+        ns[i], nm_i, p, v, _ = _joint_state_one(data)
+        for a, nm in enumerate(nm_i):
+            j = where.get(nm)
+            if j is None:
+                continue
+            if p.shape[0] == len(nm_i):
+                pos[i, j] = p[a]
+            if v.shape[0] == len(nm_i):
+                vel[i, j] = v[a]
+    return ns, pos, vel
+
+
+def _tf_one(data: bytes):
+    """Transforms of one TFMessage: lists of (stamp ns, parent, child, xyz+xyzw (7,), offsets)."""
+    r = CdrReader(data)
+    out = []
+    for _ in range(r.u32()):
+        r.align(4)
+        o_st = r.o
+        sec = r.i32()
+        ns = sec * 1_000_000_000 + r.u32()
+        parent = r.string()
+        child = r.string()
+        r.align(8)
+        o_val = r.o
+        vals = np.frombuffer(r.b, dtype="<f8", count=7, offset=r.o).astype(float)
+        r.o += 56
+        out.append((ns, parent, child, vals, o_st, o_val))
+    return out
+
+
+def decode_tf(msgs: Sequence[bytes]):
+    """Decode tf2_msgs/TFMessage payloads into one flat list of transforms (vectorised when uniform).
+
+    Returns:
+        ``(msg, ns, parents, children, xyz, quat)``: for every transform M of every message, the
+        message index (M,), header stamp (M,) [ns], parent and child frame ids (M,) (object arrays),
+        translation (M, 3) [m] and rotation quaternion (M, 4) as (x, y, z, w), as stored.
+
+    Raises:
+        ValueError: a payload is not a decodable TFMessage.
+    """
+    k = len(msgs)
+    if k == 0:
+        e, none = np.zeros(0, dtype=np.int64), np.array([], dtype=object)
+        return e, e.copy(), none, none.copy(), np.zeros((0, 3)), np.zeros((0, 4))
+    first = _tf_one(msgs[0])
+    n = len(first)
+    rows = _uniform_rows(msgs, [r for x in first for r in ((x[4], 8), (x[5], 56))]) if n else None
+    if rows is not None:
+        ns = np.stack(
+            [
+                _col(rows, x[4], 1, "<i4")[:, 0].astype(np.int64) * 1_000_000_000
+                + _col(rows, x[4] + 4, 1, "<u4")[:, 0]
+                for x in first
+            ],
+            axis=1,
+        )
+        vals = np.stack([_col(rows, x[5], 7, "<f8") for x in first], axis=1).astype(float)  # (K, n, 7)
+        msg = np.repeat(np.arange(k), n)
+        parents = np.array([x[1] for x in first] * k, dtype=object)
+        children = np.array([x[2] for x in first] * k, dtype=object)
+        vals = vals.reshape(k * n, 7)
+        return msg, ns.reshape(-1), parents, children, vals[:, :3], vals[:, 3:]
+    items = [(i, *x[:4]) for i, data in enumerate(msgs) for x in (first if i == 0 else _tf_one(data))]
+    msg = np.array([x[0] for x in items], dtype=np.int64)
+    ns = np.array([x[1] for x in items], dtype=np.int64)
+    parents = np.array([x[2] for x in items], dtype=object)
+    children = np.array([x[3] for x in items], dtype=object)
+    vals = np.array([x[4] for x in items], dtype=float).reshape(-1, 7)
+    return msg, ns, parents, children, vals[:, :3], vals[:, 3:]
+
+
 def _point(w: CdrWriter, q, qd, qdd, tns: int):
     """Append one JointTrajectoryPoint; returns (start, [data offsets of q, qd, qdd], stamp offset)."""
     w.align(4)
@@ -354,7 +499,9 @@ __all__ = [
     "MSGDEF_TF_MESSAGE",
     "CdrReader",
     "CdrWriter",
+    "decode_joint_states",
     "decode_joint_trajectory",
+    "decode_tf",
     "encode_joint_states",
     "encode_joint_trajectory",
     "encode_string",
