@@ -251,10 +251,11 @@ def verify_published(traj, robot, pub: Published) -> list[Check]:
     )
     # poses of the comparable transforms (at a sample's stamp, a URDF link, finite), then /tf_static
     use = (k_tf >= 0) & known & finite
-    fk = {int(j): robot.link_poses(traj.q[j]) for j in np.unique(k_tf[use])}
+    ks, at = np.unique(k_tf[use], return_inverse=True)
+    fk = np.array([[p[nm] for nm in links] for p in map(robot.link_poses, traj.q[ks])])
+    fk = fk.reshape(-1, len(links), 4, 4)
     T_ref = np.repeat(np.eye(4)[None], len(k_tf) + len(static), axis=0)
-    for i in np.flatnonzero(use):
-        T_ref[i] = fk[int(k_tf[i])][pub.tf_child[i]]
+    T_ref[np.flatnonzero(use)] = fk[at.reshape(-1), li[use]]
     use = np.concatenate([use, np.full(len(static), static_ok)])
     xyz = np.concatenate([pub.tf_xyz, pub.static_xyz])
     quat = np.concatenate([pub.tf_quat, pub.static_quat])
