@@ -184,3 +184,15 @@ def test_old_file_without_record_needs_its_spec(tee_job, tmp_path):
     assert read_mcap(old).record is None
     assert_one_line_error(seamplan("verify", old), 2, "no plan record", "--spec")
     assert seamplan("verify", old, "--spec", TEE).returncode == 0
+
+
+def test_byte_identical_from_any_working_directory(tmp_path):
+    """The same spec planned from two folders (relative and absolute paths) gives the same MCAP bytes."""
+    (tmp_path / "a").mkdir()
+    (tmp_path / "b" / "deep").mkdir(parents=True)
+    spec = tmp_path / "cell.yaml"
+    spec.write_text(re.sub(r"spacing: [0-9.]+", "spacing: 3", TEE.read_text()))
+    r1 = seamplan("plan", "../cell.yaml", "-o", "x.mcap", "--quiet", cwd=tmp_path / "a")
+    r2 = seamplan("plan", spec, "-o", tmp_path / "y.mcap", "--quiet", cwd=tmp_path / "b" / "deep")
+    assert r1.returncode == r2.returncode == 0, r1.stderr + r2.stderr
+    assert (tmp_path / "a" / "x.mcap").read_bytes() == (tmp_path / "y.mcap").read_bytes()
