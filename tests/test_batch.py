@@ -117,7 +117,7 @@ def test_pool_run_results_files_and_summary(pool_run, library):
     csv_rows = list(csv.DictReader((out / "summary.csv").open()))
     js = json.loads((out / "summary.json").read_text())
     assert [r["part"] for r in csv_rows] == [r["part"] for r in js["parts"]] == list(by)
-    assert js["counts"] == {"ok": 2, "skipped": 0, "failed": 2, "cancelled": 0}
+    assert js["counts"] == {"ok": 2, "skipped": 0, "unreachable": 0, "failed": 2, "cancelled": 0}
     assert js == res.summary
     for c, j in zip(csv_rows, js["parts"], strict=True):
         assert c["status"] == j["status"] and c["error"] == j["error"]
@@ -508,3 +508,216 @@ def test_bad_batch_input_one_line_errors(library, tmp_path):
         batch_cli(str(library), "-o", str(tmp_path / "o4"), "--scheduler", "nowhere"), 2, "valid: tcp://"
     )
     assert not (tmp_path / "o4").exists()
+
+
+# ------------------------------------------------------------------------------------------------
+# issue 12: damaged outputs, glob through a symlink loop, parts with nothing reachable
+
+
+def _truncate(path: Path, keep: float | int) -> None:
+    data = path.read_bytes()
+    n = int(len(data) * keep) if isinstance(keep, float) else len(data) + keep
+    path.write_bytes(data[:n])
+
+
+def _damage(out: Path, how: str) -> None:
+    """Damage ``tee``'s outputs in ``out`` (``offset_tee``'s are the "another part's" files)."""
+    tee, other = out / "tee", out / "offset_tee"
+    if how == "mcap emptied":
+        (out / "tee.mcap").write_bytes(b"")
+    elif how == "mcap truncated to half":
+        _truncate(out / "tee.mcap", 0.5)
+    elif how == "mcap lost its last 8 bytes":
+        _truncate(out / "tee.mcap", -8)
+    elif how == "mcap cut and padded to its size":
+        data = (out / "tee.mcap").read_bytes()
+        (out / "tee.mcap").write_bytes(data[: len(data) // 2] + b"\0" * (len(data) - len(data) // 2))
+    elif how == "plan.json emptied":
+        (out / "tee.plan.json").write_text("")
+    elif how == "plan.json truncated":
+        _truncate(out / "tee.plan.json", 0.5)
+    elif how == "plan.json is another part's":
+        shutil.copy(f"{other}.plan.json", f"{tee}.plan.json")
+    elif how == "plan.json edited, still valid JSON":
+        d = json.loads((out / "tee.plan.json").read_text())
+        d["reconfigurations"] += 1
+        (out / "tee.plan.json").write_text(json.dumps(d, indent=2) + "\n")
+    elif how == "mcap and plan.json are another part's":
+        shutil.copy(f"{other}.mcap", f"{tee}.mcap")
+        shutil.copy(f"{other}.plan.json", f"{tee}.plan.json")
+    elif how == "hash truncated":
+        _truncate(out / "tee.hash", 0.5)
+    elif how == "hash emptied":
+        (out / "tee.hash").write_text("")
+    elif how == "hash is another part's":
+        shutil.copy(f"{other}.hash", f"{tee}.hash")
+    else:
+        raise AssertionError(how)
+
+
+DAMAGES = (
+    "mcap emptied",
+    "mcap truncated to half",
+    "mcap lost its last 8 bytes",
+    "mcap cut and padded to its size",
+    "plan.json emptied",
+    "plan.json truncated",
+    "plan.json is another part's",
+    "plan.json edited, still valid JSON",
+    "mcap and plan.json are another part's",
+    "hash truncated",
+    "hash emptied",
+    "hash is another part's",
+)
+
+
+def assert_part_intact(out: Path, name: str, spec: Path) -> None:
+    from pipeline.io.plan_json import without_timings
+
+    loaded = read_mcap(out / f"{name}.mcap")  # the full read
+    plan = json.loads((out / f"{name}.plan.json").read_text())
+    assert without_timings(plan) == loaded.summary
+    assert json.loads((out / f"{name}.hash").read_text())["content_hash"] == content_hash(spec)
+
+
+def test_resume_replans_damaged_outputs(pool_run, library, tmp_path):
+    """A re-run re-plans a part whose MCAP, plan.json or sidecar was emptied, truncated or swapped."""
+    _, out0, _ = pool_run
+    lib = tmp_path / "lib"
+    lib.mkdir()
+    for name in GOOD:
+        shutil.copy(library / f"{name}.yaml", lib)
+    for how in DAMAGES:
+        out = tmp_path / f"out-{re.sub(r'[^a-z]+', '-', how)}"
+        out.mkdir()
+        for f in expected_files(GOOD) - {"summary.csv", "summary.json"}:
+            shutil.copy2(out0 / f, out / f)
+        assert {r.status for r in run_batch(lib, out, jobs=1).rows} == {"skipped"}, how
+        before = mtimes(out, ["offset_tee"])
+        _damage(out, how)
+        res = run_batch(lib, out, jobs=1)
+        assert {r.part: r.status for r in res.rows} == {"offset_tee": "skipped", "tee": "ok"}, how
+        assert res.exit_code == 0
+        assert mtimes(out, ["offset_tee"]) == before, how  # the intact part is not touched
+        assert listing(out) == expected_files(GOOD), how
+        assert_part_intact(out, "tee", lib / "tee.yaml")
+        # and now it is up to date again
+        assert {r.status for r in run_batch(lib, out, jobs=1).rows} == {"skipped"}, how
+
+
+def test_cli_resume_after_truncated_mcap(pool_run, library, tmp_path):
+    _, out0, _ = pool_run
+    lib, out = tmp_path / "lib", tmp_path / "out"
+    lib.mkdir()
+    for name in GOOD:
+        shutil.copy(library / f"{name}.yaml", lib)
+    shutil.copytree(out0, out)
+    _truncate(out / "tee.mcap", 0.9)
+    proc = batch_cli(str(lib), "-o", str(out), "--json")
+    assert proc.returncode == 0 and proc.stderr == "", proc.stderr
+    assert {r["part"]: r["status"] for r in json.loads(proc.stdout)["parts"]} == {
+        "offset_tee": "skipped",
+        "tee": "ok",
+    }
+    assert listing(out) == expected_files(GOOD)
+    assert_part_intact(out, "tee", lib / "tee.yaml")
+
+
+def test_up_to_date_check_is_cheap_and_reads_no_messages(pool_run, library, monkeypatch):
+    """The MCAP check reads the summary section and the metadata records, not the messages."""
+    from mcap.reader import SeekingReader
+
+    from pipeline.app.parts import embedded_summary
+
+    _, out, _ = pool_run
+    full = read_mcap(out / "tee.mcap").summary
+
+    def no(*_a, **_k):
+        raise AssertionError("the up-to-date check read the messages")
+
+    monkeypatch.setattr(SeekingReader, "iter_messages", no)
+    monkeypatch.setattr(SeekingReader, "iter_decoded_messages", no)
+    emb = embedded_summary(out / "tee.mcap")
+    assert emb == full
+    assert embedded_summary(out / "nothing.mcap") is None
+    assert embedded_summary(out / "tee.plan.json") is None  # not an MCAP
+
+
+def test_glob_through_symlink_loop_finds_each_spec_once(library, tmp_path):
+    lib = tmp_path / "lib"
+    (lib / "sub").mkdir(parents=True)
+    shutil.copy(library / "tee.yaml", lib / "tee.yaml")
+    shutil.copy(library / "offset_tee.yaml", lib / "sub" / "offset_tee.yaml")
+    os.symlink(".", lib / "self")  # a link to itself
+    os.symlink("..", lib / "sub" / "up")  # a link to its parent
+    os.symlink("../..", lib / "sub" / "top")  # to the folder holding lib (nothing else in it)
+    names = lambda ps: sorted(p.relative_to(lib).as_posix() for p in ps)  # noqa: E731
+    for pattern in ("**/*.yaml", "**/*.y*ml", "**", "**/sub/*.yaml"):
+        got = names(discover_specs(f"{lib}/{pattern}"))
+        want = ["sub/offset_tee.yaml"] if "sub" in pattern else ["sub/offset_tee.yaml", "tee.yaml"]
+        assert got == want, pattern
+    assert names(discover_specs(lib, recursive=True)) == ["sub/offset_tee.yaml", "tee.yaml"]
+    # the CLI, with a relative glob as a user types it
+    proc = seamplan("batch", "lib/**/*.yaml", "-o", "out", "--jobs", "1", "--json", cwd=tmp_path, timeout=120)
+    assert proc.returncode == 0 and "Traceback" not in proc.stderr, proc.stderr
+    assert [r["part"] for r in json.loads(proc.stdout)["parts"]] == ["offset_tee", "tee"]
+    assert listing(tmp_path / "out") == expected_files(GOOD)
+
+
+def far_tee(dst: Path) -> Path:
+    """The tee 1.5 m in front of the robot (a UR5 reaches 0.85 m): plausible, nothing reachable."""
+    coarse_copy("tee", dst)
+    text, n = re.subn(r"pose: \{xyz: \[460, 0, 0\]", "pose: {xyz: [1500, 0, 0]", dst.read_text())
+    assert n == 1
+    dst.write_text(text.replace("name: tee\n", f"name: {dst.stem}\n"))
+    return dst
+
+
+def test_unreachable_part_has_its_own_status_files_and_exit_code(library, tmp_path):
+    lib, out = tmp_path / "lib", tmp_path / "out"
+    lib.mkdir()
+    shutil.copy(library / "tee.yaml", lib)
+    far = far_tee(lib / "far_tee.yaml")
+    assert seamplan("plan", far, "-o", tmp_path / "alone" / "far.mcap").returncode == 7  # as `plan` says
+
+    proc = batch_cli(str(lib), "-o", str(out))
+    err = assert_last_line_error(proc, EXIT_PART_FAILED, "1 of 2 parts have nothing reachable (far_tee)")
+    assert any(line.startswith("seamplan: part far_tee: nothing to weld") for line in err), err
+    assert re.search(r"│ far_tee +│ unreachable │", proc.stdout), proc.stdout
+    assert "1 planned, 0 up to date, 1 unreachable, 0 failed" in proc.stdout
+    # its files are written, like an ok part's, and say why
+    assert listing(out) == expected_files(["far_tee", "tee"])
+    assert_part_intact(out, "far_tee", far)
+    plan = json.loads((out / "far_tee.plan.json").read_text())
+    assert plan["welded_length"] == 0 and plan["unreachable_length"] == pytest.approx(plan["seam_length"])
+    js = json.loads((out / "summary.json").read_text())
+    assert js["counts"] == {"ok": 1, "skipped": 0, "unreachable": 1, "failed": 0, "cancelled": 0}
+    rows = {r["part"]: r for r in csv.DictReader((out / "summary.csv").open())}
+    assert rows["far_tee"]["status"] == "unreachable" and rows["far_tee"]["error"] == ""
+    assert rows["far_tee"]["mcap"] == "far_tee.mcap" and float(rows["far_tee"]["cycle_time"]) == 0
+
+    # a re-run does not re-plan it, and it still counts (same exit code every run)
+    before = mtimes(out, ["far_tee", "tee"])
+    proc = batch_cli(str(lib), "-o", str(out), "--json")
+    assert proc.returncode == EXIT_PART_FAILED and "Traceback" not in proc.stderr
+    assert {r["part"]: r["status"] for r in json.loads(proc.stdout)["parts"]} == {
+        "far_tee": "unreachable",
+        "tee": "skipped",
+    }
+    assert mtimes(out, ["far_tee", "tee"]) == before
+    res = run_batch(lib, out, jobs=1, force=True)
+    assert {r.part: r.status for r in res.rows} == {"far_tee": "unreachable", "tee": "ok"}
+    assert res.exit_code == EXIT_PART_FAILED
+    with pytest.raises(batch.PartsFailed, match="1 of 2 parts have nothing reachable"):
+        res.raise_for_failures()
+
+
+def assert_last_line_error(proc, code: int, *needles) -> list[str]:
+    """Exit ``code``, no traceback, the last stderr line the one-line error holding every needle."""
+    assert proc.returncode == code, proc.stderr
+    assert "Traceback" not in proc.stderr
+    err = proc.stderr.strip().splitlines()
+    assert err[-1].startswith("seamplan: error: "), err
+    for n in needles:
+        assert n in err[-1], (n, err[-1])
+    return err

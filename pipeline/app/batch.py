@@ -13,10 +13,12 @@ with one row per part (:data:`COLUMNS`). Every file goes through :func:`pipeline
 (``O_TMPFILE``: a file appears only when complete; SIGKILL leaves nothing partial).
 
 Status of a part: ``ok`` (planned in this run), ``skipped`` (outputs of an earlier run are complete and
-the content hash is unchanged: nothing is rewritten), ``failed`` (its one-line error is in ``error``:
-the :class:`~pipeline.errors.SeamplanError` message, or ``Type: message`` for an unexpected exception;
-stale outputs of that part are removed so OUTDIR matches the summary), ``cancelled`` (the batch was
-interrupted before the part finished). A failing part never stops the batch.
+the content hash is unchanged: nothing is rewritten), ``unreachable`` (planned, or up to date, but
+no seam waypoint is reachable: ``seamplan plan`` exits 7 for it; its three files are written as for
+``ok`` and say why, and it makes the batch exit 6 like a failure), ``failed`` (its one-line error is
+in ``error``: the :class:`~pipeline.errors.SeamplanError` message, or ``Type: message`` for an
+unexpected exception; stale outputs of that part are removed so OUTDIR matches the summary),
+``cancelled`` (the batch was interrupted before the part finished). A failing part never stops the batch.
 
 Which specs, their names, content hashes and the up-to-date check: :mod:`pipeline.app.parts`.
 
@@ -31,7 +33,7 @@ every backend; within one process it plans one part at a time (OMPL's RNG is pro
 One batch at a time per OUTDIR: the folder itself is ``flock``-ed (no lock file; released on any death).
 
 Exit codes of ``seamplan batch``: 0 every part ok or skipped; :data:`EXIT_PART_FAILED` (6) at least one
-part failed (the others are complete); 2 bad batch input (nothing matched, name clash, bad
+part failed or is unreachable (the others are complete); 2 bad batch input (nothing matched, name clash, bad
 ``--scheduler``/``--jobs``, scheduler unreachable); 4 OUTDIR not usable (a file, under a file, not
 writable, in use by another batch); 130 interrupted (summary written, unfinished parts ``cancelled``).
 """
@@ -60,9 +62,11 @@ from pipeline.app.parts import (
     cached_result,
     content_hash,
     discover_specs,
+    is_unreachable,
     name_parts,
     previous_wall,
     row_from_plan,
+    sidecar,
 )
 from pipeline.errors import ExitCode, ExportError, SeamplanError
 from pipeline.io.atomic import one_line, write_atomic
@@ -82,6 +86,7 @@ LOCAL_CLUSTER_CONFIG = {
 #: Seconds to wait for a ``--scheduler tcp://...`` connection.
 CONNECT_TIMEOUT = 15.0
 
+_NOT_DONE = ("failed", "cancelled", "unreachable")  # statuses that make the batch exit 6
 _PLAN_LOCK = threading.Lock()  # one plan at a time per process (OMPL seeds a process-global RNG)
 
 
@@ -113,18 +118,22 @@ class BatchResult:
 
     @property
     def exit_code(self) -> int:
-        """0 if no part failed or was cancelled, else :data:`EXIT_PART_FAILED`."""
-        return EXIT_PART_FAILED if any(r.status in ("failed", "cancelled") for r in self.rows) else 0
+        """0 if every part is ok or skipped, else :data:`EXIT_PART_FAILED` (failed/cancelled/unreachable)."""
+        return EXIT_PART_FAILED if any(r.status in _NOT_DONE for r in self.rows) else 0
 
     def raise_for_failures(self) -> None:
-        """Raise :class:`PartsFailed` (one line, exit code 6) if any part failed."""
-        bad = [r.part for r in self.rows if r.status in ("failed", "cancelled")]
-        if bad:
-            shown = ", ".join(bad[:5]) + (f", ... (+{len(bad) - 5})" if len(bad) > 5 else "")
-            raise PartsFailed(
-                f"{self.summary_csv}: {len(bad)} of {len(self.rows)} parts failed ({shown}); "
-                "their errors are in the 'error' column"
-            )
+        """Raise :class:`PartsFailed` (one line, exit code 6) if any part failed or welds nothing."""
+        msgs = []
+        for what, statuses, where in (
+            ("failed", ("failed", "cancelled"), "their errors are in the 'error' column"),
+            ("have nothing reachable", ("unreachable",), "their plan.json say why"),
+        ):
+            bad = [r.part for r in self.rows if r.status in statuses]
+            if bad:
+                shown = ", ".join(bad[:5]) + (f", ... (+{len(bad) - 5})" if len(bad) > 5 else "")
+                msgs.append(f"{len(bad)} of {len(self.rows)} parts {what} ({shown}); {where}")
+        if msgs:
+            raise PartsFailed(f"{self.summary_csv}: " + "; ".join(msgs))
 
 
 # ----------------------------------------------------------------------------------------------
@@ -197,10 +206,10 @@ def plan_part(part: Part, parent_pid: int | None = None) -> PartResult:
             part.hash_file.unlink(missing_ok=True)
             result = run_plan(part.spec, part.mcap)
             wall = time.perf_counter() - t0
-            side = {"content_hash": chash, "spec": str(part.spec), "wall_time": round(wall, 4)}
-            text = (json.dumps(side, indent=2) + "\n").encode()
+            text = (json.dumps(sidecar(part, chash, wall), indent=2) + "\n").encode()
             write_atomic(part.hash_file, lambda f: f.write(text))
-            return row_from_plan(part, "ok", result.summary, chash, wall)
+            status = "unreachable" if result.plan is None or is_unreachable(result.summary) else "ok"
+            return row_from_plan(part, status, result.summary, chash, wall)
         except SeamplanError as err:
             msg = str(err)
         except Exception as err:  # noqa: BLE001 - a failing part never stops the batch

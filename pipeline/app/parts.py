@@ -13,6 +13,7 @@ Code changes under an unchanged version are not seen: use ``force=True`` (``--fo
 
 from __future__ import annotations
 
+import fnmatch
 import glob
 import hashlib
 import json
@@ -40,7 +41,7 @@ COLUMNS = (
     "mcap",
     "plan_json",
 )
-STATUSES = ("ok", "skipped", "failed", "cancelled")
+STATUSES = ("ok", "skipped", "unreachable", "failed", "cancelled")
 _GLOB_CHARS = set("*?[")
 
 
@@ -150,7 +151,7 @@ def discover_specs(source: str | os.PathLike, *, recursive: bool = False) -> lis
                 f"{p}: no spec files ({', '.join('*' + x for x in SPEC_SUFFIXES)}) in this folder{more}"
             )
     elif _GLOB_CHARS & set(s):
-        found = [Path(m) for m in glob.glob(os.path.expanduser(s), recursive=True) if not Path(m).is_dir()]
+        found = [Path(m) for m in _glob(os.path.expanduser(s)) if not Path(m).is_dir()]
         if not found:
             raise BatchError(f"{s}: the glob matched no spec file (valid: a folder, a glob, or a spec file)")
     elif p.is_file() or p.is_symlink():
@@ -163,6 +164,49 @@ def discover_specs(source: str | os.PathLike, *, recursive: bool = False) -> lis
     for q in sorted(found):  # of two names for one file, the first in sort order is kept
         out.setdefault(os.path.realpath(q), Path(os.path.abspath(q)))
     return sorted(out.values())
+
+
+def _match(pat: list[str], names: list[str]) -> bool:
+    """Do path components ``names`` match glob components ``pat`` (``**`` = zero or more folders)?"""
+    if not pat:
+        return not names
+    if pat[0] == "**":
+        return any(_match(pat[1:], names[i:]) for i in range(len(names) + 1))
+    return bool(names) and fnmatch.fnmatchcase(names[0], pat[0]) and _match(pat[1:], names[1:])
+
+
+def _glob(pattern: str) -> list[str]:
+    """``glob.glob(pattern, recursive=True)``, but each real folder is visited once under ``**``.
+
+    :func:`glob.glob` follows directory symlinks under ``**`` without noticing loops (a folder with a
+    link to itself or a parent): it runs until paths get too long. Here a ``**`` pattern is matched
+    while walking its fixed leading folder with ``os.walk(followlinks=True)``, skipping every folder
+    whose real path was seen before, so each spec turns up once. Hidden names (``.x``) are not matched
+    by wildcards, as in :mod:`glob`.
+    """
+    if "**" not in pattern:
+        return glob.glob(pattern)
+    parts = pattern.split(os.sep)
+    k = next(i for i, q in enumerate(parts) if _GLOB_CHARS & set(q))
+    root = os.sep.join(parts[:k]) or ("/" if pattern.startswith(os.sep) else ".")
+    if pattern.startswith(os.sep) and k == 1:
+        root = os.sep
+    pat = [q for q in parts[k:] if q]
+    seen: set[str] = set()
+    out = []
+    for d, dirs, files in os.walk(root, followlinks=True):
+        real = os.path.realpath(d)
+        if real in seen:
+            dirs[:] = []
+            continue
+        seen.add(real)
+        dirs[:] = sorted(x for x in dirs if not x.startswith("."))
+        rel_dir = os.path.relpath(d, root)
+        base = [] if rel_dir == "." else rel_dir.split(os.sep)
+        for name in [*dirs, *files]:
+            if not name.startswith(".") and _match(pat, [*base, name]):
+                out.append(os.path.join(d, name))
+    return out
 
 
 def name_parts(specs: Iterable[Path], out_dir: str | os.PathLike) -> list[Part]:
@@ -299,11 +343,100 @@ def previous_wall(part: Part) -> float:
     return float(w) if isinstance(w, int | float) else float("inf")
 
 
-def cached_result(part: Part) -> PartResult | None:
-    """The ``skipped`` row of a part whose outputs are complete and up to date, else None.
+def embedded_summary(mcap: Path) -> dict | None:
+    """The ``seamplan.summary`` metadata of a complete, readable MCAP file, else None.
 
-    Never raises: any doubt (missing file, unreadable sidecar, spec that no longer loads) means
-    "re-plan".
+    Cheap for any file size: reads the header, the footer and the summary section, checks that every
+    chunk, attachment and metadata record the summary indexes lies inside the file before the summary
+    section (a truncated or emptied file has no footer; a file cut and padded has indexes pointing past
+    its data), then seeks to the metadata records only. Chunk contents are not read (a bit flip inside
+    a chunk is not detected: ``seamplan verify`` reads everything).
+    """
+    from mcap.reader import FOOTER_SIZE, MAGIC_SIZE, make_reader
+    from mcap.writer import MCAP0_MAGIC
+
+    try:
+        size = mcap.stat().st_size
+        with mcap.open("rb") as f:
+            reader = make_reader(f)
+            reader.get_header()
+            summ = reader.get_summary()
+            if summ is None:
+                return None
+            f.seek(-(FOOTER_SIZE + MAGIC_SIZE), os.SEEK_END)
+            tail = f.read(FOOTER_SIZE + MAGIC_SIZE)  # footer: opcode(1) length(8) summary_start(8) ...
+            summary_start = int.from_bytes(tail[9:17], "little")
+            if tail[-MAGIC_SIZE:] != MCAP0_MAGIC or not 0 < summary_start < size:
+                return None
+            spans = [(c.chunk_start_offset, c.chunk_length) for c in summ.chunk_indexes]
+            spans += [(a.offset, a.length) for a in summ.attachment_indexes]
+            spans += [(m.offset, m.length) for m in summ.metadata_indexes]
+            if any(o < 8 or o + n > summary_start for o, n in spans):
+                return None
+            for rec in reader.iter_metadata():
+                if rec.name == "seamplan.summary":
+                    d = json.loads(rec.metadata["json"])
+                    return d if isinstance(d, dict) else None
+    except Exception:  # noqa: BLE001 - any read error: not a complete MCAP
+        return None
+    return None
+
+
+def _plan_json_sha256(part: Part) -> str | None:
+    try:
+        return "sha256:" + hashlib.sha256(part.plan_json.read_bytes()).hexdigest()
+    except OSError:
+        return None
+
+
+def sidecar(part: Part, chash: str, wall: float) -> dict:
+    """The ``<part>.hash`` content for freshly written outputs.
+
+    The content hash, the spec, the wall time, and what binds the three files together (the plan.json's
+    sha256 and the MCAP's size).
+    """
+    return {
+        "content_hash": chash,
+        "spec": str(part.spec),
+        "wall_time": round(float(wall), 4),
+        "plan_json_sha256": _plan_json_sha256(part),
+        "mcap_size": part.mcap.stat().st_size,
+    }
+
+
+def outputs_intact(part: Part, side: dict, summary: dict) -> bool:
+    """Do the part's MCAP, plan.json and sidecar belong together and read completely?
+
+    The sidecar records the plan.json sha256 and the MCAP size it was written with; the MCAP reads
+    (header, footer, summary section, indexes inside the file) and embeds this plan.json's summary
+    (:func:`pipeline.io.plan_json.without_timings` of it, as ``seamplan inspect`` checks).
+    """
+    from pipeline.io.plan_json import without_timings
+
+    if side.get("plan_json_sha256") != _plan_json_sha256(part):
+        return False
+    try:
+        if side.get("mcap_size") != part.mcap.stat().st_size:
+            return False
+    except OSError:
+        return False
+    embedded = embedded_summary(part.mcap)
+    return embedded is not None and without_timings(summary) == embedded
+
+
+def is_unreachable(summary: dict) -> bool:
+    """A plan with nothing to weld (``seamplan plan`` exits 7): no seam length is welded."""
+    return float(summary.get("welded_length", 0.0)) == 0.0 and float(summary.get("seam_length", 0.0)) > 0.0
+
+
+def cached_result(part: Part) -> PartResult | None:
+    """The row of a part whose outputs are complete and up to date, else None.
+
+    Status ``skipped``, or ``unreachable`` if its plan welds nothing (it stays counted in the exit code).
+
+    Complete: the three files exist, the sidecar reads and its content hash equals the current one, and
+    the files are intact and belong together (:func:`outputs_intact`). Never raises: any doubt (missing,
+    emptied or truncated file, another part's plan.json, spec that no longer loads) means "re-plan".
     """
     if not all(f.is_file() for f in part.outputs()):
         return None
@@ -313,9 +446,10 @@ def cached_result(part: Part) -> PartResult | None:
         return None
     try:
         now = content_hash(part.spec)
-        if now != side["content_hash"]:
+        if now != side["content_hash"] or not outputs_intact(part, side, summary):
             return None
-        return row_from_plan(part, "skipped", summary, now, side.get("wall_time"))
+        status = "unreachable" if is_unreachable(summary) else "skipped"
+        return row_from_plan(part, status, summary, now, side.get("wall_time"))
     except Exception:  # noqa: BLE001 - e.g. a spec that became invalid: the worker reports it
         return None
 
@@ -335,7 +469,11 @@ __all__ = [
     "cached_result",
     "content_hash",
     "discover_specs",
+    "embedded_summary",
+    "is_unreachable",
     "name_parts",
+    "outputs_intact",
     "previous_wall",
     "row_from_plan",
+    "sidecar",
 ]

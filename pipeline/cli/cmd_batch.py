@@ -1,7 +1,8 @@
 """``seamplan batch``: plan a part library (folder or glob of specs) locally or on Dask distributed.
 
-Exit codes: 0 every part ok or up to date; 6 at least one part failed (the batch still finishes
-the others; see OUTDIR/summary.csv); 2 bad batch input (nothing matched, part-name clash, bad
+Exit codes: 0 every part ok or up to date; 6 at least one part failed or has nothing reachable
+(status ``unreachable``: ``seamplan plan`` exits 7 for it; its files are written) (the batch still
+finishes the others; see OUTDIR/summary.csv); 2 bad batch input (nothing matched, part-name clash, bad
 ``--scheduler``); 4 OUTDIR unusable (a file, under a file, not writable, used by another batch);
 130 interrupted.
 """
@@ -24,8 +25,9 @@ _HELP = "\n\n".join(
         "Per part (the spec file stem): OUTDIR/<part>.mcap, <part>.plan.json and <part>.hash; plus "
         "OUTDIR/summary.csv and summary.json, one row per part. A re-run skips parts whose outputs are "
         "complete and whose spec + meshes + robot/tool + seamplan-version hash is unchanged.",
-        "Exit codes: 0 all parts ok (or up to date); 6 at least one part failed (the others are still "
-        "planned); 2 bad input (nothing matched, name clash, bad --scheduler); 4 OUTDIR not usable; "
+        "Exit codes: 0 all parts ok (or up to date); 6 at least one part failed or is unreachable "
+        "(nothing to weld; its files are still written) (the others are still planned); "
+        "2 bad input (nothing matched, name clash, bad --scheduler); 4 OUTDIR not usable; "
         "130 interrupted.",
     ]
 )
@@ -40,7 +42,13 @@ def print_table(rows, console: Console) -> None:
     table = Table(title="seamplan batch")
     for col in ("part", "status", "reconf.", "gaps", "cycle [s]", "unreach. [mm]", "wall [s]"):
         table.add_column(col, overflow="fold")
-    colours = {"ok": "green", "skipped": "cyan", "failed": "red", "cancelled": "yellow"}
+    colours = {
+        "ok": "green",
+        "skipped": "cyan",
+        "unreachable": "magenta",
+        "failed": "red",
+        "cancelled": "yellow",
+    }
     for r in rows:
         ul = None if r.unreachable_length is None else r.unreachable_length * 1000
         table.add_row(
@@ -88,6 +96,14 @@ def batch_cmd(
             err.print(
                 f"seamplan: part {r.part} failed: {r.error}", markup=False, highlight=False, soft_wrap=True
             )
+        elif r.status == "unreachable":
+            err.print(
+                f"seamplan: part {r.part}: nothing to weld, every seam waypoint is unreachable "
+                f"(see {r.plan_json})",
+                markup=False,
+                highlight=False,
+                soft_wrap=True,
+            )
 
     if show:
         from rich.progress import (
@@ -104,7 +120,8 @@ def batch_cmd(
             BarColumn(),
             MofNCompleteColumn(),
             TextColumn(
-                "ok {task.fields[ok]}  skipped {task.fields[skipped]}  [red]failed {task.fields[failed]}"
+                "ok {task.fields[ok]}  skipped {task.fields[skipped]}  "
+                "[magenta]unreachable {task.fields[unreachable]}[/magenta]  [red]failed {task.fields[failed]}"
             ),
             TimeElapsedColumn(),
             TextColumn("ETA"),
@@ -112,20 +129,33 @@ def batch_cmd(
             console=err,
             transient=False,
         )
-        state = {"task": None, "ok": 0, "skipped": 0, "failed": 0}
+        state = {"task": None, "ok": 0, "skipped": 0, "unreachable": 0, "failed": 0}
 
         def on_start(total: int, cached: int) -> None:
-            state["task"] = progress.add_task("batch", total=total, ok=0, skipped=0, failed=0)
+            state["task"] = progress.add_task("batch", total=total, ok=0, skipped=0, unreachable=0, failed=0)
 
         def on_row(r) -> None:
             if r.status in state:
                 state[r.status] += 1
             progress.update(
-                state["task"], advance=1, ok=state["ok"], skipped=state["skipped"], failed=state["failed"]
+                state["task"],
+                advance=1,
+                ok=state["ok"],
+                skipped=state["skipped"],
+                unreachable=state["unreachable"],
+                failed=state["failed"],
             )
             if r.status == "failed":
                 progress.console.print(
                     f"seamplan: part {r.part} failed: {r.error}",
+                    markup=False,
+                    highlight=False,
+                    soft_wrap=True,
+                )
+            elif r.status == "unreachable":
+                progress.console.print(
+                    f"seamplan: part {r.part}: nothing to weld, every seam waypoint is unreachable "
+                    f"(see {r.plan_json})",
                     markup=False,
                     highlight=False,
                     soft_wrap=True,
@@ -147,6 +177,7 @@ def batch_cmd(
         print_table(result.rows, Console())
         Console().print(
             f"{result.count('ok')} planned, {result.count('skipped')} up to date, "
-            f"{result.count('failed')} failed; wrote {result.summary_csv} and {result.summary_json}"
+            f"{result.count('unreachable')} unreachable, {result.count('failed')} failed; "
+            f"wrote {result.summary_csv} and {result.summary_json}"
         )
     result.raise_for_failures()
