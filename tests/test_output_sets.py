@@ -153,12 +153,12 @@ def test_sigint_before_the_plan_json_rename_keeps_the_old_set(old_set, tmp_path,
 
 
 def test_the_renames_hold_an_exclusive_lock_on_the_folder(tmp_path, monkeypatch):
-    """While the set is renamed into place, nobody else gets the folder's flock (concurrent runs wait)."""
+    """While the set is renamed into place, nobody else gets the folder's lock (concurrent runs wait)."""
     seen = []
     real = os.replace
 
     def replace_(src, dst, *a, **k):
-        fd = os.open(Path(dst).parent, os.O_RDONLY | os.O_DIRECTORY)
+        fd = os.open(atomic._lock_path(Path(dst).parent.resolve()), os.O_RDWR)
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
             seen.append("free")
@@ -176,6 +176,27 @@ def test_the_renames_hold_an_exclusive_lock_on_the_folder(tmp_path, monkeypatch)
     assert seen == ["locked", "locked"]
     assert (tmp_path / "a.mcap").read_bytes() == b"a" and (tmp_path / "a.plan.json").read_bytes() == b"{}"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.mcap", "a.plan.json"]
+
+
+def test_ctrl_c_during_the_renames_waits_until_the_set_is_in_place(tmp_path, monkeypatch):
+    real = os.replace
+
+    def replace_(src, dst, *a, **k):
+        os.kill(os.getpid(), signal.SIGINT)  # blocked while the set is renamed: arrives after the last one
+        return real(src, dst, *a, **k)
+
+    monkeypatch.setattr(atomic.os, "replace", replace_)
+    with pytest.raises(KeyboardInterrupt), atomic.output_set():
+        atomic.write_atomic(tmp_path / "a.mcap", lambda f: f.write(b"a"))
+        atomic.write_atomic(tmp_path / "a.plan.json", lambda f: f.write(b"{}"))
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.mcap", "a.plan.json"]
+
+
+def test_named_temps_of_dead_writers_are_removed(tmp_path):
+    stale = tmp_path / ".a.mcap.999999999.0badc0de.seamplan-tmp"  # no such pid
+    stale.write_bytes(b"half")
+    atomic.write_atomic(tmp_path / "a.mcap", lambda f: f.write(b"a"))
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.mcap"]
 
 
 def test_two_concurrent_plans_to_the_same_output_leave_a_matching_pair(tmp_path):

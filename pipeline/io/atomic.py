@@ -7,13 +7,13 @@ processes are removed on the next write.
 
 Inside ``with output_set():`` every :func:`write_atomic` only *stages* its file (content complete and
 fsync-ed in a temp file); when the block ends without an exception the whole set is committed: under
-an exclusive ``fcntl.flock`` on every destination folder (so concurrent writers of the same outputs
-serialise) with SIGINT/SIGTERM/SIGHUP blocked, the files are renamed into place in the order they were
-written; if a rename fails, the ones already renamed are rolled back (the previous files were kept as
-hidden hard links until the set was complete). An exception in the block discards every staged file:
-the destinations are untouched. Only a SIGKILL (or power loss) between two renames can leave a mixed
-set; ``seamplan inspect``/``verify`` detect that for an MCAP and its ``plan.json`` (the MCAP embeds the
-summary).
+an exclusive ``fcntl.flock`` per destination folder (a lock file keyed by the folder, in the temp
+folder: concurrent writers of the same outputs on one machine serialise) with SIGINT/SIGTERM/SIGHUP
+blocked, the files are renamed into place in the order they were written; if a rename fails, the ones
+already renamed are rolled back (the previous files were kept as hidden hard links until the set was
+complete). An exception in the block discards every staged file: the destinations are untouched.
+Only a SIGKILL (or power loss) between two renames can leave a mixed set; ``seamplan inspect`` and
+``verify`` detect that for an MCAP and its ``plan.json`` (the MCAP embeds the summary).
 """
 
 from __future__ import annotations
@@ -21,9 +21,11 @@ from __future__ import annotations
 import contextlib
 import errno
 import fcntl
+import hashlib
 import os
 import secrets
 import signal
+import tempfile
 import threading
 from collections.abc import Callable, Iterator
 from contextvars import ContextVar
@@ -99,6 +101,7 @@ class AtomicFile:
     def name(self):
         """Give the finished temp file its hidden name in the destination folder."""
         if self.named is None:
+            _remove_stale_temps(self.parent, self.path.name)  # named temps of writers killed meanwhile
             named = self.parent / self._tag
             # linkat(AT_SYMLINK_FOLLOW) through /proc gives the anonymous file a name (os.link uses
             # plain link(), which does not follow the magic symlink, unless a dir_fd is given)
@@ -140,23 +143,47 @@ class AtomicFile:
 _BLOCKED = {signal.SIGINT, signal.SIGTERM, signal.SIGHUP}
 
 
+def _lock_path(folder: Path) -> Path:
+    """The lock file of one output folder, outside it.
+
+    The folder keeps exactly its outputs, and a ``flock`` on the folder itself is ``seamplan batch``'s
+    one-batch-per-OUTDIR lock (its workers write into that folder while the batch holds it).
+    """
+    base = Path(tempfile.gettempdir()) / f"seamplan-locks-{os.getuid()}"
+    base.mkdir(mode=0o700, exist_ok=True)
+    return base / (hashlib.sha256(os.fsencode(folder)).hexdigest()[:32] + ".lock")
+
+
 @contextlib.contextmanager
 def _locked(folders: list[Path]) -> Iterator[None]:
-    """Exclusive ``flock`` on every folder (sorted: no deadlock between sets) and the signals blocked."""
+    """Exclusive ``flock`` per output folder (sorted: no deadlock between sets), then the signals blocked.
+
+    The lock is a file keyed by the folder's real path in the temp folder, so concurrent writers on
+    this machine serialise. Waiting for it stays interruptible (Ctrl-C then discards the set); where
+    no lock can be taken (unwritable temp folder, no ``flock``) the set is committed without one.
+    """
     fds = []
-    block = threading.current_thread() is threading.main_thread()
-    old = signal.pthread_sigmask(signal.SIG_BLOCK, _BLOCKED) if block else None
+    old = None
     try:
         for d in sorted({f.resolve() for f in folders}):
-            fd = os.open(d, os.O_RDONLY | os.O_DIRECTORY)
+            try:
+                fd = os.open(_lock_path(d), os.O_RDWR | os.O_CREAT, 0o600)
+            except OSError:
+                continue
             fds.append(fd)
-            fcntl.flock(fd, fcntl.LOCK_EX)
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX)
+            except OSError as err:
+                if err.errno not in (errno.ENOLCK, errno.EOPNOTSUPP, errno.EINVAL, errno.EBADF):
+                    raise
+        if threading.current_thread() is threading.main_thread():
+            old = signal.pthread_sigmask(signal.SIG_BLOCK, _BLOCKED)
         yield
     finally:
         for fd in reversed(fds):
             os.close(fd)  # releases the lock
         if old is not None:
-            signal.pthread_sigmask(signal.SIG_SETMASK, old)  # a pending Ctrl-C arrives now, set complete
+            signal.pthread_sigmask(signal.SIG_SETMASK, old)  # a pending Ctrl-C arrives now: set complete
 
 
 class OutputSet:
