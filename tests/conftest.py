@@ -21,6 +21,28 @@ REPO = Path(__file__).resolve().parent.parent
 TEE = workpieces_dir() / "tee.yaml"
 
 
+#: A small valid spec (the tee's solids and seam, coarse spacing) for bad-input tests to break.
+MINIMAL = """\
+units: {length: mm, angle: deg}
+robot: ur5
+tool: torch22
+workpiece:
+  pose: {xyz: [460, 0, 0], rpy: [0, 0, 0]}
+  solids:
+    - {name: main,   cylinder: {radius: 60, length: 500, center: [0, 0, 60], axis: [1, 0, 0]}}
+    - {name: branch, cylinder: {radius: 30, length: 150, center: [0, 0, 135], axis: [0, 0, 1]}}
+seams:
+  - {name: saddle, intersection: [main, branch]}
+process: {travel_speed: 8, standoff: 15, spacing: 2}
+"""
+
+
+def write(tmp_path: Path, text: str, name: str = "spec.yaml") -> Path:
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
 def seamplan(*args, cwd=None, env=None, timeout: float = 300) -> subprocess.CompletedProcess:
     """Run ``python -m pipeline ARGS`` in a subprocess (text output), as a user would run ``seamplan``."""
     return subprocess.run(

@@ -13,29 +13,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import TEE, assert_one_line_error, run_main, seamplan
+from conftest import MINIMAL, TEE, assert_one_line_error, run_main, seamplan, write
 
 from pipeline.validation import MAX_YAML_DEPTH, MAX_YAML_NODES
-
-MINIMAL = """\
-units: {length: mm, angle: deg}
-robot: ur5
-tool: torch22
-workpiece:
-  pose: {xyz: [460, 0, 0], rpy: [0, 0, 0]}
-  solids:
-    - {name: main,   cylinder: {radius: 60, length: 500, center: [0, 0, 60], axis: [1, 0, 0]}}
-    - {name: branch, cylinder: {radius: 30, length: 150, center: [0, 0, 135], axis: [0, 0, 1]}}
-seams:
-  - {name: saddle, intersection: [main, branch]}
-process: {travel_speed: 8, standoff: 15, spacing: 2}
-"""
-
-
-def write(tmp_path: Path, text: str, name: str = "spec.yaml") -> Path:
-    p = tmp_path / name
-    p.write_text(text)
-    return p
 
 
 def plan_fails(tmp_path: Path, capsys, spec: Path, *needles: str, patterns: tuple[str, ...] = ()) -> str:
