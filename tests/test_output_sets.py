@@ -178,18 +178,32 @@ def test_the_renames_hold_an_exclusive_lock_on_the_folder(tmp_path, monkeypatch)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.mcap", "a.plan.json"]
 
 
-def test_ctrl_c_during_the_renames_waits_until_the_set_is_in_place(tmp_path, monkeypatch):
-    real = os.replace
+_CTRL_C_SCRIPT = """
+import os, signal, sys
+from pathlib import Path
+from pipeline.io import atomic
+out = Path(sys.argv[1])
+real = os.replace
+def replace_(src, dst, *a, **k):
+    os.kill(os.getpid(), signal.SIGINT)  # blocked while the set is renamed: arrives after the last one
+    return real(src, dst, *a, **k)
+atomic.os.replace = replace_
+try:
+    with atomic.output_set():
+        atomic.write_atomic(out / "a.mcap", lambda f: f.write(b"a"))
+        atomic.write_atomic(out / "a.plan.json", lambda f: f.write(b"{}"))
+    print("NO INTERRUPT")
+except KeyboardInterrupt:
+    print("INTERRUPTED", sorted(p.name for p in out.iterdir()))
+"""
 
-    def replace_(src, dst, *a, **k):
-        os.kill(os.getpid(), signal.SIGINT)  # blocked while the set is renamed: arrives after the last one
-        return real(src, dst, *a, **k)
 
-    monkeypatch.setattr(atomic.os, "replace", replace_)
-    with pytest.raises(KeyboardInterrupt), atomic.output_set():
-        atomic.write_atomic(tmp_path / "a.mcap", lambda f: f.write(b"a"))
-        atomic.write_atomic(tmp_path / "a.plan.json", lambda f: f.write(b"{}"))
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.mcap", "a.plan.json"]
+def test_ctrl_c_during_the_renames_waits_until_the_set_is_in_place(tmp_path):
+    # in a child process: a real SIGINT must never reach the test runner itself
+    r = subprocess.run(
+        [sys.executable, "-c", _CTRL_C_SCRIPT, str(tmp_path)], capture_output=True, text=True, timeout=120
+    )
+    assert r.stdout.strip() == "INTERRUPTED ['a.mcap', 'a.plan.json']", r.stdout + r.stderr
 
 
 def test_named_temps_of_dead_writers_are_removed(tmp_path):
