@@ -107,9 +107,6 @@ def _consecutive_pairs(group_wp: np.ndarray, n: int, lo: int = 0, hi: int | None
     return g, h
 
 
-ARM_AND_WRIST2 = np.array([0, 1, 2, 4])
-"""Joints that stay slow near a wrist singularity (wrist 1 and wrist 3 may swing fast there)."""
-
 PAIR_CHUNK = 1 << 19
 """Physical pairs examined per vectorised block (bounds memory when many solutions share a waypoint)."""
 
@@ -181,7 +178,7 @@ def _physical(cands: Candidates) -> _Physical:
 def _wrapped_phys_pairs(
     cands: Candidates, ph: _Physical, r: float
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Physical pairs (pa, pb) at consecutive waypoints whose joints 1, 2, 3, 5 are within r (wrapped).
+    """Physical pairs (pa, pb) at consecutive waypoints whose joints are all within r (wrapped).
 
     Returns the pairs, their raw θ differences and the wrapped ones (L, 6). The pairs are generated
     in blocks of about ``PAIR_CHUNK`` so memory stays bounded even with many tool-spin angles.
@@ -199,7 +196,7 @@ def _wrapped_phys_pairs(
         pa, pb = _consecutive_pairs(wp_p, cands.n_waypoints, lo, int(hi))
         raw = th_p[pb] - th_p[pa]
         delta = np.mod(raw + np.pi, 2 * np.pi) - np.pi
-        keep = np.abs(delta[:, ARM_AND_WRIST2]).max(axis=1) < r
+        keep = np.abs(delta).max(axis=1) < r
         parts.append((pa[keep], pb[keep], raw[keep], delta[keep]))
         lo = int(hi)
     if not parts:
