@@ -192,14 +192,27 @@ def _unwrap_model(tp: Any) -> type[BaseModel] | None:
     return None
 
 
+def _is_mapping(tp: Any) -> bool:
+    """True for a ``dict[...]`` annotation (also inside Optional/Annotated): its keys are data, not fields."""
+    if typing.get_origin(tp) is dict:
+        return True
+    return any(_is_mapping(a) for a in typing.get_args(tp) if a is not type(None))
+
+
 def _model_at(root: type[BaseModel], loc: tuple) -> type[BaseModel] | None:
     model: type[BaseModel] | None = root
+    data_key = False  # the next string in loc is a key of a dict field (e.g. a link name)
     for p in loc:
         if isinstance(p, int):
             continue
+        if data_key:
+            data_key = False
+            continue
         if model is None or p not in model.model_fields:
             return None
-        model = _unwrap_model(model.model_fields[p].annotation)
+        ann = model.model_fields[p].annotation
+        data_key = _is_mapping(ann)
+        model = _unwrap_model(ann)
     return model
 
 

@@ -332,7 +332,7 @@ UR5_YAML = (robots_dir() / "ur5" / "robot.yaml").read_text()
 TORCH_YAML = (tools_dir() / "torch22.yaml").read_text()
 LINKS = "base_link, shoulder_link, upper_arm_link, forearm_link, wrist_1_link, wrist_2_link, wrist_3_link"
 TOP_KEYS = (
-    "units, name, description, dh, joints, controller_rate, home, masses, collision,"
+    "units, name, description, kinematics, dh, links, joints, controller_rate, home, masses, collision,"
     " disabled_collision_pairs, calibration"
 )
 SHAPE_KEYS = "(valid: name, type, radius, p0, p1)"
@@ -597,7 +597,7 @@ def _one_line_error(load, text: str, path: Path, expected: list[str], marker: st
         pytest.param(
             "  - [wrist_1_link, wrist_3_link]",
             "  - [wrist_1_link, hand]",
-            ["disabled_collision_pairs[8][1]: Input should be 'base_link', 'shoulder_link',", "got 'hand'"],
+            ["disabled_collision_pairs[8][1]: unknown link 'hand'", f"(valid: {LINKS})"],
             "[wrist_1_link, hand]",
             id="pair-unknown-link",
         ),

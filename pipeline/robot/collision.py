@@ -7,7 +7,7 @@ primitives is closer than its clearance (coal ``security_margin``; touching coun
 
 * **self pairs** (robot link vs robot link, tool vs robot link): every pair of links of
   ``robot.yaml`` minus its ``disabled_collision_pairs`` (adjacent links and pairs that provably never
-  meet), plus every tool primitive vs every link except ``wrist_3_link`` (the tool is bolted to it).
+  meet), plus every tool primitive vs every link except the last (``wrist_3_link`` on a UR arm: the tool is bolted to it).
   Clearance ``self_margin`` [m] (default 0: the primitives are already a few mm generous).
 * **environment pairs** (robot or tool vs environment shape ``k``): every moving robot primitive and
   every tool primitive against every :class:`~pipeline.geometry.shapes.Shape`. Clearance ``margin`` [m]:
@@ -21,7 +21,7 @@ primitives is closer than its clearance (coal ``security_margin``; touching coun
 * **air** checks (``check(Q, air=True)``, ``is_free(q, air=True)``) add the tool's ``tip`` primitives
   (:attr:`~pipeline.robot.description.Tool.tip`: a torch's nozzle end and wire stick-out, the part
   that touches the work while welding) against every environment shape (clearance ``margin``) and
-  every robot link except ``wrist_3_link`` (clearance ``self_margin``), on top of every pair above.
+  every robot link except the last (clearance ``self_margin``), on top of every pair above.
   They are for configurations off the seam (transfers, approach, return, the end of a lift-off):
   welding configurations, the candidates, are checked without the tip. The air pairs live in a
   second geometry model sharing the same coal shapes (no mesh is built twice), so the plain check
@@ -60,16 +60,6 @@ SELF = 1
 ENV0 = 2
 """``classify`` code ``ENV0 + k``: collides with environment shape ``k`` (``world.env_names[k]``)."""
 
-_LINK_ORDER = (
-    "tool0",
-    "wrist_3_link",
-    "wrist_2_link",
-    "wrist_1_link",
-    "forearm_link",
-    "upper_arm_link",
-    "shoulder_link",
-    "base_link",
-)
 
 
 def _link_geometry(s: LinkShape) -> tuple[Any, float]:
@@ -206,9 +196,9 @@ class CollisionWorld:
         # ---- robot + tool primitives --------------------------------------------------------
         # reach bound: every point of a primitive on joint j stays within R of the shoulder point S
         jp = model.jointPlacements
-        S = np.array([0.0, 0.0, robot.dh.d1])
+        S = np.array(jp[1].translation)  # the joint-1 origin: (0, 0, d1) on a UR arm
         chain = np.zeros(model.njoints)  # bound on |origin(joint j) - S|
-        # joint 2 sits at jp[1] Rz(q1) jp[2].t: on S for the nominal arm, within this of it if calibrated
+        # joint 2 sits at jp[1] Rz(q1) jp[2].t, within |jp[2].t| of S
         chain[2] = np.linalg.norm(jp[1].translation - S) + np.linalg.norm(jp[2].translation)
         for j in range(3, model.njoints):
             chain[j] = chain[j - 1] + np.linalg.norm(jp[j].translation)
@@ -254,11 +244,13 @@ class CollisionWorld:
             return max(0.0, float(np.linalg.norm(S - c)) - r)
 
         # ---- pairs, cheap first -------------------------------------------------------------------
-        rank = {ln: i for i, ln in enumerate(_LINK_ORDER)}
+        link_order = ("tool0", *reversed(robot.link_names))  # tool and wrist first
+        flange = robot.flange_link
+        rank = {ln: i for i, ln in enumerate(link_order)}
         self_pairs: list[tuple[int, int]] = []
         link_pairs = robot_pairs(robot)
         link_pairs += [
-            ("tool0", ln) for ln in _LINK_ORDER[2:] if ln in shapes_of_link and ln != "wrist_3_link"
+            ("tool0", ln) for ln in link_order[2:] if ln in shapes_of_link and ln != flange
         ]
         for a, b in sorted(link_pairs, key=lambda p: min(rank[p[0]], rank[p[1]])):
             for ga in shapes_of_link.get(a, []):
@@ -285,6 +277,8 @@ class CollisionWorld:
                 )
             )
 
+        # joint 1 turns about the world z axis (every bundled arm; not necessarily a numeric one's URDF)
+        j1_vertical = abs((robot.T_world_base @ robot.joint_origins[0])[2, 2]) > 1.0 - 1e-12
         static: list[str] = []
         env_groups: dict[str, list[tuple[int, int, int]]] = {"halfspace": [], "prim": [], "mesh": []}
         n_culled = 0
@@ -298,7 +292,7 @@ class CollisionWorld:
                 if lb > reach + self.margin + 1e-9:
                     n_culled += 1
                     continue
-                spin_only = gm.geometryObjects[gid].parentJoint == 1
+                spin_only = gm.geometryObjects[gid].parentJoint == 1 and j1_vertical
                 if kind == "halfspace" and spin_only and abs(sh.T_world_shape[2, 2]) > 1.0 - 1e-12:
                     n_culled += 1
                     if touches(gid, ge):
@@ -363,8 +357,8 @@ class CollisionWorld:
                     if lower_bound_dist(k) > reach + self.margin + 1e-9:
                         continue
                     extra[grp].append((gid, ge, ENV0 + k))
-            for ln in _LINK_ORDER[2:]:
-                if ln != "wrist_3_link":
+            for ln in link_order[2:]:
+                if ln != flange:
                     for gb in shapes_of_link.get(ln, []):
                         extra["self"].extend((gid, gb, SELF) for gid, _ in tip_ids)
             ordered_air = extra["halfspace"] + extra["prim"] + ordered + extra["mesh"] + extra["self"]

@@ -18,6 +18,7 @@ Units: SI everywhere (m, rad, s, kg); YAML files declare ``units: {length: m, an
 
 from __future__ import annotations
 
+import difflib
 import json
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -34,6 +35,8 @@ from pipeline.geometry.transforms import make_T, pose_xyz_rpy, rot_z
 from pipeline.resources import list_robots, list_tools, robots_dir, tools_dir
 from pipeline.robot.chain import ORIGIN_NAMES, dh_joint_origins, origins_from_poses
 from pipeline.robot.ik import UrDH
+from pipeline.robot.kinematics import ChainJoint, base_to_tool0, opw_chain, parse_urdf_joints, z_chain
+from pipeline.robot.opw import OpwParameters
 from pipeline.validation import Reporter, StrictModel, keypath, read_yaml, validate
 
 JOINT_NAMES: tuple[str, ...] = (
@@ -73,6 +76,8 @@ CALIBRATION_MAX_ANGLE = 0.1
 
 T_BASE_LINK_BASE = readonly(make_T(rot_z(np.pi)))
 """``base`` in ``base_link``: Rz(pi) (ur_description ``base_link-base_fixed_joint``)."""
+
+_IDENTITY = readonly(np.eye(4))
 
 
 # --------------------------------------------------------------------------------------------------
@@ -152,7 +157,6 @@ Vec3 = Annotated[list[Fin], Field(min_length=3, max_length=3)]
 Vec6 = Annotated[list[Fin], Field(min_length=6, max_length=6)]
 PosVec6 = Annotated[list[Pos], Field(min_length=6, max_length=6)]
 Name = Annotated[str, Field(strict=True, min_length=1)]
-LinkName = Literal[LINK_NAMES]  # type: ignore[valid-type]
 
 
 class _UnitsM(StrictModel):
@@ -207,31 +211,6 @@ class _JointsM(StrictModel):
     effort: PosVec6
 
 
-class _MassesM(StrictModel):
-    """Link masses [kg]: one per link of :data:`LINK_NAMES`, no other key."""
-
-    base_link: Pos
-    shoulder_link: Pos
-    upper_arm_link: Pos
-    forearm_link: Pos
-    wrist_1_link: Pos
-    wrist_2_link: Pos
-    wrist_3_link: Pos
-
-
-class _CollisionM(StrictModel):
-    """Collision primitives per link (a link left out has none)."""
-
-    base_link: list[_ShapeM] = []
-    shoulder_link: list[_ShapeM] = []
-    upper_arm_link: list[_ShapeM] = []
-    forearm_link: list[_ShapeM] = []
-    wrist_1_link: list[_ShapeM] = []
-    wrist_2_link: list[_ShapeM] = []
-    wrist_3_link: list[_ShapeM] = []
-
-
-assert tuple(_MassesM.model_fields) == LINK_NAMES == tuple(_CollisionM.model_fields)
 assert tuple(_DhM.model_fields) == _DH_KEYS
 
 
@@ -275,19 +254,66 @@ assert tuple(_KinematicsM.model_fields)[:6] == ORIGIN_NAMES
 assert tuple(_OriginM.model_fields) == ORIGIN_KEYS
 
 
+class _UrKinM(StrictModel):
+    """``kinematics: {type: ur}``: the UR closed form from the top-level ``dh`` (the default)."""
+
+    type: Literal["ur"]
+
+
+class _OpwKinM(StrictModel):
+    """``kinematics: {type: opw, ...}``: OPW geometry [m] and joint convention ``t = q*sign - offset`` [rad]."""
+
+    type: Literal["opw"]
+    a1: Fin
+    a2: Fin
+    b: Fin
+    c1: Fin
+    c2: Fin
+    c3: Fin
+    c4: Fin
+    offsets: Vec6 = [0.0] * 6
+    sign_corrections: Annotated[list[Literal[1, -1]], Field(min_length=6, max_length=6)] = [1] * 6
+
+
+class _UrdfJointM(StrictModel):
+    """One joint of a numeric arm's chain, inline (what a plan record stores instead of the URDF file)."""
+
+    name: Name
+    type: Literal["revolute", "continuous", "fixed"]
+    parent: Name
+    child: Name
+    xyz: Vec3
+    rpy: Vec3
+    axis: Vec3 = [1.0, 0.0, 0.0]
+
+
+class _NumericKinM(StrictModel):
+    """``kinematics: {type: numeric, urdf: FILE}`` (or the chain inline as ``joints``): any 6R arm."""
+
+    type: Literal["numeric"]
+    urdf: Name | None = None
+    joints: list[_UrdfJointM] | None = None
+    seeds: Annotated[int, Field(strict=True, ge=1, le=4096)] = 32
+
+
+KinematicsM = Annotated[_UrKinM | _OpwKinM | _NumericKinM, Field(discriminator="type")]
+
+
 class _RobotM(StrictModel):
     """A ``robot.yaml`` as written."""
 
     units: _UnitsM
     name: Name
     description: Annotated[str, Field(strict=True)] = ""
-    dh: _DhM
+    kinematics: KinematicsM | None = None
+    dh: _DhM | None = None
+    links: Annotated[list[Name], Field(min_length=7, max_length=7)] | None = None
     joints: _JointsM
     controller_rate: Pos
     home: Vec6
-    masses: _MassesM
-    collision: _CollisionM
-    disabled_collision_pairs: list[Annotated[list[LinkName], Field(min_length=2, max_length=2)]] = []
+    masses: dict[str, Pos]
+    collision: dict[str, list[_ShapeM]] = {}
+    disabled_collision_pairs: list[Annotated[list[Name], Field(min_length=2, max_length=2)]] = []
     calibration: _CalibrationM | None = None
 
 
@@ -444,14 +470,32 @@ def _calibration(m: _RobotM, dh: UrDH, rep: Reporter) -> Calibration | None:
     return Calibration(hash=kin.hash, poses=poses, T_origins=T, source=source)
 
 
+def _replace_top_value(text: str, rep: Reporter, key: str, flow: str) -> str:
+    """The robot file's text with the value of top-level ``key`` replaced by the flow YAML ``flow``."""
+    root = rep.root
+    assert isinstance(root, yaml.MappingNode)
+    node = next(v for k, v in root.value if getattr(k, "value", None) == key)
+    return text[: node.start_mark.index] + flow + text[_last_end(node) :]
+
+
 def _standalone_text(text: str, rep: Reporter, cal: Calibration | None) -> str:
     """The robot file's text with a calibration ``file:`` replaced by the calibration itself, inline."""
     if cal is None or cal.source is None:
         return text
-    root = rep.root
-    assert isinstance(root, yaml.MappingNode)
-    node = next(v for k, v in root.value if getattr(k, "value", None) == "calibration")
-    return text[: node.start_mark.index] + cal.flow_yaml() + text[_last_end(node) :]
+    return _replace_top_value(text, rep, "calibration", cal.flow_yaml())
+
+
+def _inline_chain(text: str, rep: Reporter, chain: Sequence[ChainJoint], seeds: int) -> str:
+    """The robot file's text with a numeric arm's ``urdf:`` replaced by its chain inline (``joints``)."""
+    rows = [
+        json.dumps(
+            {"name": j.name, "type": j.type, "parent": j.parent, "child": j.child,
+             "xyz": list(j.xyz), "rpy": list(j.rpy), "axis": list(j.axis)}
+        )
+        for j in chain
+    ]
+    flow = f'{{"type": "numeric", "seeds": {seeds}, "joints": [{", ".join(rows)}]}}'
+    return _replace_top_value(text, rep, "kinematics", flow)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -466,7 +510,7 @@ class RobotSpec:
         name: robot name (folder name under ``robots/``).
         path: the ``robot.yaml`` file it was read from.
         description: one-line human description.
-        dh: DH lengths [m] (standard DH, ``base`` to ``tool0``).
+        dh: DH lengths [m] (standard DH, ``base`` to ``tool0``); None unless the family is ``ur``.
         joint_names: the 6 joint names, in order.
         lower: lower position limits (6,) [rad].
         upper: upper position limits (6,) [rad].
@@ -484,14 +528,23 @@ class RobotSpec:
             the parent links: the calibration's when there is one, else the DH's
             (:func:`pipeline.robot.chain.dh_joint_origins`). FK, Jacobians, the URDF and the IK
             refinement use these.
-        text: the robot file's text, self-contained (a calibration ``file:`` inlined): what a plan
-            record stores.
+        text: the robot file's text, self-contained (a calibration ``file:`` or a numeric arm's
+            ``urdf:`` inlined): what a plan record stores.
+        family: the kinematic family, ``"ur"``, ``"opw"`` or ``"numeric"``
+            (:mod:`pipeline.robot.kinematics`).
+        opw: the OPW parameters (family ``opw``), else None.
+        chain: the URDF joints ``base_link -> tool0`` (families ``opw`` and ``numeric``; () for ``ur``,
+            whose URDF follows from the DH).
+        link_names: the 7 links that carry collision primitives and masses, root (``base_link``) first.
+        T_chain_tool0: fixed pose (4, 4) of ``tool0`` in the frame of the last joint origin
+            (:func:`pipeline.robot.kinematics.z_chain`); identity for ``ur``.
+        numeric_seeds: multi-start seeds per pose of the numeric IK (family ``numeric``).
     """
 
     name: str
     path: Path
     description: str
-    dh: UrDH
+    dh: UrDH | None
     joint_names: tuple[str, ...]
     lower: np.ndarray
     upper: np.ndarray
@@ -507,26 +560,142 @@ class RobotSpec:
     calibration: Calibration | None = None
     joint_origins: np.ndarray | None = None
     text: str = ""
+    family: str = "ur"
+    opw: OpwParameters | None = None
+    chain: tuple[ChainJoint, ...] = ()
+    link_names: tuple[str, ...] = LINK_NAMES
+    T_chain_tool0: np.ndarray | None = None
+    numeric_seeds: int = 32
 
     def __post_init__(self) -> None:
         Org = self.joint_origins
         if Org is None:
             cal = self.calibration
+            if cal is None and self.dh is None:
+                raise RobotModelError(f"{self.path}: joint_origins are needed without a DH")
             Org = cal.T_origins if cal is not None else dh_joint_origins(self.dh)
         Org = readonly(Org, float)
         if Org.shape != (6, 4, 4):
             raise RobotModelError(f"{self.path}: joint_origins must be (6, 4, 4), got {Org.shape}")
         object.__setattr__(self, "joint_origins", Org)
+        tail = np.eye(4) if self.T_chain_tool0 is None else self.T_chain_tool0
+        object.__setattr__(self, "T_chain_tool0", readonly(tail, float))
+        object.__setattr__(self, "chain", tuple(self.chain))
+        object.__setattr__(self, "link_names", tuple(self.link_names))
 
     @property
     def T_base_link_base(self) -> np.ndarray:
-        """Pose of ``base`` in ``base_link`` (4, 4): Rz(pi), read-only."""
-        return T_BASE_LINK_BASE
+        """Pose (4, 4) of ``base``, the IK frame, in ``base_link``: Rz(pi) for ``ur``
+        (ur_description), the identity for the other families; read-only."""
+        return T_BASE_LINK_BASE if self.family == "ur" else _IDENTITY
 
     @property
     def T_world_base(self) -> np.ndarray:
         """Same as :attr:`T_base_link_base` (the world frame is ``base_link``)."""
-        return T_BASE_LINK_BASE
+        return self.T_base_link_base
+
+    @property
+    def flange_link(self) -> str:
+        """The last link (the tool is bolted to it): ``wrist_3_link`` for a UR arm."""
+        return self.link_names[-1]
+
+    @property
+    def reach(self) -> float:
+        """Distance [m] from the joint-2 centre to ``tool0`` with the arm stretched (an upper bound)."""
+        O = self.joint_origins
+        return float(sum(np.linalg.norm(O[j, :3, 3]) for j in range(2, 6)) + np.linalg.norm(self.T_chain_tool0[:3, 3]))
+
+
+def _family(m: _RobotM, rep: Reporter) -> tuple[str, UrDH | None, OpwParameters | None, tuple[ChainJoint, ...]]:
+    """The kinematic family: ``(type, dh, opw, chain)``; the chain is empty for ``ur`` (its URDF is the DH's)."""
+    kin = m.kinematics if m.kinematics is not None else _UrKinM(type="ur")
+    if kin.type != "ur":
+        for key in ("dh", "calibration"):
+            if getattr(m, key) is not None:
+                raise rep.error(
+                    (key,),
+                    f"only for kinematics type 'ur' (this robot file says '{kin.type}')",
+                    f"remove '{key}', or kinematics: {{type: ur}}",
+                )
+    if kin.type == "ur":
+        if m.dh is None:
+            raise rep.error(("dh",), "missing required key 'dh' (kinematics type 'ur' is the UR DH closed form)")
+        for k in ("a2", "a3"):
+            if getattr(m.dh, k) == 0.0:
+                raise rep.error(("dh", k), "must be non-zero [m] (the closed-form IK divides by it)")
+        try:
+            return "ur", UrDH(**m.dh.model_dump()), None, ()
+        except RobotModelError as err:
+            raise rep.error(("dh",), str(err)) from None
+    links = tuple(m.links) if m.links is not None else None
+    if kin.type == "opw":
+        if links is None:
+            raise rep.error(("links",), "missing required key 'links' (the 7 link names, base_link first)")
+        try:
+            opw = OpwParameters(
+                a1=kin.a1, a2=kin.a2, b=kin.b, c1=kin.c1, c2=kin.c2, c3=kin.c3, c4=kin.c4,
+                offsets=tuple(kin.offsets), sign_corrections=tuple(kin.sign_corrections),
+            )
+        except ValueError as err:
+            raise rep.error(("kinematics",), str(err)) from None
+        for k in ("c2", "c3"):
+            if getattr(opw, k) <= 0.0:
+                raise rep.error(("kinematics", k), "must be > 0 [m] (upper arm / forearm length)")
+        return "opw", None, opw, opw_chain(opw, links, tuple(m.joints.names))
+    # numeric: the chain of a URDF file, or inline
+    assert isinstance(kin, _NumericKinM)
+    if (kin.urdf is None) == (kin.joints is None):
+        raise rep.error(
+            ("kinematics",),
+            "give exactly one of 'urdf' (a URDF file, relative to the robot file) or 'joints' (the chain inline)",
+            "urdf, joints",
+        )
+    if kin.urdf is not None:
+        path = Path(kin.urdf).expanduser()
+        path = path if path.is_absolute() else rep.source.parent / path
+        if not path.is_file():
+            raise rep.error(("kinematics", "urdf"), f"URDF file not found: {path}", "a URDF file")
+        try:
+            joints = parse_urdf_joints(path.read_text(encoding="utf-8"), str(path))
+            chain = base_to_tool0(joints, str(path))
+        except (RobotModelError, OSError, UnicodeDecodeError) as err:
+            raise rep.error(("kinematics", "urdf"), str(err)) from None
+    else:
+        joints = tuple(
+            ChainJoint(j.name, j.type, j.parent, j.child, tuple(j.xyz), tuple(j.rpy), tuple(j.axis))  # type: ignore[arg-type]
+            for j in kin.joints or ()
+        )
+        try:
+            chain = base_to_tool0(joints, f"{rep.source}: kinematics.joints")
+        except RobotModelError as err:
+            raise rep.error(("kinematics", "joints"), str(err)) from None
+    moving = [j for j in chain if j.moving]
+    chain_links = (moving[0].parent, *(j.child for j in moving))
+    if links is not None and links != chain_links:
+        raise rep.error(("links",), f"must be the URDF's links of the 6 joints, got {list(links)}", ", ".join(chain_links))
+    names = tuple(j.name for j in moving)
+    if tuple(m.joints.names) != names:
+        raise rep.error(
+            ("joints", "names"),
+            f"must be the URDF's 6 joint names in chain order, got {m.joints.names}",
+            ", ".join(names),
+        )
+    return "numeric", None, None, chain
+
+
+def _link_keys(
+    keys: Sequence[str], links: Sequence[str], loc: tuple, rep: Reporter, *, required: bool
+) -> None:
+    """Every key a link name (``did you mean``), and with ``required`` every link present."""
+    for k in keys:
+        if k not in links:
+            close = difflib.get_close_matches(k, list(links), n=1, cutoff=0.6)
+            hint = f"; did you mean '{close[0]}'?" if close else ""
+            raise rep.error((*loc, k), f"unknown key '{k}'{hint}", ", ".join(links))
+    if required:
+        for k in links:
+            if k not in keys:
+                raise rep.error((*loc, k), f"missing required key '{k}'", ", ".join(links))
 
 
 def read_robot_spec(path: str | Path, *, text: str | None = None) -> RobotSpec:
@@ -542,57 +711,82 @@ def read_robot_spec(path: str | Path, *, text: str | None = None) -> RobotSpec:
     """
     data, rep = read_yaml(path, RobotModelError, "robot file", text=text)
     m: _RobotM = validate(_RobotM, data, rep, "robot file")
+    family, dh, opw, chain = _family(m, rep)
 
-    if tuple(m.joints.names) != JOINT_NAMES:
+    if family == "ur":
+        if tuple(m.joints.names) != JOINT_NAMES:
+            raise rep.error(
+                ("joints", "names"),
+                f"must be the {len(JOINT_NAMES)} joint names in this order, got {m.joints.names}",
+                ", ".join(JOINT_NAMES),
+            )
+        if m.links is not None and tuple(m.links) != LINK_NAMES:
+            raise rep.error(("links",), f"a UR arm has the ur_description links, got {m.links}", ", ".join(LINK_NAMES))
+        links = LINK_NAMES
+    else:
+        moving = [j for j in chain if j.moving]
+        links = (moving[0].parent, *(j.child for j in moving))
+    names = tuple(m.joints.names)
+    if len(names) != 6 or len(set(names)) != 6:
+        raise rep.error(("joints", "names"), f"must be 6 distinct joint names, got {m.joints.names}")
+    if len(set(links)) != 7 or links[0] != "base_link" or {"tool0", "flange"} & set(links):
         raise rep.error(
-            ("joints", "names"),
-            f"must be the {len(JOINT_NAMES)} joint names in this order, got {m.joints.names}",
-            ", ".join(JOINT_NAMES),
+            ("links",),
+            f"must be 7 distinct link names starting with base_link (tool0 and flange are generated), got "
+            f"{list(links)}",
         )
-    for k in ("a2", "a3"):
-        if getattr(m.dh, k) == 0.0:
-            raise rep.error(("dh", k), "must be non-zero [m] (the closed-form IK divides by it)")
-    try:
-        dh = UrDH(**m.dh.model_dump())
-    except RobotModelError as err:
-        raise rep.error(("dh",), str(err)) from None
 
     lower, upper = _vec(m.joints.lower), _vec(m.joints.upper)
     for j in np.flatnonzero(lower > upper):
         raise rep.error(
             ("joints", "lower", int(j)),
-            f"{lower[j]} > joints.upper[{j}] ({upper[j]}) for {JOINT_NAMES[j]}",
+            f"{lower[j]} > joints.upper[{j}] ({upper[j]}) for {names[j]}",
         )
     home = _vec(m.home)
     for j in np.flatnonzero((home < lower) | (home > upper)):
         raise rep.error(
             ("home", int(j)),
-            f"{home[j]} is outside joints.lower/upper [{lower[j]}, {upper[j]}] for {JOINT_NAMES[j]}",
+            f"{home[j]} is outside joints.lower/upper [{lower[j]}, {upper[j]}] for {names[j]}",
         )
 
+    _link_keys(list(m.masses), links, ("masses",), rep, required=True)
+    _link_keys(list(m.collision), links, ("collision",), rep, required=False)
     shapes: list[LinkShape] = []
-    for link in LINK_NAMES:
-        shapes += _shapes(getattr(m.collision, link), link, ("collision", link), rep)
+    for link in links:
+        shapes += _shapes(m.collision.get(link, []), link, ("collision", link), rep)
 
     pairs: list[tuple[str, str]] = []
     for i, (a, b) in enumerate(m.disabled_collision_pairs):
+        for k, ln in enumerate((a, b)):
+            if ln not in links:
+                raise rep.error(
+                    ("disabled_collision_pairs", i, k), f"unknown link '{ln}'", ", ".join(links)
+                )
         if a == b:
             raise rep.error(
                 ("disabled_collision_pairs", i),
                 f"a pair needs two different links, got [{a}, {b}]",
-                ", ".join(LINK_NAMES),
+                ", ".join(links),
             )
         pairs.append((a, b))
 
-    cal = _calibration(m, dh, rep)
+    cal = _calibration(m, dh, rep) if dh is not None else None
     if text is None:  # read_yaml read it: a regular UTF-8 file (kept for the plan record)
         text = rep.source.read_text(encoding="utf-8")
+    text = _standalone_text(text, rep, cal)
+    seeds = 32
+    if family == "numeric":
+        assert isinstance(m.kinematics, _NumericKinM)
+        seeds = m.kinematics.seeds
+        if m.kinematics.urdf is not None:
+            text = _inline_chain(text, rep, chain, seeds)
+    joint_origins, tail = (None, None) if family == "ur" else z_chain(chain)
     return RobotSpec(
         name=m.name,
         path=rep.source,
         description=m.description,
         dh=dh,
-        joint_names=JOINT_NAMES,
+        joint_names=names,
         lower=lower,
         upper=upper,
         vel=_vec(m.joints.velocity),
@@ -601,11 +795,18 @@ def read_robot_spec(path: str | Path, *, text: str | None = None) -> RobotSpec:
         effort=_vec(m.joints.effort),
         controller_rate=m.controller_rate,
         home=home,
-        masses={link: getattr(m.masses, link) for link in LINK_NAMES},
+        masses={link: m.masses[link] for link in links},
         shapes=tuple(shapes),
         disabled_pairs=tuple(pairs),
         calibration=cal,
-        text=_standalone_text(text, rep, cal),
+        joint_origins=joint_origins,
+        text=text,
+        family=family,
+        opw=opw,
+        chain=chain,
+        link_names=links,
+        T_chain_tool0=tail,
+        numeric_seeds=seeds,
     )
 
 
@@ -716,7 +917,7 @@ def load_tool(name_or_path: str | Path, *, text: str | None = None) -> Tool:
 
 def robot_pairs(spec: RobotSpec) -> list[tuple[str, str]]:
     """Link pairs checked for self-collision: all pairs of links with shapes, minus disabled ones."""
-    links = [ln for ln in LINK_NAMES if any(s.link == ln for s in spec.shapes)]
+    links = [ln for ln in spec.link_names if any(s.link == ln for s in spec.shapes)]
     off = {frozenset(p) for p in spec.disabled_pairs}
     return [(a, b) for i, a in enumerate(links) for b in links[i + 1 :] if frozenset((a, b)) not in off]
 

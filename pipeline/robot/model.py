@@ -27,8 +27,9 @@ import pinocchio as pin
 from pipeline.errors import RobotModelError
 from pipeline.geometry.transforms import inv_T
 from pipeline.robot.chain import chain_fk, chain_fk_jacobian, refine_ik
-from pipeline.robot.description import T_BASE_LINK_BASE, RobotSpec, Tool, read_robot_spec, resolve_model_file
+from pipeline.robot.description import RobotSpec, Tool, read_robot_spec, resolve_model_file
 from pipeline.robot.ik import ik_branches, wrap_to_pi
+from pipeline.robot.opw import opw_ik
 from pipeline.robot.urdf import urdf_from_spec
 
 
@@ -69,6 +70,8 @@ class Robot(RobotSpec):
     _fid: Mapping[str, int] = field(default_factory=dict, repr=False)
     _links: frozenset[str] = field(default=frozenset(), repr=False)
     _tool0: int = field(default=-1, repr=False)
+    _identity_tail: bool = field(default=True, repr=False)
+    _numeric: Any = field(default=None, repr=False)
 
     def __reduce__(self):
         return (load_robot, (str(self.path),))
@@ -107,7 +110,7 @@ class Robot(RobotSpec):
         if frame == "base_link":
             return T
         if frame == "base":
-            return inv_T(T_BASE_LINK_BASE) @ T
+            return inv_T(self.T_base_link_base) @ T
         raise ValueError(
             f"pipeline.robot.model: reference frame must be 'base_link' or 'base', got {frame!r}"
         )
@@ -159,7 +162,8 @@ class Robot(RobotSpec):
                 raise ValueError(
                     f"pipeline.robot.model: reference frame must be 'base_link' or 'base', got {ref!r}"
                 )
-            return chain_fk(self.joint_origins, Qa, T_BASE_LINK_BASE if ref == "base_link" else None)
+            T = chain_fk(self.joint_origins, Qa, self.T_base_link_base if ref == "base_link" else None)
+            return T if self._identity_tail else T @ self.T_chain_tool0
         if method == "pinocchio":
             return self.fk_batch(Qa, "tool0", ref=ref)
         raise ValueError(f"pipeline.robot.model: method must be 'chain' or 'pinocchio', got {method!r}")
@@ -203,7 +207,10 @@ class Robot(RobotSpec):
         """Geometric Jacobians (M, 6, 6) like :meth:`jacobian`, vectorised (the joint-origin chain)."""
         Qa, _ = _as_Q(Q)
         p = None if tool is None else tool.T_tool0_tcp[:3, 3]
-        return chain_fk_jacobian(self.joint_origins, Qa, T_BASE_LINK_BASE, p)[1]
+        if not self._identity_tail:  # the point in the last joint frame
+            tail = self.T_chain_tool0
+            p = tail[:3, 3] + (tail[:3, :3] @ p if p is not None else 0.0)
+        return chain_fk_jacobian(self.joint_origins, Qa, self.T_base_link_base, p)[1]
 
     # ---- IK ----------------------------------------------------------------------------------
     def ik_branches(
@@ -237,6 +244,9 @@ class Robot(RobotSpec):
             ``q`` (N, 8, 6) [rad] and ``valid`` (N, 8) (for a (4, 4) input (8, 6) and (8,)), and the
             dropped count if asked.
         """
+        if self.family != "ur":
+            q, valid = self._ik_other(Ts_base_tool0)
+            return (q, valid, 0) if return_dropped else (q, valid)
         kw = {"wrist_tol": wrist_tol, "reach_tol": reach_tol, "q6_ref": q6_ref}
         q, valid = ik_branches(self.dh, Ts_base_tool0, **kw)
         dropped = 0
@@ -253,6 +263,16 @@ class Robot(RobotSpec):
             q[~valid] = 0.0
             dropped = int(valid0.sum() - valid.sum())
         return (q, valid, dropped) if return_dropped else (q, valid)
+
+    def _ik_other(self, Ts_base_tool0: Any) -> tuple[np.ndarray, np.ndarray]:
+        """IK of the ``opw`` (closed form) and ``numeric`` (multi-start + tracking) families."""
+        T = np.asarray(Ts_base_tool0, dtype=float)
+        if self.family == "opw":
+            return opw_ik(self.opw, T)
+        single = T.ndim == 2
+        Tc = T.reshape(-1, 4, 4) @ inv_T(self.T_chain_tool0)
+        q, valid = self._numeric.solve(Tc)
+        return (q[0], valid[0]) if single else (q, valid)
 
     def manipulability(self, q: Any) -> float:
         """Yoshikawa manipulability sqrt(det(J J^T)) of the tool0 Jacobian for q (6,) [rad].
@@ -337,6 +357,13 @@ def robot_from_spec(spec: RobotSpec, *, urdf_path: Path | None = None, urdf_text
     model, data, fids = _build_model(text, str(urdf_path or spec.path))
     links = frozenset(f.name for f in model.frames if f.type == pin.FrameType.BODY)
     kw = {f: getattr(spec, f) for f in RobotSpec.__dataclass_fields__}
+    numeric = None
+    if spec.family == "numeric":
+        from pipeline.robot.numeric import NumericIk  # noqa: PLC0415 - TEMP until merged
+
+        numeric = NumericIk(
+            T_origins=spec.joint_origins, lower=spec.lower, upper=spec.upper, n_seeds=spec.numeric_seeds
+        )
     return Robot(
         **kw,
         urdf_path=urdf_path,
@@ -346,6 +373,8 @@ def robot_from_spec(spec: RobotSpec, *, urdf_path: Path | None = None, urdf_text
         _fid=fids,
         _links=links,
         _tool0=fids["tool0"],
+        _identity_tail=bool(np.array_equal(spec.T_chain_tool0, np.eye(4))),
+        _numeric=numeric,
     )
 
 
