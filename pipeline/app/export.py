@@ -292,6 +292,12 @@ def export_file(mcap: str | os.PathLike, options: ExportOptions) -> ExportResult
     k = smp.q.shape[0]
     rate = float(traj.rate)
     if options.urscript is not None:
+        family = str(plan.summary.get("kinematics", "ur"))
+        if family != "ur":
+            raise ExportUsageError(
+                f"{mcap}: planned for robot '{plan.metadata.get('robot', '?')}' ({family} kinematics); "
+                "--urscript is for Universal Robots arms (valid: --ros2-goal or --csv for other controllers)"
+            )
         if rate not in CONTROLLER_RATES:
             raise ExportUsageError(
                 f"{mcap}: sampled at {rate:g} Hz; --urscript needs a rate a UR controller servos at "

@@ -315,6 +315,7 @@ def build_summary(ctx: Context, seam_plans: list[SeamPlan], traj: Trajectory, ti
         "name": ctx.cell.name,
         "spec": str(ctx.cell.source),
         "robot": ctx.robot.name,
+        "kinematics": ctx.robot.family,
         "tool": ctx.tool.name,
         "calibration": None if ctx.robot.calibration is None else ctx.robot.calibration.hash,
         "reconfigurations": sum(int(sp.solution.reconfigurations) for sp in seam_plans),

@@ -11,17 +11,18 @@ from pipeline.resources import list_robots, list_tools, robots_dir, tools_dir
 
 @app.command("robots")
 def robots_cmd() -> None:
-    """List the bundled robot models (name, DH reach, controller rate)."""
+    """List the bundled robot models (name, kinematics family, reach, controller rate, joint limits)."""
     from pipeline.robot.model import load_robot
 
     table = Table(title=f"robots in {shown(robots_dir())}")
-    for col in ("name", "description", "reach [m]", "rate [Hz]", "joint limits"):
+    for col in ("name", "description", "kinematics", "reach [m]", "rate [Hz]", "joint limits [rad]"):
         table.add_column(col)
     for name in list_robots():
         r = load_robot(name)
-        reach = abs(r.dh.a2) + abs(r.dh.a3) + r.dh.d5 + r.dh.d6
-        limits = ", ".join(f"±{max(abs(lo), abs(hi)):.2f}" for lo, hi in zip(r.lower, r.upper, strict=True))
-        table.add_row(name, r.description, f"{reach:.3f}", f"{r.controller_rate:g}", limits)
+        limits = ", ".join(
+            f"±{hi:.2f}" if lo == -hi else f"{lo:.2f}..{hi:.2f}" for lo, hi in zip(r.lower, r.upper, strict=True)
+        )
+        table.add_row(name, r.description, r.family, f"{r.reach:.3f}", f"{r.controller_rate:g}", limits)
     Console().print(table)
 
 

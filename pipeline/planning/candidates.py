@@ -130,8 +130,11 @@ def compute_candidates(
     T_base_world = inv_T(robot.T_world_base)
     T_tcp_tool0 = inv_T(tool.T_tool0_tcp)
     Ts_base_tool0 = T_base_world @ (Ts[:, None] @ Rz[None]) @ T_tcp_tool0
-    # closed form on the DH, refined on the calibrated chain if the robot file has a calibration
-    q_all, ok = robot.ik_branches(Ts_base_tool0.reshape(-1, 4, 4))  # (N*S, 8, 6), (N*S, 8)
+    # the robot's IK (closed form, calibrated, or numeric), spin-major: each spin sample's poses in
+    # path order, so that a numeric IK tracks its branches along the seam; then back to (N*S, ...)
+    q_sn, ok_sn = robot.ik_branches(Ts_base_tool0.transpose(1, 0, 2, 3).reshape(-1, 4, 4))
+    q_all = q_sn.reshape(n_spin, n, 8, 6).transpose(1, 0, 2, 3).reshape(-1, 8, 6)  # (N*S, 8, 6)
+    ok = ok_sn.reshape(n_spin, n, 8).transpose(1, 0, 2).reshape(-1, 8)  # (N*S, 8)
 
     env_names = list(world.env_names)
     reasons = (*REASONS_FIXED, *(f"collision:{nm}" for nm in env_names), "valid")
