@@ -64,12 +64,16 @@ TRACK_MAX_ITER = 30
 NEWTON_STEPS = 2
 #: Rows whose residual (max of ``|e|``) is below this [m, rad] get the final Newton steps.
 NEWTON_START = 1e-6
-#: Rows stop iterating once every residual component is below this (rounding level) [m, rad].
-FINE = 1e-13
+#: Levenberg-Marquardt rows stop once every residual component is below this [m, rad] (Newton finishes).
+LM_DONE = 1e-8
+#: From this iteration on, rows still further than :data:`ABANDON_RESIDUAL` are given up (local minima).
+ABANDON_ITER = 25
+#: Residual [m, rad] (largest component) above which a row is given up from :data:`ABANDON_ITER` on.
+ABANDON_RESIDUAL = 1e-2
 #: Largest joint step [rad] per iteration (the whole step is scaled down to it).
-MAX_STEP = 0.5
+MAX_STEP = 1.0
 #: Initial damping ``lambda`` [-] (m and rad mixed; arms of ~1 m scale).
-LAMBDA_INIT = 1e-2
+LAMBDA_INIT = 1e-1
 #: Smallest damping [-] (Gauss-Newton with a regularised normal matrix).
 LAMBDA_MIN = 1e-12
 #: A row whose damping exceeds this [-] is stuck (local minimum) and stops.
@@ -234,8 +238,8 @@ def _lm(
     e = _residual(T, Tt)
     f = (e * e).sum(axis=1)
     lam = np.full(M, LAMBDA_INIT)
-    idx = np.flatnonzero(np.abs(e).max(axis=1) > FINE)
-    for _ in range(max_iter):
+    idx = np.flatnonzero(np.abs(e).max(axis=1) > LM_DONE)
+    for it in range(max_iter):
         if idx.size == 0:
             break
         dq = _dls(J[idx], e[idx], lam[idx])
@@ -249,7 +253,10 @@ def _lm(
         ia = idx[acc]
         Q[ia], J[ia], e[ia], f[ia] = Qc[acc], Jc[acc], ec[acc], fc[acc]
         lam[idx] = np.where(acc, np.maximum(lam[idx] / 3.0, LAMBDA_MIN), lam[idx] * 4.0)
-        keep = (np.abs(e[idx]).max(axis=1) > FINE) & (lam[idx] <= LAMBDA_MAX)
+        r = np.abs(e[idx]).max(axis=1)
+        keep = (r > LM_DONE) & (lam[idx] <= LAMBDA_MAX)
+        if it >= ABANDON_ITER:
+            keep &= r <= ABANDON_RESIDUAL
         idx = idx[keep]
     # undamped Newton steps to rounding level on the rows near a solution
     idx = np.flatnonzero(np.abs(e).max(axis=1) < NEWTON_START)
