@@ -228,10 +228,8 @@ def _dls(J: np.ndarray, e: np.ndarray, lam: np.ndarray) -> np.ndarray:
     return np.nan_to_num(dq, nan=0.0, posinf=0.0, neginf=0.0)
 
 
-def _lm(
-    Org: np.ndarray, Q0: np.ndarray, Tt: np.ndarray, max_iter: int
-) -> tuple[np.ndarray, np.ndarray]:
-    """Levenberg-Marquardt from each seed (M, 6) to its target (M, 4, 4) -> wrapped q (M, 6), converged (M,)."""
+def _lm(Org: np.ndarray, Q0: np.ndarray, Tt: np.ndarray, max_iter: int) -> tuple[np.ndarray, np.ndarray]:
+    """Levenberg-Marquardt from seeds (M, 6) to targets (M, 4, 4) -> wrapped q (M, 6), converged (M,)."""
     Q = Q0.copy()
     M = Q.shape[0]
     T, J = chain_fk_jacobian(Org, Q)
