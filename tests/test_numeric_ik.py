@@ -262,3 +262,45 @@ def test_bad_arguments_raise():
         NumericIk(UR_ORIGINS, UR_UPPER, UR_LOWER)
     with pytest.raises(ValueError):
         _ur_ik().solve(np.eye(3))
+
+
+def test_absurd_poses_are_invalid_without_warnings():
+    Ts = np.tile(np.eye(4), (4, 1, 1))
+    Ts[0, :3, 3] = 1e300
+    Ts[1, :3, :3] = 1e300
+    Ts[2, :3, :3] *= 0.5  # not a rotation
+    Ts[3, :3, 3] = (0.3, 0.2, 0.3)
+    with np.errstate(all="raise"):
+        q, valid = _ur_ik(n_seeds=8).solve(Ts)
+    assert not valid[:3].any() and valid[3].any() and np.isfinite(q).all()
+
+
+def test_narrow_limits_keep_only_solutions_with_a_shift_inside():
+    lower = np.array([0.0, -3.0, -3.0, -3.0, -3.0, -3.0])
+    upper = np.array([1.0, 3.0, 3.0, 3.0, 3.0, 3.0])
+    Q = _seam_path(30, 4, base=[0.5, -1.2, 1.5, -1.5, 1.4, 0.2], amp=0.3)
+    assert ((Q >= lower) & (Q <= upper)).all()
+    Ts = chain_fk(UR_ORIGINS, Q)
+    q, valid = NumericIk(UR_ORIGINS, lower, upper).solve(Ts)
+    _fk_ok(UR_ORIGINS, q, valid, Ts)
+    k = np.ceil((lower - q) / (2 * np.pi))
+    inside = (q + 2 * np.pi * k <= upper).all(axis=2)
+    assert inside[valid].all()
+    assert _source_found(q, valid, Q).all()
+    # the closed-form solutions with a shift inside the limits are found
+    q_ref, v_ref = ik_branches(UR5, Ts)
+    k = np.ceil((lower - q_ref) / (2 * np.pi))
+    v_ref &= (q_ref + 2 * np.pi * k <= upper).all(axis=2)
+    cov, extra = _coverage(q, valid, q_ref, v_ref)
+    assert cov >= 0.95 and extra == 0
+
+
+def test_chunking_does_not_change_the_result(monkeypatch):
+    import pipeline.robot.numeric as numeric
+
+    Ts = chain_fk(UR_ORIGINS, _seam_path(20, 6, base=[0.3, -1.2, 1.5, -1.5, 1.4, 0.2]))
+    qa, va = _ur_ik().solve(Ts)
+    monkeypatch.setattr(numeric, "CHUNK_ROWS", 100)
+    qb, vb = _ur_ik().solve(Ts)
+    assert (va == vb).all()
+    np.testing.assert_allclose(qa, qb, atol=1e-12)

@@ -34,15 +34,20 @@ Method:
    takes slot ``k``, the others fill the free slots in lexicographic order, and whatever does not fit
    is dropped (the lexicographically largest non-continuing ones).
 
-Costs (``benchmarks/bench_numeric_ik.py``, UR5, 200-pose seam path, 32 seeds): a few hundred
-microseconds to a millisecond per pose, against a few microseconds per pose for the closed forms.
+Costs (``benchmarks/bench_numeric_ik.py``, UR5, 200-pose seam path, 32 seeds, one core): about
+1.2 ms per pose (multi-start ~1.0 ms, ~30 us per pose x seed; tracking ~0.2 ms), against ~1.2 us per
+pose for the closed form :func:`pipeline.robot.ik.ik_branches`, i.e. ~1000x. Per converged solve the
+vectorised batch (~30 us) is far cheaper than a per-pose solver called from Python (placo's
+``KinematicsSolver``: ~0.8-1.6 ms per converged single-seed solve on the same arm). Memory is bounded
+by solving at most :data:`CHUNK_ROWS` rows at once.
 
 When to use which: for UR arms (:func:`pipeline.robot.ik.ik_branches`) and OPW arms
 (:func:`pipeline.robot.opw.opw_ik`) the closed forms are exact, return every solution for certain and
 cost microseconds; prefer them. Use the numeric solver for any other 6R geometry (a URDF without a
 closed form, or a calibrated chain far from nominal); its completeness is probabilistic (a branch whose
-basin no seed hits anywhere along the path is missed; more seeds lower that chance) and it costs
-about 100x more.
+basin no seed hits anywhere along the path is missed; more seeds lower that chance: on random UR5
+poses 32 seeds find ~98 % of the solutions, tracking along a seam path ~100 %) and it costs about
+1000x more.
 """
 
 from __future__ import annotations
@@ -82,6 +87,8 @@ LAMBDA_MAX = 1e6
 DEDUPE_TOL = 1e-6
 #: Distinct solutions kept per pose internally (a general 6R has at most 16).
 CAPACITY = 16
+#: Rows (pose x seed) per Levenberg-Marquardt batch: bounds the memory (~2 kB per row) for long paths.
+CHUNK_ROWS = 16384
 #: A solution continues the previous pose's slot ``k`` if within this wrapped joint distance [rad].
 CONTINUE_RADIUS = 0.5
 
@@ -145,7 +152,8 @@ class NumericIk:
             T = T[None]
         if T.ndim != 3 or T.shape[1:] != (4, 4):
             raise ValueError(f"pipeline.robot.numeric: Ts must have shape (N, 4, 4) or (4, 4), got {T.shape}")
-        S, Sv = self.solution_sets(T)
+        with np.errstate(all="ignore"):  # absurd (huge) targets overflow harmlessly: never converged
+            S, Sv = self.solution_sets(T)
         q, valid = _assign_slots(S, Sv, self.max_solutions)
         if single:
             return q[0], valid[0]
@@ -199,11 +207,11 @@ class NumericIk:
         rows = np.flatnonzero(use.reshape(-1))
         Q = np.zeros((N * K, 6))
         ok = np.zeros(N * K, dtype=bool)
-        if rows.size:
-            Qr, okr = _lm(self.T_origins, Q0.reshape(-1, 6)[rows], T[rows // K], max_iter)
-            okr &= _inside_limits(Qr, self.lower, self.upper)
-            Q[rows] = Qr
-            ok[rows] = okr
+        for start in range(0, rows.size, CHUNK_ROWS):
+            r = rows[start : start + CHUNK_ROWS]
+            Qr, okr = _lm(self.T_origins, Q0.reshape(-1, 6)[r], T[r // K], max_iter)
+            Q[r] = Qr
+            ok[r] = okr & _inside_limits(Qr, self.lower, self.upper)
         return Q.reshape(N, K, 6), ok.reshape(N, K)
 
 
