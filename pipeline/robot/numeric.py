@@ -160,7 +160,7 @@ class NumericIk:
         return q, valid
 
     def solution_sets(self, Ts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Unordered distinct solutions per pose before the slot assignment.
+        """All distinct solutions found per pose (up to CAPACITY), before the slot assignment.
 
         Args:
             Ts: targets (N, 4, 4) [m] in path order.
