@@ -20,7 +20,8 @@ def robots_cmd() -> None:
     for name in list_robots():
         r = load_robot(name)
         limits = ", ".join(
-            f"±{hi:.2f}" if lo == -hi else f"{lo:.2f}..{hi:.2f}" for lo, hi in zip(r.lower, r.upper, strict=True)
+            f"±{hi:.2f}" if lo == -hi else f"{lo:.2f}..{hi:.2f}"
+            for lo, hi in zip(r.lower, r.upper, strict=True)
         )
         table.add_row(name, r.description, r.family, f"{r.reach:.3f}", f"{r.controller_rate:g}", limits)
     Console().print(table)

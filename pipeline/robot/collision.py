@@ -7,7 +7,8 @@ primitives is closer than its clearance (coal ``security_margin``; touching coun
 
 * **self pairs** (robot link vs robot link, tool vs robot link): every pair of links of
   ``robot.yaml`` minus its ``disabled_collision_pairs`` (adjacent links and pairs that provably never
-  meet), plus every tool primitive vs every link except the last (``wrist_3_link`` on a UR arm: the tool is bolted to it).
+  meet), plus every tool primitive vs every link except the last (``wrist_3_link`` on a UR arm: the
+  tool is bolted to it).
   Clearance ``self_margin`` [m] (default 0: the primitives are already a few mm generous).
 * **environment pairs** (robot or tool vs environment shape ``k``): every moving robot primitive and
   every tool primitive against every :class:`~pipeline.geometry.shapes.Shape`. Clearance ``margin`` [m]:
@@ -59,7 +60,6 @@ SELF = 1
 """``classify`` code of a self-collision (robot-robot or tool-robot)."""
 ENV0 = 2
 """``classify`` code ``ENV0 + k``: collides with environment shape ``k`` (``world.env_names[k]``)."""
-
 
 
 def _link_geometry(s: LinkShape) -> tuple[Any, float]:
@@ -249,9 +249,7 @@ class CollisionWorld:
         rank = {ln: i for i, ln in enumerate(link_order)}
         self_pairs: list[tuple[int, int]] = []
         link_pairs = robot_pairs(robot)
-        link_pairs += [
-            ("tool0", ln) for ln in link_order[2:] if ln in shapes_of_link and ln != flange
-        ]
+        link_pairs += [("tool0", ln) for ln in link_order[2:] if ln in shapes_of_link and ln != flange]
         for a, b in sorted(link_pairs, key=lambda p: min(rank[p[0]], rank[p[1]])):
             for ga in shapes_of_link.get(a, []):
                 for gb in shapes_of_link.get(b, []):

@@ -261,7 +261,7 @@ class _UrKinM(StrictModel):
 
 
 class _OpwKinM(StrictModel):
-    """``kinematics: {type: opw, ...}``: OPW geometry [m] and joint convention ``t = q*sign - offset`` [rad]."""
+    """``kinematics: {type: opw, ...}``: OPW geometry [m], joint convention ``t = q*sign - offset`` [rad]."""
 
     type: Literal["opw"]
     a1: Fin
@@ -489,8 +489,15 @@ def _inline_chain(text: str, rep: Reporter, chain: Sequence[ChainJoint], seeds: 
     """The robot file's text with a numeric arm's ``urdf:`` replaced by its chain inline (``joints``)."""
     rows = [
         json.dumps(
-            {"name": j.name, "type": j.type, "parent": j.parent, "child": j.child,
-             "xyz": list(j.xyz), "rpy": list(j.rpy), "axis": list(j.axis)}
+            {
+                "name": j.name,
+                "type": j.type,
+                "parent": j.parent,
+                "child": j.child,
+                "xyz": list(j.xyz),
+                "rpy": list(j.rpy),
+                "axis": list(j.axis),
+            }
         )
         for j in chain
     ]
@@ -585,8 +592,10 @@ class RobotSpec:
 
     @property
     def T_base_link_base(self) -> np.ndarray:
-        """Pose (4, 4) of ``base``, the IK frame, in ``base_link``: Rz(pi) for ``ur``
-        (ur_description), the identity for the other families; read-only."""
+        """Pose (4, 4) of ``base``, the IK frame, in ``base_link`` (read-only).
+
+        Rz(pi) for ``ur`` (ur_description), the identity for the other families.
+        """
         return T_BASE_LINK_BASE if self.family == "ur" else _IDENTITY
 
     @property
@@ -602,12 +611,14 @@ class RobotSpec:
     @property
     def reach(self) -> float:
         """Distance [m] from the joint-2 centre to ``tool0`` with the arm stretched (an upper bound)."""
-        O = self.joint_origins
-        return float(sum(np.linalg.norm(O[j, :3, 3]) for j in range(2, 6)) + np.linalg.norm(self.T_chain_tool0[:3, 3]))
+        links = [self.joint_origins[j, :3, 3] for j in range(2, 6)] + [self.T_chain_tool0[:3, 3]]
+        return float(sum(np.linalg.norm(v) for v in links))
 
 
-def _family(m: _RobotM, rep: Reporter) -> tuple[str, UrDH | None, OpwParameters | None, tuple[ChainJoint, ...]]:
-    """The kinematic family: ``(type, dh, opw, chain)``; the chain is empty for ``ur`` (its URDF is the DH's)."""
+def _family(
+    m: _RobotM, rep: Reporter
+) -> tuple[str, UrDH | None, OpwParameters | None, tuple[ChainJoint, ...]]:
+    """The kinematic family: ``(type, dh, opw, chain)``; no chain for ``ur`` (its URDF is the DH's)."""
     kin = m.kinematics if m.kinematics is not None else _UrKinM(type="ur")
     if kin.type != "ur":
         for key in ("dh", "calibration"):
@@ -619,7 +630,9 @@ def _family(m: _RobotM, rep: Reporter) -> tuple[str, UrDH | None, OpwParameters 
                 )
     if kin.type == "ur":
         if m.dh is None:
-            raise rep.error(("dh",), "missing required key 'dh' (kinematics type 'ur' is the UR DH closed form)")
+            raise rep.error(
+                ("dh",), "missing required key 'dh' (kinematics type 'ur' is the UR DH closed form)"
+            )
         for k in ("a2", "a3"):
             if getattr(m.dh, k) == 0.0:
                 raise rep.error(("dh", k), "must be non-zero [m] (the closed-form IK divides by it)")
@@ -633,8 +646,15 @@ def _family(m: _RobotM, rep: Reporter) -> tuple[str, UrDH | None, OpwParameters 
             raise rep.error(("links",), "missing required key 'links' (the 7 link names, base_link first)")
         try:
             opw = OpwParameters(
-                a1=kin.a1, a2=kin.a2, b=kin.b, c1=kin.c1, c2=kin.c2, c3=kin.c3, c4=kin.c4,
-                offsets=tuple(kin.offsets), sign_corrections=tuple(kin.sign_corrections),
+                a1=kin.a1,
+                a2=kin.a2,
+                b=kin.b,
+                c1=kin.c1,
+                c2=kin.c2,
+                c3=kin.c3,
+                c4=kin.c4,
+                offsets=tuple(kin.offsets),
+                sign_corrections=tuple(kin.sign_corrections),
             )
         except ValueError as err:
             raise rep.error(("kinematics",), str(err)) from None
@@ -647,7 +667,8 @@ def _family(m: _RobotM, rep: Reporter) -> tuple[str, UrDH | None, OpwParameters 
     if (kin.urdf is None) == (kin.joints is None):
         raise rep.error(
             ("kinematics",),
-            "give exactly one of 'urdf' (a URDF file, relative to the robot file) or 'joints' (the chain inline)",
+            "give exactly one of 'urdf' (a URDF file, relative to the robot file) or 'joints' (the chain "
+            "inline)",
             "urdf, joints",
         )
     if kin.urdf is not None:
@@ -672,7 +693,9 @@ def _family(m: _RobotM, rep: Reporter) -> tuple[str, UrDH | None, OpwParameters 
     moving = [j for j in chain if j.moving]
     chain_links = (moving[0].parent, *(j.child for j in moving))
     if links is not None and links != chain_links:
-        raise rep.error(("links",), f"must be the URDF's links of the 6 joints, got {list(links)}", ", ".join(chain_links))
+        raise rep.error(
+            ("links",), f"must be the URDF's links of the 6 joints, got {list(links)}", ", ".join(chain_links)
+        )
     names = tuple(j.name for j in moving)
     if tuple(m.joints.names) != names:
         raise rep.error(
@@ -721,7 +744,9 @@ def read_robot_spec(path: str | Path, *, text: str | None = None) -> RobotSpec:
                 ", ".join(JOINT_NAMES),
             )
         if m.links is not None and tuple(m.links) != LINK_NAMES:
-            raise rep.error(("links",), f"a UR arm has the ur_description links, got {m.links}", ", ".join(LINK_NAMES))
+            raise rep.error(
+                ("links",), f"a UR arm has the ur_description links, got {m.links}", ", ".join(LINK_NAMES)
+            )
         links = LINK_NAMES
     else:
         moving = [j for j in chain if j.moving]
@@ -759,9 +784,7 @@ def read_robot_spec(path: str | Path, *, text: str | None = None) -> RobotSpec:
     for i, (a, b) in enumerate(m.disabled_collision_pairs):
         for k, ln in enumerate((a, b)):
             if ln not in links:
-                raise rep.error(
-                    ("disabled_collision_pairs", i, k), f"unknown link '{ln}'", ", ".join(links)
-                )
+                raise rep.error(("disabled_collision_pairs", i, k), f"unknown link '{ln}'", ", ".join(links))
         if a == b:
             raise rep.error(
                 ("disabled_collision_pairs", i),

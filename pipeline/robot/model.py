@@ -29,6 +29,7 @@ from pipeline.geometry.transforms import inv_T
 from pipeline.robot.chain import chain_fk, chain_fk_jacobian, refine_ik
 from pipeline.robot.description import RobotSpec, Tool, read_robot_spec, resolve_model_file
 from pipeline.robot.ik import ik_branches, wrap_to_pi
+from pipeline.robot.numeric import NumericIk
 from pipeline.robot.opw import opw_ik
 from pipeline.robot.urdf import urdf_from_spec
 
@@ -359,8 +360,6 @@ def robot_from_spec(spec: RobotSpec, *, urdf_path: Path | None = None, urdf_text
     kw = {f: getattr(spec, f) for f in RobotSpec.__dataclass_fields__}
     numeric = None
     if spec.family == "numeric":
-        from pipeline.robot.numeric import NumericIk  # noqa: PLC0415 - TEMP until merged
-
         numeric = NumericIk(
             T_origins=spec.joint_origins, lower=spec.lower, upper=spec.upper, n_seeds=spec.numeric_seeds
         )
