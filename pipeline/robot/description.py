@@ -9,9 +9,16 @@ is one :class:`~pipeline.errors.RobotModelError` line ``<file>: <key.path>: <pro
 library objects (:mod:`pipeline.robot.model` adds pinocchio, :mod:`pipeline.robot.urdf` writes the
 URDF).
 
-Frames follow the official ``ur_description`` (ROS 2): ``base_link`` is the world-facing mounting
-frame (= the seamplan world frame); ``base`` = ``base_link`` rotated by Rz(pi) is the frame of the
-DH chain and of the closed-form IK; ``tool0`` sits at the flange with z out of the flange.
+The kinematic family (``kinematics: {type: ur | opw | numeric}``, default ``ur``) says where the chain
+comes from: the ``dh`` (and ``calibration``) for ``ur``, OPW parameters for ``opw``, a URDF for
+``numeric`` (:mod:`pipeline.robot.kinematics`). ``links`` names the seven links that carry masses and
+collision primitives (UR arms: the ur_description names, the default; ``opw``: required, e.g. the
+ROS-Industrial ``base_link, link_1 ... link_6``; ``numeric``: the URDF's).
+
+Frames of a UR arm follow the official ``ur_description`` (ROS 2): ``base_link`` is the world-facing
+mounting frame (= the seamplan world frame); ``base`` = ``base_link`` rotated by Rz(pi) is the frame of
+the DH chain and of the closed-form IK; ``tool0`` sits at the flange with z out of the flange. For the
+other families ``base`` is ``base_link`` itself and ``tool0`` is z out of the flange (ROS-Industrial).
 
 Units: SI everywhere (m, rad, s, kg); YAML files declare ``units: {length: m, angle: rad, time: s}``.
 """

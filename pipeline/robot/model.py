@@ -9,9 +9,13 @@ Kinematics: single-configuration FK and Jacobians use pinocchio directly on the 
 state/update_kinematics round trip per query, measured 2-3x slower from Python; see
 ``benchmarks/bench_collision.py``). Batches use a vectorised numpy product of the joint origins
 (:mod:`pipeline.robot.chain`, ``method="chain"``, the default for batches; the calibrated origins when
-the robot file has a calibration) or loop over pinocchio (``method="pinocchio"``); both agree to
-1e-12. IK (:meth:`Robot.ik_branches`) is the closed form on the nominal DH, refined by Newton steps
-on the calibrated chain when there is a calibration.
+the robot file has a calibration; for the ``opw`` and ``numeric`` families the z-axis chain of the URDF
+joints with its fixed tail, :func:`pipeline.robot.kinematics.z_chain`) or loop over pinocchio
+(``method="pinocchio"``); both agree to 1e-12. IK (:meth:`Robot.ik_branches`) depends on the robot
+file's family (:mod:`pipeline.robot.kinematics`): ``ur`` is the closed form on the nominal DH, refined
+by Newton steps on the calibrated chain when there is a calibration; ``opw`` the OPW closed form
+(:mod:`pipeline.robot.opw`); ``numeric`` multi-start + tracking (:mod:`pipeline.robot.numeric`). All
+three give (N, 8, 6) solutions and (N, 8) validity; candidates, states and the DP do not know which.
 """
 
 from __future__ import annotations
