@@ -232,7 +232,7 @@ def test_home_is_free_of_self_collision(name):
         shift = ours[link] - zero[link][:3, 3]
         for c in items:
             p0 = T[:3, :3] @ (np.asarray(c["p0"]) + shift) + T[:3, 3]
-            p1 = T[:3, :3] @ (np.asarray(c["p1"]) + shift) + T[:3, 3]
+            p1 = T[:3, :3] @ (np.asarray(c.get("p1", c["p0"])) + shift) + T[:3, 3]
             prims.append((link, c["type"], p0, p1, c["radius"]))
     disabled = {frozenset(p) for p in data["disabled_collision_pairs"]}
     checked = 0
@@ -261,5 +261,5 @@ def test_wrist_capsules_stop_at_the_flange(name):
         # tool0 z and tool0 position in the (aligned) link frame
         normal, flange = T0[:3, 2], T0[:3, 3] - ours[link]
         for c in data["collision"][link]:
-            for p in (c["p0"], c["p1"]):
+            for p in (c["p0"], c.get("p1", c["p0"])):
                 assert (np.asarray(p) - flange) @ normal + c["radius"] <= 1e-9, (name, link)

@@ -254,6 +254,16 @@ class CollisionWorld:
             for ga in shapes_of_link.get(a, []):
                 for gb in shapes_of_link.get(b, []):
                     self_pairs.append((ga, gb))
+        # a tool primitive on the joint-6 axis only turns about its own axis relative to the link before
+        # the flange link: its distance to that link is the same for every q, so the pair is dropped;
+        # touching there means the tool is mounted against it (an industrial arm's A5 housing behind
+        # the flange), listed in `mounted_contacts`
+        mounted = self._constant_tool_pairs(robot, tool, model, gm, link_order, shapes_of_link)
+        self_pairs = [p for p in self_pairs if p not in mounted]
+        self.mounted_contacts: tuple[tuple[str, str], ...] = tuple(
+            (gm.geometryObjects[a].name, gm.geometryObjects[b].name) for (a, b), hit in mounted.items() if hit
+        )
+        """Tool/link primitive pairs in contact at every configuration (the tool's mount), never checked."""
         # the fixed base and, against horizontal planes, the shoulder (it only spins about base z) are
         # q-independent: checked once here, at q = 0, and reported as static contacts
         gd0 = pin.GeometryData(gm)
@@ -370,6 +380,45 @@ class CollisionWorld:
             self._bp_air = pin.BroadPhaseManager_NaiveCollisionManager(model, gma, gda)
         self.tip_names: tuple[str, ...] = tuple(f"tip/{s.name}" for s in tool.tip)
         """Geometry names of the tool's tip primitives (checked by the air checks only)."""
+
+    def _constant_tool_pairs(self, robot, tool, model, gm, link_order, shapes_of_link) -> dict:
+        """Pairs (tool geometry, geometry of the link before the flange link) whose distance is constant.
+
+        Returns ``{(ga, gb): touching}`` for tool primitives whose segment lies on the joint-6 axis
+        (their relative motion is a rotation about their own axis), ``touching`` at ``self_margin``.
+        """
+        out: dict[tuple[int, int], bool] = {}
+        before = link_order[2] if len(link_order) > 2 else None
+        if before is None or before not in shapes_of_link:
+            return out
+        tail_inv = np.linalg.inv(robot.T_chain_tool0)  # joint-6 frame in tool0: the axis is its z
+        c, d = tail_inv[:3, 3], tail_inv[:3, 2]
+
+        def on_axis(p: np.ndarray) -> bool:
+            r = p - c
+            return bool(np.linalg.norm(r - (r @ d) * d) < 1e-9)
+
+        data = model.createData()
+        gd = pin.GeometryData(gm)
+        pin.updateGeometryPlacements(model, data, gm, gd, np.zeros(model.nq))
+        req = coal.DistanceRequest()
+        for s in tool.shapes:
+            if not (on_axis(s.p0) and on_axis(s.p1)):
+                continue
+            ga = next(i for i, g in enumerate(gm.geometryObjects) if g.name == f"tool/{s.name}")
+            for gb in shapes_of_link[before]:
+                oa, ob = gm.geometryObjects[ga], gm.geometryObjects[gb]
+                Ta, Tb = gd.oMg[ga], gd.oMg[gb]
+                dist = coal.distance(
+                    oa.geometry,
+                    coal.Transform3s(Ta.rotation, Ta.translation),
+                    ob.geometry,
+                    coal.Transform3s(Tb.rotation, Tb.translation),
+                    req,
+                    coal.DistanceResult(),
+                )
+                out[(ga, gb)] = bool(dist <= self.self_margin)
+        return out
 
     def __reduce__(self):
         return (_rebuild, (self.robot, self.tool, self.shapes, self.margin, self.self_margin))

@@ -215,7 +215,10 @@ class _JointsM(StrictModel):
     velocity: PosVec6
     acceleration: PosVec6
     jerk: PosVec6
-    effort: PosVec6
+    effort: Annotated[
+        list[Annotated[float, Field(strict=True, allow_inf_nan=False, ge=0)]],
+        Field(min_length=6, max_length=6),
+    ]
 
 
 assert tuple(_DhM.model_fields) == _DH_KEYS
@@ -531,7 +534,7 @@ class RobotSpec:
         vel: velocity limits (6,) [rad/s].
         acc: acceleration limits (6,) [rad/s^2].
         jerk: jerk limits (6,) [rad/s^3].
-        effort: torque limits (6,) [N m] (URDF only).
+        effort: torque limits (6,) [N m] (URDF only; 0 = not published, as ROS-Industrial URDFs write it).
         controller_rate: controller sampling rate [Hz].
         home: home configuration (6,) [rad].
         masses: link masses [kg] by link name (URDF inertials).

@@ -73,10 +73,10 @@ collision:
     - {name: body, type: capsule, radius: 0.209, p0: [-0.0273, -0.0071, 0.0364], p1: [-0.0535, 0.0008, 0.604]}
   link_3:   # mesh irb2400/collision/link_3.stl, ROS-I frame -> ours: + [0.0, 0.0, 0.0]
     - {name: body, type: capsule, radius: 0.186, p0: [0.1306, -0.0146, 0.0879], p1: [-0.1537, -0.0277, 0.0636]}
-  link_4:   # mesh irb2400/collision/link_4.stl, ROS-I frame -> ours: + [-0.497, 0.0, 0.0]
-    - {name: body, type: capsule, radius: 0.104, p0: [-0.4369, 0.0027, -0.0001], p1: [-0.0057, 0.0027, -0.0001]}
+  link_4:   # mesh irb2400/collision/link_4.stl, ROS-I frame -> ours: + [-0.497, 0.0, 0.0]; the wrist end stops one radius before the wrist centre (the fork around joint 5 is link_5's primitive), so the flange bends as far as the real fork allows
+    - {name: body, type: capsule, radius: 0.104, p0: [-0.4369, 0.0027, -0.0001], p1: [-0.104, 0.0027, -0.0001]}
   link_5:   # mesh irb2400/collision/link_5.stl, ROS-I frame -> ours: + [0.0, 0.0, 0.0]; capped at the flange plane too (joint 6 turns about the flange normal, fixed in this link)
-    - {name: body, type: capsule, radius: 0.067, p0: [0.0001, 0.0, -0.0004], p1: [0.0001, 0.0, -0.0004]}
+    - {name: body, type: sphere, radius: 0.067, p0: [0.0001, 0.0, -0.0004]}
   link_6:   # mesh irb2400/collision/link_6.stl, ROS-I frame -> ours: + [0.085, 0.0, 0.0]; along the flange normal, capped so it ends at the flange plane (tool0, 0.085 from the wrist centre), 1 mm short of it: the torch mounts on tool0; after capping, mesh points up to 12 mm outside (flange rim)
     - {name: flange, type: capsule, radius: 0.037, p0: [-0.0116, 0.0, 0.0002], p1: [0.047, 0.0, 0.0002]}
 

@@ -73,12 +73,12 @@ collision:
     - {name: body, type: capsule, radius: 0.101, p0: [0.0003, -0.1101, 0.0068], p1: [-0.0003, -0.1341, 0.5826]}
   link_3:   # mesh m10ia/collision/link_3.stl, ROS-I frame -> ours: + [0.0, 0.0, 0.0]
     - {name: body, type: capsule, radius: 0.154, p0: [0.1085, -0.0095, 0.147], p1: [0.046, 0.0007, 0.0062]}
-  link_4:   # mesh m10ia/collision/link_4.stl, ROS-I frame -> ours: + [-0.64, 0.0, 0.0]
-    - {name: body, type: capsule, radius: 0.087, p0: [-0.032, -0.0615, 0.0004], p1: [-0.4171, -0.0263, -0.0001]}
+  link_4:   # mesh m10ia/collision/link_4.stl, ROS-I frame -> ours: + [-0.64, 0.0, 0.0]; the wrist end stops one radius before the wrist centre (the fork around joint 5 is link_5's primitive), so the flange bends as far as the real fork allows
+    - {name: body, type: capsule, radius: 0.087, p0: [-0.087, -0.0615, 0.0004], p1: [-0.4171, -0.0263, -0.0001]}
   link_5:   # mesh m10ia/collision/link_5.stl, ROS-I frame -> ours: + [0.0, 0.0, 0.0]; capped at the flange plane too (joint 6 turns about the flange normal, fixed in this link); after capping, mesh points up to 9 mm outside (flange rim)
     - {name: body, type: capsule, radius: 0.065, p0: [0.034, -0.0094, -0.0002], p1: [0.0086, -0.0284, 0.0001]}
   link_6:   # mesh m10ia/collision/link_6.stl, ROS-I frame -> ours: + [0.1, 0.0, 0.0]; along the flange normal, capped so it ends at the flange plane (tool0, 0.100 from the wrist centre), 1 mm short of it: the torch mounts on tool0; after capping, mesh points up to 12 mm outside (flange rim)
-    - {name: flange, type: capsule, radius: 0.037, p0: [0.062, 0.0, -0.0002], p1: [0.062, 0.0, -0.0002]}
+    - {name: flange, type: sphere, radius: 0.037, p0: [0.062, 0.0, -0.0002]}
 
 # Link pairs never checked for self-collision.
 disabled_collision_pairs:

@@ -73,12 +73,12 @@ collision:
     - {name: body, type: capsule, radius: 0.098, p0: [0.0119, -0.1196, 0.0058], p1: [0.5804, -0.1196, 0.0058]}
   link_3:   # mesh kr10r1420/collision/link_3.stl, ROS-I frame -> ours: + [0.0, 0.0, 0.0]
     - {name: body, type: capsule, radius: 0.164, p0: [0.2076, 0.0199, 0.016], p1: [0.0124, 0.0447, 0.0013]}
-  link_4:   # mesh kr10r1420/collision/link_4.stl, ROS-I frame -> ours: + [-0.66, 0.0, 0.0]
-    - {name: body, type: capsule, radius: 0.074, p0: [-0.0089, 0.0038, 0.0018], p1: [-0.2669, 0.0002, 0.004]}
+  link_4:   # mesh kr10r1420/collision/link_4.stl, ROS-I frame -> ours: + [-0.66, 0.0, 0.0]; the wrist end stops one radius before the wrist centre (the fork around joint 5 is link_5's primitive), so the flange bends as far as the real fork allows
+    - {name: body, type: capsule, radius: 0.074, p0: [-0.074, 0.0038, 0.0018], p1: [-0.2669, 0.0002, 0.004]}
   link_5:   # mesh kr10r1420/collision/link_5.stl, ROS-I frame -> ours: + [0.0, 0.0, 0.0]; capped at the flange plane too (joint 6 turns about the flange normal, fixed in this link); after capping, mesh points up to 7 mm outside (flange rim)
     - {name: body, type: capsule, radius: 0.056, p0: [0.023, -0.0004, -0.0008], p1: [0.0059, 0.0015, -0.0002]}
   link_6:   # mesh kr10r1420/collision/link_6.stl, ROS-I frame -> ours: + [0.08, 0.0, 0.0]; along the flange normal, capped so it ends at the flange plane (tool0, 0.080 from the wrist centre), 1 mm short of it: the torch mounts on tool0; after capping, mesh points up to 7 mm outside (flange rim)
-    - {name: flange, type: capsule, radius: 0.026, p0: [0.053, 0.0001, 0.0], p1: [0.053, 0.0001, 0.0]}
+    - {name: flange, type: sphere, radius: 0.026, p0: [0.053, 0.0001, 0.0]}
 
 # Link pairs never checked for self-collision.
 disabled_collision_pairs:

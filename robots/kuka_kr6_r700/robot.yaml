@@ -73,12 +73,12 @@ collision:
     - {name: body, type: capsule, radius: 0.137, p0: [0.0304, -0.0006, -0.0005], p1: [0.3041, -0.0006, -0.0005]}
   link_3:   # mesh kr6_agilus/collision/link_3.stl, ROS-I frame -> ours: + [0.0, 0.0, 0.0]
     - {name: body, type: capsule, radius: 0.099, p0: [0.0386, 0.0045, 0.0209], p1: [0.006, 0.0004, 0.0028]}
-  link_4:   # mesh kr6r700sixx/collision/link_4.stl, ROS-I frame -> ours: + [-0.365, 0.0, 0.0]
-    - {name: body, type: capsule, radius: 0.081, p0: [-0.2046, 0.004, 0.0035], p1: [-0.0177, 0.004, 0.0035]}
+  link_4:   # mesh kr6r700sixx/collision/link_4.stl, ROS-I frame -> ours: + [-0.365, 0.0, 0.0]; the wrist end stops one radius before the wrist centre (the fork around joint 5 is link_5's primitive), so the flange bends as far as the real fork allows
+    - {name: body, type: capsule, radius: 0.081, p0: [-0.2046, 0.004, 0.0035], p1: [-0.081, 0.004, 0.0035]}
   link_5:   # mesh kr6_agilus/collision/link_5.stl, ROS-I frame -> ours: + [0.0, 0.0, 0.0]; capped at the flange plane too (joint 6 turns about the flange normal, fixed in this link); after capping, mesh points up to 10 mm outside (flange rim)
     - {name: body, type: capsule, radius: 0.056, p0: [0.0063, 0.0019, 0.0001], p1: [0.023, 0.0019, 0.0001]}
   link_6:   # mesh kr6_agilus/collision/link_6.stl, ROS-I frame -> ours: + [0.08, 0.0, 0.0]; along the flange normal, capped so it ends at the flange plane (tool0, 0.080 from the wrist centre), 1 mm short of it: the torch mounts on tool0; after capping, mesh points up to 7 mm outside (flange rim)
-    - {name: flange, type: capsule, radius: 0.026, p0: [0.053, -0.0001, 0.0], p1: [0.053, -0.0001, 0.0]}
+    - {name: flange, type: sphere, radius: 0.026, p0: [0.053, -0.0001, 0.0]}
 
 # Link pairs never checked for self-collision.
 disabled_collision_pairs:

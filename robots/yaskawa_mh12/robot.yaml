@@ -73,12 +73,12 @@ collision:
     - {name: body, type: capsule, radius: 0.121, p0: [-0.0105, -0.1149, 0.013], p1: [-0.0092, -0.1244, 0.5773]}
   link_3_u:   # mesh collision/mh12_link_3_u.stl, ROS-I frame -> ours: + [0.0, 0.0, 0.0]
     - {name: body, type: capsule, radius: 0.180, p0: [0.1499, -0.0508, 0.1995], p1: [0.019, 0.0323, 0.0401]}
-  link_4_r:   # mesh collision/mh12_link_4_r.stl, ROS-I frame -> ours: + [0.0, 0.0, 0.0]
-    - {name: body, type: capsule, radius: 0.119, p0: [-0.0189, -0.0014, 0.0085], p1: [-0.3297, 0.0063, 0.033]}
+  link_4_r:   # mesh collision/mh12_link_4_r.stl, ROS-I frame -> ours: + [0.0, 0.0, 0.0]; the wrist end stops one radius before the wrist centre (the fork around joint 5 is link_5's primitive), so the flange bends as far as the real fork allows
+    - {name: body, type: capsule, radius: 0.119, p0: [-0.119, -0.0014, 0.0085], p1: [-0.3297, 0.0063, 0.033]}
   link_5_b:   # mesh collision/mh12_link_5_b.stl, ROS-I frame -> ours: + [0.0, 0.0, 0.0]; capped at the flange plane too (joint 6 turns about the flange normal, fixed in this link); after capping, mesh points up to 27 mm outside (flange rim)
     - {name: body, type: capsule, radius: 0.086, p0: [0.013, -0.0002, -0.0023], p1: [0.0051, 0.0022, -0.0062]}
   link_6_t:   # mesh collision/mh12_link_6_t.stl, ROS-I frame -> ours: + [0.0, 0.0, 0.0]; along the flange normal, capped so it ends at the flange plane (tool0, 0.100 from the wrist centre), 1 mm short of it: the torch mounts on tool0; after capping, mesh points up to 17 mm outside (flange rim)
-    - {name: flange, type: capsule, radius: 0.058, p0: [0.041, -0.0007, 0.0001], p1: [0.041, -0.0007, 0.0001]}
+    - {name: flange, type: sphere, radius: 0.058, p0: [0.041, -0.0007, 0.0001]}
 
 # Link pairs never checked for self-collision.
 disabled_collision_pairs:
