@@ -240,10 +240,10 @@ def test_home_is_free_of_self_collision(name):
         if a[0] == b[0] or frozenset((a[0], b[0])) in disabled:
             continue
         if a[1] == "cylinder":
-            assert b[1] == "capsule"
+            assert b[1] in ("capsule", "sphere")  # a sphere is a capsule of length 0
             gap = _cylinder_distance(a[2], a[3], a[4], b[2], b[3]) - b[4]
         else:
-            assert a[1] == b[1] == "capsule"
+            assert a[1] in ("capsule", "sphere") and b[1] in ("capsule", "sphere")
             gap = _segment_distance(a[2], a[3], b[2], b[3]) - a[4] - b[4]
         assert gap > 0.01, (name, a[0], b[0], gap)
         checked += 1
