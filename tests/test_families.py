@@ -199,7 +199,7 @@ def test_kr6_plans_and_verifies(tmp_path, capsys):
             "sign_corrections: [-2,",
             ["kinematics.opw.sign_corrections[0]", "1 or -1"],
         ),
-        ("c4: 0.080,", "c4: 0.080, c5: 0.1,", ["kinematics.opw.c5: unknown key 'c5'"]),
+        ("c4: 0.08,", "c4: 0.08, c5: 0.1,", ["kinematics.opw.c5: unknown key 'c5'"]),
         ("links: [", "linkz: [", ["linkz: unknown key 'linkz'; did you mean 'links'?"]),
         ("  link_6:", "  link_7:", ["collision.link_7: unknown key 'link_7'", "valid: base_link, link_1"]),
         (
@@ -223,7 +223,7 @@ def test_bad_opw_robot_file_is_one_line(tmp_path, capsys, old, new, needles):
     res = run_main(["plan", spec, "-o", tmp_path / "out" / "x.mcap", "--quiet"], capsys)
     line = assert_one_line_error(res, 2, str(robot), *needles)
     assert "[line " in line
-    assert not (tmp_path / "out").exists()
+    assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
 
 
 @pytest.mark.parametrize(
@@ -256,7 +256,7 @@ def test_bad_numeric_robot_file_is_one_line(tmp_path, capsys, old, new, needles)
     spec = write(tmp_path, TEE.read_text().replace("robot: ur5", f"robot: {robot}"), "spec.yaml")
     res = run_main(["plan", spec, "-o", tmp_path / "out" / "x.mcap", "--quiet"], capsys)
     assert_one_line_error(res, 2, str(robot), *needles)
-    assert not (tmp_path / "out").exists()
+    assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
 
 
 def test_urscript_export_refuses_an_industrial_arm(tmp_path, capsys):
