@@ -436,6 +436,15 @@ def _last_end(node: yaml.Node) -> int:
     return node.end_mark.index
 
 
+def _beside(rep: Reporter, name: str, loc: tuple, what: str, valid: str) -> Path:
+    """A file a robot file names (absolute, or relative to the robot file), which must exist."""
+    path = Path(name).expanduser()
+    path = path if path.is_absolute() else rep.source.parent / path
+    if not path.is_file():
+        raise rep.error(loc, f"{what} not found: {path}", valid)
+    return path
+
+
 def _calibration(m: _RobotM, dh: UrDH, rep: Reporter) -> Calibration | None:
     """The robot file's ``calibration:`` (inline, or the file it names), validated against the DH."""
     c = m.calibration
@@ -451,14 +460,10 @@ def _calibration(m: _RobotM, dh: UrDH, rep: Reporter) -> Calibration | None:
     where, crep, source = ("calibration", "kinematics"), rep, None
     kin = c.kinematics
     if c.file is not None:
-        path = Path(c.file).expanduser()
-        path = path if path.is_absolute() else rep.source.parent / path
-        if not path.is_file():
-            raise rep.error(
-                ("calibration", "file"),
-                f"calibration file not found: {path}",
-                "a ur_calibration YAML (its target_filename), relative to the robot file",
-            )
+        path = _beside(
+            rep, c.file, ("calibration", "file"), "calibration file",
+            "a ur_calibration YAML (its target_filename), relative to the robot file",
+        )  # fmt: skip
         data, crep = read_yaml(path, RobotModelError, "calibration file")
         kin = validate(_CalibrationFileM, data, crep, "calibration file").kinematics
         where, source = ("kinematics",), crep.source
@@ -682,10 +687,9 @@ def _family(
             "urdf, joints",
         )
     if kin.urdf is not None:
-        path = Path(kin.urdf).expanduser()
-        path = path if path.is_absolute() else rep.source.parent / path
-        if not path.is_file():
-            raise rep.error(("kinematics", "urdf"), f"URDF file not found: {path}", "a URDF file")
+        path = _beside(
+            rep, kin.urdf, ("kinematics", "urdf"), "URDF file", "a URDF file, relative to the robot file"
+        )
         try:
             joints = parse_urdf_joints(path.read_text(encoding="utf-8"), str(path))
             chain = base_to_tool0(joints, str(path))

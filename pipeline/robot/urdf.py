@@ -33,15 +33,15 @@ primitive, with the inertia of a solid cylinder of that primitive's radius and l
 from __future__ import annotations
 
 import sys
-import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from pipeline.errors import RobotModelError
-from pipeline.geometry.transforms import matrix_to_rpy, pose_xyz_rpy
-from pipeline.robot.description import LINK_NAMES, LinkShape, RobotSpec, Tool, read_robot_spec
+from pipeline.geometry.transforms import matrix_to_rpy
+from pipeline.robot.description import LinkShape, RobotSpec, Tool, read_robot_spec
+from pipeline.robot.kinematics import parse_urdf_joints
 
 #: Name of the TCP frame that :func:`urdf_with_tool` adds (the point that sits on the joint).
 TCP_LINK = "tcp"
@@ -105,6 +105,21 @@ def _inertial(mass: float, shapes: list[LinkShape]) -> str:
     )
 
 
+def _link_elements(spec: RobotSpec) -> list[str]:
+    """``<link>`` elements of the robot's links: inertial, visual and collision (capsules as 3 elements)."""
+    L: list[str] = []
+    for link in spec.link_names:
+        shapes = [s for s in spec.shapes if s.link == link]
+        L.append(f'  <link name="{link}">')
+        L.append(_inertial(spec.masses[link], shapes))
+        for s in shapes:
+            L += _shape_elements(s, "visual")
+        for s in shapes:
+            L += _shape_elements(s, "collision")
+        L.append("  </link>")
+    return L
+
+
 def urdf_from_spec(spec: RobotSpec) -> str:
     """URDF text for a validated robot spec (deterministic: same spec, same bytes).
 
@@ -142,15 +157,7 @@ def urdf_from_spec(spec: RobotSpec) -> str:
         f'<robot name="{spec.name}">',
         '  <material name="ur_grey"><color rgba="0.7 0.7 0.7 1.0"/></material>',
     ]
-    for link in LINK_NAMES:
-        shapes = [s for s in spec.shapes if s.link == link]
-        L.append(f'  <link name="{link}">')
-        L.append(_inertial(spec.masses[link], shapes))
-        for s in shapes:
-            L += _shape_elements(s, "visual")
-        for s in shapes:
-            L += _shape_elements(s, "collision")
-        L.append("  </link>")
+    L += _link_elements(spec)
     for extra in ("base", "flange", "tool0"):
         L.append(f'  <link name="{extra}"/>')
     L.append(
@@ -195,15 +202,7 @@ def _urdf_from_chain(spec: RobotSpec) -> str:
         f'<robot name="{spec.name}">',
         '  <material name="ur_grey"><color rgba="0.7 0.7 0.7 1.0"/></material>',
     ]
-    for link in spec.link_names:
-        shapes = [s for s in spec.shapes if s.link == link]
-        L.append(f'  <link name="{link}">')
-        L.append(_inertial(spec.masses[link], shapes))
-        for s in shapes:
-            L += _shape_elements(s, "visual")
-        for s in shapes:
-            L += _shape_elements(s, "collision")
-        L.append("  </link>")
+    L += _link_elements(spec)
     for extra in fixed_links:
         L.append(f'  <link name="{extra}"/>')
     for j in spec.chain:
@@ -348,39 +347,23 @@ class UrdfJoint:
         return out
 
 
-def _floats(text: str | None, default: str) -> np.ndarray:
-    return np.array([float(x) for x in (text or default).split()], dtype=float)
-
-
 def urdf_joints(urdf: str) -> tuple[UrdfJoint, ...]:
     """The joints of a URDF text, in document order (parsed with ``xml.etree``; no pinocchio).
 
     Raises:
         RobotModelError: the text is not XML or a joint lacks its parent or child.
     """
-    try:
-        root = ET.fromstring(urdf)
-    except ET.ParseError as err:
-        raise RobotModelError(f"robot description: not a URDF ({err})") from None
-    out = []
-    for j in root.iter("joint"):
-        parent, child, origin, axis = (j.find(t) for t in ("parent", "child", "origin", "axis"))
-        if parent is None or child is None:
-            raise RobotModelError(f"robot description: joint {j.get('name')!r} lacks <parent> or <child>")
-        xyz = _floats(None if origin is None else origin.get("xyz"), "0 0 0")
-        rpy = _floats(None if origin is None else origin.get("rpy"), "0 0 0")
-        a = _floats(None if axis is None else axis.get("xyz"), "1 0 0")
-        out.append(
-            UrdfJoint(
-                name=j.get("name", ""),
-                type=j.get("type", ""),
-                parent=parent.get("link", ""),
-                child=child.get("link", ""),
-                T_origin=pose_xyz_rpy(xyz, rpy),
-                axis=a / np.linalg.norm(a),
-            )
+    return tuple(
+        UrdfJoint(
+            name=j.name,
+            type=j.type,
+            parent=j.parent,
+            child=j.child,
+            T_origin=j.T_origin,
+            axis=np.array(j.axis),
         )
-    return tuple(out)
+        for j in parse_urdf_joints(urdf)
+    )
 
 
 __all__ = [
