@@ -174,7 +174,17 @@ def test_torch_into_sphere_and_weld_pool_is_free(ur5, torch):
 def test_check_agrees_with_numpy_oracle(ur5, torch):
     w = CollisionWorld(ur5, torch, [FLOOR])
     # the shoulder (it only spins) vs the floor is q-independent: checked once, not per q
-    assert {frozenset(p) for p in w.pair_names} == expected_pairs(ur5, torch)
+    # tool primitives on the flange axis (x = y = 0 in tool0, the wrist_3 axis) only turn about their own
+    # axis relative to wrist_2_link: constant distance, dropped (the oracle below still checks them)
+    on_axis = [t for t in torch.shapes if np.allclose(t.p0[:2], 0.0) and np.allclose(t.p1[:2], 0.0)]
+    constant = {
+        frozenset((f"tool/{t.name}", s.full_name))
+        for t in on_axis
+        for s in ur5.shapes
+        if s.link == "wrist_2_link"
+    }
+    assert constant and w.mounted_contacts == ()
+    assert {frozenset(p) for p in w.pair_names} == expected_pairs(ur5, torch) - constant
     rng = np.random.default_rng(10)
     Q = rng.uniform(ur5.lower, ur5.upper, (1500, 6))
     got = w.check(Q)
