@@ -5,7 +5,8 @@ Run ``python workpieces/cad/make_library.py`` from the repository root; it rewri
 
 * ``<part>.step``: one solid per body (AP214, millimetres), each STEP product named after its body;
 * ``<part>_fused.stl``: the bodies fused into one solid (OpenCASCADE boolean union), tessellated by
-  OpenCASCADE (through ``cascadio``, also needed here), binary STL in millimetres (no units in the file: load it with ``units="mm"``).
+  OpenCASCADE (through ``cascadio``, also needed here), binary STL in millimetres (no units in the
+  file: load it with ``units="mm"``).
 
 All dimensions below are in mm. gmsh does not write body names into STEP, so the products
 (``Open CASCADE STEP translator <v> 1.<k>``) are renamed afterwards, in body order, and the time stamp is
@@ -61,8 +62,12 @@ def _square_tube(occ, c0, c1, half, wall, axis):
 
 
 def _gusset(occ, x0, z0, leg, yc, t):
-    """Right-triangle gusset in the xz plane (legs ``leg`` along +x and +z from (x0, z0)), thickness t in y."""
-    p = [occ.addPoint(x0, yc - t / 2, z0), occ.addPoint(x0 + leg, yc - t / 2, z0), occ.addPoint(x0, yc - t / 2, z0 + leg)]
+    """Right-triangle gusset in the xz plane (legs ``leg`` along +x and +z from (x0, z0)), thickness t."""
+    p = [
+        occ.addPoint(x0, yc - t / 2, z0),
+        occ.addPoint(x0 + leg, yc - t / 2, z0),
+        occ.addPoint(x0, yc - t / 2, z0 + leg),
+    ]
     lines = [occ.addLine(p[0], p[1]), occ.addLine(p[1], p[2]), occ.addLine(p[2], p[0])]
     s = occ.addPlaneSurface([occ.addCurveLoop(lines)])
     ext = occ.extrude([(2, s)], 0, t, 0)
@@ -74,9 +79,15 @@ def build(occ, part: str) -> list[tuple[str, int]]:
     if part == "tjoint":
         return [("base", _box(occ, 0, -75, 0, 300, 75, 10)), ("stem", _box(occ, 0, -5, 10, 300, 5, 110))]
     if part == "lap":
-        return [("lower", _box(occ, 0, 0, 0, 300, 100, 10)), ("upper", _box(occ, 100, -100, 10, 200, 200, 20))]
+        return [
+            ("lower", _box(occ, 0, 0, 0, 300, 100, 10)),
+            ("upper", _box(occ, 100, -100, 10, 200, 200, 20)),
+        ]
     if part == "cube_plate":
-        return [("plate", _box(occ, -100, -100, 0, 100, 100, 10)), ("cube", _box(occ, -30, -30, 10, 30, 30, 70))]
+        return [
+            ("plate", _box(occ, -100, -100, 0, 100, 100, 10)),
+            ("cube", _box(occ, -30, -30, 10, 30, 30, 70)),
+        ]
     if part == "tube_plate":
         return [("plate", _box(occ, -100, -100, 0, 100, 100, 10)), ("tube", _tube(occ, 0, 0, 10, 30, 4, 100))]
     if part == "tee":
