@@ -5,8 +5,9 @@ Pipeline (:func:`detect_joints`):
 1. **Union with provenance.** Every body becomes a manifold3d ``Manifold`` built from its mesh with
    one run whose original ID is reserved for it (``Manifold.reserve_ids``, ``run_original_id``) and
    ``face_id`` = its triangle index, so the boolean keeps, per output triangle, the original body
-   (``run_original_id`` over ``run_index``) and the original triangle (``face_id``). The bodies are united with ``batch_boolean(Add)``. Face normals are taken
-   from the ORIGINAL triangles, so slivers created by the boolean along the seams do not disturb them.
+   (``run_original_id`` over ``run_index``) and the original triangle (``face_id``). The bodies are
+   united with ``batch_boolean(Add)``. Face normals are taken from the ORIGINAL triangles, so
+   slivers created by the boolean along the seams do not disturb them.
 2. **Edges.** For every edge of the union with triangles t_A (whose half-edge runs u -> v) and t_B:
    theta = angle between the two face normals (0 = coplanar, pi/2 = a square corner), the edge is
    concave (an inside corner) when ``(n_A x n_B) . (v - u) < 0``. The opening angle (air wedge) of a
@@ -200,7 +201,7 @@ def unite_bodies(bodies) -> UnionMesh:
 
 
 def _edges(um: UnionMesh) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Undirected edges as half-edges u -> v of triangle tA (E, 2), tA (E,), and the other triangle tB (E,)."""
+    """Undirected edges as half-edges u -> v of triangle tA (E, 2), tA (E,), and the other triangle (E,)."""
     F = um.faces
     he = np.stack([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]], 1).reshape(-1, 2)
     tri = np.repeat(np.arange(len(F)), 3)
@@ -216,7 +217,9 @@ def _edges(um: UnionMesh) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 def _angle(u: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Angles (K,) [rad] between vector rows u, v (K, 3)."""
-    c = np.einsum("ij,ij->i", u, v) / np.maximum(np.linalg.norm(u, axis=1) * np.linalg.norm(v, axis=1), 1e-300)
+    c = np.einsum("ij,ij->i", u, v) / np.maximum(
+        np.linalg.norm(u, axis=1) * np.linalg.norm(v, axis=1), 1e-300
+    )
     return np.arccos(np.clip(c, -1.0, 1.0))
 
 
@@ -275,7 +278,12 @@ def _split(P, NA, NB, closed, corner_angle, flip_angle):
     """Split one run at sharp corners / torch flips.
 
     Args:
-        P: nodes (m, 3); NA, NB: per-segment normals (m or m-1, 3).
+        P: nodes (m, 3) [m].
+        NA: per-segment normals of body a (m for a loop, else m - 1, 3).
+        NB: per-segment normals of body b (same shape).
+        closed: whether the run is a loop.
+        corner_angle: split below this interior angle [rad].
+        flip_angle: split above this turn of the torch axis [rad].
 
     Returns:
         list of (P, NA, NB, closed, end_angles, corner_angles), segment normals per piece.
@@ -312,7 +320,10 @@ def _split(P, NA, NB, closed, corner_angle, flip_angle):
     for s, e in zip(bounds[:-1], bounds[1:], strict=True):
         if e <= s:
             continue
-        ends = (node_interior.get(s) if (closed or s > 0) else None, node_interior.get(e) if e in cuts else None)
+        ends = (
+            node_interior.get(s) if (closed or s > 0) else None,
+            node_interior.get(e) if e in cuts else None,
+        )
         inner = [node_interior[k] for k in range(s + 1, e) if np.pi - node_interior[k] > _CORNER_REPORT]
         pieces.append((P[s : e + 1], NA[s:e], NB[s:e], False, ends, tuple(inner)))
     return pieces
@@ -467,9 +478,7 @@ def detect_joints(
             P = V[run.nodes]
             # orient segment normals: for body pairs by body; for creases the face left of travel
             if g[2] == "crease":
-                fwd = np.array(
-                    [he[k, 0] == run.nodes[j] for j, k in enumerate(sidx.tolist())], dtype=bool
-                )
+                fwd = np.array([he[k, 0] == run.nodes[j] for j, k in enumerate(sidx.tolist())], dtype=bool)
                 NA = np.where(fwd[:, None], nA[sidx], nB[sidx])
                 NB = np.where(fwd[:, None], nB[sidx], nA[sidx])
             else:
@@ -515,7 +524,9 @@ def detect_joints(
         if kinds is not None and kind not in kinds:
             continue
         P, NA, NB, ends, corners = _orient(P, NA, NB, closed, ends, corners)
-        seams.append((ia, ib, SOURCES.index(source), _key(P[0]), kind, source, P, NA, NB, closed, L, ends, corners))
+        seams.append(
+            (ia, ib, SOURCES.index(source), _key(P[0]), kind, source, P, NA, NB, closed, L, ends, corners)
+        )
     seams.sort(key=lambda s: (s[0], s[1], s[2], tuple(-x for x in s[3])))
     out = []
     count: dict[tuple[int, int], int] = defaultdict(int)
@@ -525,8 +536,17 @@ def detect_joints(
         name = f"{a}_crease_{count[(ia, ib)]}" if source == "crease" else f"{a}_{b}_{count[(ia, ib)]}"
         out.append(
             DetectedSeam(
-                name, kind, (a, b), source, P, NA, NB, bool(closed), L,
-                tuple(float(x) for x in corners), tuple(None if x is None else float(x) for x in ends),
+                name,
+                kind,
+                (a, b),
+                source,
+                P,
+                NA,
+                NB,
+                bool(closed),
+                L,
+                tuple(float(x) for x in corners),
+                tuple(None if x is None else float(x) for x in ends),
             )
         )
     return tuple(out)
