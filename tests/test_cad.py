@@ -172,3 +172,21 @@ def test_bad_units_and_scale():
     with pytest.raises(SpecError) as e:
         scaled.body("nope")
     assert "valid: plate, cube" in one_line(e)
+
+
+def test_moved_and_to_solids_feed_the_existing_workpiece():
+    from types import SimpleNamespace
+
+    from pipeline.cell.workpiece import build_workpiece
+
+    part = load_cad(LIB / "cube_plate.step")
+    T = np.eye(4)
+    T[:3, 3] = (0.46, 0.0, 0.0)
+    moved = part.moved(T)
+    np.testing.assert_allclose(moved.body("cube").bounds[0], [0.43, -0.03, 0.01], atol=1e-7)
+    solids = part.to_solids(T)
+    assert [s.name for s in solids] == ["plate", "cube"] and all(s.kind == "mesh" for s in solids)
+    wp = build_workpiece(SimpleNamespace(solids=solids, source=part.source))
+    assert wp.solid_names == ("plate", "cube")
+    # the union of a 200 x 200 x 10 plate and a 60 mm cube on it, placed at x = 460 mm
+    np.testing.assert_allclose(wp.bounds, [[0.36, -0.1, 0.0], [0.56, 0.1, 0.07]], atol=1e-7)

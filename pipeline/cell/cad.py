@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pipeline.cell.model import Solid
 from pipeline.errors import SpecError
 from pipeline.geometry.arrays import readonly
 
@@ -104,6 +105,28 @@ class CadPart:
             return self._by_name[name]
         except KeyError:
             raise SpecError(f"{self.source}: no body '{name}' (valid: {', '.join(self.names)})") from None
+
+    def moved(self, T) -> CadPart:
+        """The part moved rigidly by T (4, 4) [m] (e.g. the spec's ``workpiece.pose``): new vertices."""
+        T = np.asarray(T, dtype=float)
+        bodies = tuple(
+            CadBody(b.name, b.vertices @ T[:3, :3].T + T[:3, 3], b.faces, b.watertight) for b in self.bodies
+        )
+        return CadPart(bodies, self.source, self.units, self.scale)
+
+    def to_solids(self, T_world_part=None, key: str = "workpiece.file") -> tuple[Solid, ...]:
+        """The bodies as ``mesh`` :class:`~pipeline.cell.model.Solid` s placed at T_world_part (4, 4) [m].
+
+        This is how ``workpiece: {file: PART.step, pose}`` becomes the cell's solids: ``build_workpiece``
+        unites them and ``intersection: [a, b]`` seams name the bodies.
+        """
+        T = np.eye(4) if T_world_part is None else np.asarray(T_world_part, dtype=float)
+        return tuple(
+            Solid(
+                b.name, "mesh", T, vertices=b.vertices, faces=b.faces, file=self.source, key=f"{key}:{b.name}"
+            )
+            for b in self.bodies
+        )
 
     @property
     def bounds(self) -> np.ndarray:

@@ -61,6 +61,7 @@ SeamSource = Literal["contact", "intersection", "crease"]
 KINDS: tuple[str, ...] = ("fillet", "saddle", "butt", "groove")
 SOURCES: tuple[str, ...] = ("contact", "intersection", "crease")
 
+_CLASSES = ("", "corner", "flush", "crease")  # edge classes (index 0: not a joint edge)
 _CORNER_REPORT = math.radians(20.0)  # a kept polyline turn larger than this is listed in corner_angles
 _SADDLE_SPREAD = math.radians(10.0)
 
@@ -353,12 +354,22 @@ def _orient(P, NA, NB, closed, ends, corners):
         if abs(area[ax]) >= 0.1 * np.linalg.norm(area):
             sign = float(np.sign(area[ax])) or 1.0
             break
-    start = max(range(len(P)), key=lambda i: _key(P[i]))
+    R = np.round(P, 7)
+    start = int(np.lexsort((-R[:, 2], -R[:, 1], -R[:, 0]))[0])  # largest (x, y, z)
     order = np.r_[np.arange(start, len(P)), np.arange(0, start)]
     if sign < 0:
         order = np.r_[order[:1], order[1:][::-1]]
         corners = tuple(reversed(corners))
     return P[order], NA[order], NB[order], ends, corners
+
+
+def _pair_source(ma, mb) -> str:
+    """``intersection`` when two bodies overlap (volume > 1e-6 of the smaller one), else ``contact``."""
+    (a0, a1), (b0, b1) = (np.reshape(m.bounding_box(), (2, 3)) for m in (ma, mb))
+    if np.min(np.minimum(a1, b1) - np.maximum(a0, b0)) <= 1e-9:  # boxes only touch: cannot overlap
+        return "contact"
+    vmin = min(ma.volume(), mb.volume())
+    return "intersection" if (ma ^ mb).volume() > 1e-6 * vmin else "contact"
 
 
 def _pairs(names: tuple[str, ...], between) -> set[tuple[int, int]] | None:
@@ -435,35 +446,38 @@ def detect_joints(
     theta = _angle(nA, nB)
     concave = np.einsum("ij,ij->i", np.cross(nA, nB), e) < 0
     bA, bB = tb[tA], tb[tB]
-    cls = np.full(len(he), "", dtype=object)
+    cls = np.zeros(len(he), dtype=np.int64)  # 0 none, else an index into _CLASSES
     diff = bA != bB
-    cls[diff & (theta < flush_angle)] = "flush"
-    cls[diff & (theta >= flush_angle) & concave] = "corner"
+    cls[diff & (theta < flush_angle)] = _CLASSES.index("flush")
+    cls[diff & (theta >= flush_angle) & concave] = _CLASSES.index("corner")
     if "crease" in sources:  # only on bodies that form no joint with another body (fused parts)
         lo, hi = crease_range
         joined = np.zeros(len(names), dtype=bool)
-        joined[bA[cls != ""]] = True
-        joined[bB[cls != ""]] = True
-        cls[~diff & ~joined[bA] & concave & (theta >= lo) & (theta <= hi)] = "crease"
-    sel = np.flatnonzero(cls != "")
+        joined[bA[cls > 0]] = True
+        joined[bB[cls > 0]] = True
+        cls[~diff & ~joined[bA] & concave & (theta >= lo) & (theta <= hi)] = _CLASSES.index("crease")
     # per edge: body a / b (a <= b) and which triangle is a's
     a_idx = np.minimum(bA, bB)
     b_idx = np.maximum(bA, bB)
     a_is_A = bA <= bB
-    groups: dict[tuple, list[int]] = defaultdict(list)
-    for i in sel.tolist():
-        g = (int(a_idx[i]), int(b_idx[i]), cls[i])
-        if allowed is not None and g[:2] not in allowed:
-            continue
-        groups[g].append(i)
+    nb = len(names)
+    gcode = (a_idx * nb + b_idx) * len(_CLASSES) + cls
+    sel = np.flatnonzero(cls > 0)
+    if allowed is not None:
+        ok = np.isin(a_idx[sel] * nb + b_idx[sel], [a * nb + b for a, b in allowed])
+        sel = sel[ok]
+    sel = sel[np.argsort(gcode[sel], kind="stable")]
+    codes, first = np.unique(gcode[sel], return_index=True)
+    groups: dict[tuple, np.ndarray] = {}
+    for c, idx in zip(codes.tolist(), np.split(sel, first[1:]) if len(sel) else [], strict=True):
+        groups[(c // len(_CLASSES) // nb, c // len(_CLASSES) % nb, _CLASSES[c % len(_CLASSES)])] = idx
     # junction nodes: shared by several groups, or touching >= 3 bodies
-    node_groups: dict[int, set] = defaultdict(set)
-    for g, idx in groups.items():
-        for n in np.unique(he[idx]).tolist():
-            node_groups[n].add(g)
-    vb = np.unique(np.stack([um.faces.ravel(), np.repeat(tb, 3)], 1), axis=0)
-    nbodies = np.bincount(vb[:, 0], minlength=len(V))
-    stops = {n for n, gs in node_groups.items() if len(gs) > 1 or nbodies[n] >= 3}
+    ncode = nb * nb * len(_CLASSES)
+    node_gc = np.unique(he[sel].ravel() * ncode + np.repeat(gcode[sel], 2))
+    ngroups = np.bincount(node_gc // ncode, minlength=len(V))
+    vbk = np.unique(um.faces.ravel() * nb + np.repeat(tb, 3))
+    nbodies = np.bincount(vbk // nb, minlength=len(V))
+    stops = set(np.flatnonzero((ngroups > 1) | ((nbodies >= 3) & (ngroups > 0))).tolist())
     corner_nodes: dict[tuple, set[int]] = defaultdict(set)
     for g, idx in groups.items():
         if g[2] == "corner":
@@ -471,14 +485,14 @@ def detect_joints(
 
     raw = []  # (group, P, NA_seg, NB_seg, closed, ends, corners)
     for g in sorted(groups):
-        idx = np.asarray(groups[g])
+        idx = groups[g]
         seg = he[idx]
         for run in _chain(seg, stops, g):
             sidx = idx[run.segs]
             P = V[run.nodes]
             # orient segment normals: for body pairs by body; for creases the face left of travel
             if g[2] == "crease":
-                fwd = np.array([he[k, 0] == run.nodes[j] for j, k in enumerate(sidx.tolist())], dtype=bool)
+                fwd = he[sidx, 0] == np.asarray(run.nodes[: len(sidx)])
                 NA = np.where(fwd[:, None], nA[sidx], nB[sidx])
                 NB = np.where(fwd[:, None], nB[sidx], nA[sidx])
             else:
@@ -503,9 +517,7 @@ def detect_joints(
             source = "crease"
         else:
             if (ia, ib) not in pair_source:
-                inter = um.manifolds[ia] ^ um.manifolds[ib]
-                vmin = min(um.manifolds[ia].volume(), um.manifolds[ib].volume())
-                pair_source[(ia, ib)] = "intersection" if inter.volume() > 1e-6 * vmin else "contact"
+                pair_source[(ia, ib)] = _pair_source(um.manifolds[ia], um.manifolds[ib])
             source = pair_source[(ia, ib)]
         if source not in sources:
             continue
