@@ -190,3 +190,13 @@ def test_moved_and_to_solids_feed_the_existing_workpiece():
     assert wp.solid_names == ("plate", "cube")
     # the union of a 200 x 200 x 10 plate and a 60 mm cube on it, placed at x = 460 mm
     np.testing.assert_allclose(wp.bounds, [[0.36, -0.1, 0.0], [0.56, 0.1, 0.07]], atol=1e-7)
+
+
+def test_3mf_declared_millimetres_come_out_in_metres(tmp_path):
+    scene = trimesh.Scene()
+    scene.add_geometry(trimesh.creation.box((100, 50, 20)), node_name="block")
+    path = tmp_path / "block.3mf"
+    path.write_bytes(scene.export(file_type="3mf"))  # trimesh writes unit="millimeter"
+    part = load_cad(path)
+    assert part.names == ("block",) and part.units == "mm"
+    np.testing.assert_allclose(np.ptp(part.bodies[0].vertices, axis=0), [0.1, 0.05, 0.02], atol=1e-9)

@@ -80,7 +80,7 @@ class CadPart:
         bodies: the bodies, in file order (STEP: product order; single-mesh files: component order).
         source: the file read.
         units: the file's length unit as used: ``mm``/``m``/``inch``/... (from a STEP header), ``m``
-            (glTF, and STEP files without a unit declaration), ``file`` (3MF, as trimesh reads it), or
+            (glTF, and STEP files without a unit declaration), the 3MF's declared unit, or
             the ``units`` argument for STL/OBJ/PLY (``scale`` when only a scale was given).
         scale: the ``scale`` argument (1.0 when not given): the factor applied on top of the units.
     """
@@ -231,7 +231,7 @@ def load_cad(path, *, units: str | None = None, scale: float | None = None) -> C
     if not has_units and units is None and scale is None:
         raise _fail(p, f".{suffix} files have no units", "valid: units m or mm, or a scale to metres")
     if has_units:
-        used = _step_units(p) if suffix in ("step", "stp") else ("m" if suffix in ("glb", "gltf") else "file")
+        used = _step_units(p) if suffix in ("step", "stp") else "m"
     else:
         used = units if units is not None else "scale"
     factor = (UNITS[units] if units is not None else 1.0) * (1.0 if scale is None else float(scale))
@@ -248,9 +248,11 @@ def load_cad(path, *, units: str | None = None, scale: float | None = None) -> C
 
     bodies: list[tuple[str, object]] = []
     if isinstance(loaded, trimesh.Scene):
-        if has_units and suffix == "3mf" and loaded.units not in (None, "m", "meters"):
-            loaded = loaded.convert_units("m", guess=False)
-            used = "file"
+        if suffix == "3mf":  # 3MF declares its unit (default millimetre); trimesh keeps the numbers
+            u = str(loaded.units or "millimeter").lower()
+            used = {"millimeter": "mm", "meter": "m", "centimeter": "cm", "inch": "inch"}.get(u, u)
+            if u not in ("m", "meter", "meters"):
+                loaded = loaded.convert_units("m", guess=False)
         nodes = sorted(loaded.graph.nodes_geometry, key=_natural)
         for n in nodes:
             T, g = loaded.graph[n]

@@ -330,6 +330,17 @@ def _split(P, NA, NB, closed, corner_angle, flip_angle):
     return pieces
 
 
+def _corners(P: np.ndarray, closed: bool) -> tuple[float, ...]:
+    """Interior angles [rad] at the vertices of a polyline (P, 3) turning by more than 20 deg, in order."""
+    D = np.roll(P, -1, axis=0) - P
+    if closed:
+        prev, nxt = np.roll(D, 1, axis=0), D
+    else:
+        prev, nxt = D[:-2], D[1:-1]
+    interior = np.pi - _angle(prev, nxt)
+    return tuple(float(a) for a in interior if np.pi - a > _CORNER_REPORT)
+
+
 def _node_normals(seg_n: np.ndarray, closed: bool) -> np.ndarray:
     if closed:
         n = seg_n + np.roll(seg_n, 1, axis=0)
@@ -536,6 +547,7 @@ def detect_joints(
         if kinds is not None and kind not in kinds:
             continue
         P, NA, NB, ends, corners = _orient(P, NA, NB, closed, ends, corners)
+        corners = _corners(P, closed)
         seams.append(
             (ia, ib, SOURCES.index(source), _key(P[0]), kind, source, P, NA, NB, closed, L, ends, corners)
         )
