@@ -278,3 +278,12 @@ def test_plain_bodies_in_metres_butt_joint():
     butts = [x for x in s if x.kind == "butt"]
     assert lengths_mm([x for x in butts if x.length > 0.05]) == pytest.approx([100.0, 100.0], abs=1e-3)
     assert all(x.source == "contact" for x in s)
+
+
+@pytest.mark.parametrize("dz", [1e-9, -1e-9, 3e-7])
+def test_contact_within_float_noise_is_still_contact(dz):
+    plate, cube = load_cad(LIB / "cube_plate.step").bodies
+    lifted = CadBody("cube", cube.vertices + [0.0, 0.0, dz], cube.faces, True)
+    (x,) = detect_joints([plate, lifted])
+    assert x.source == "contact" and x.closed and x.length == pytest.approx(0.24, abs=1e-6)
+    assert detect_joints([plate, lifted], snap=None) == () if dz > 0 else True  # exact booleans: a gap

@@ -144,8 +144,12 @@ def _unit_normals(V: np.ndarray, F: np.ndarray) -> np.ndarray:
     return n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
 
 
-def unite_bodies(bodies) -> UnionMesh:
+def unite_bodies(bodies, snap: float | None = 1e-6) -> UnionMesh:
     """Unite bodies (objects with ``name``, ``vertices`` (V, 3) [m], ``faces`` (F, 3)) keeping provenance.
+
+    ``snap`` [m]: vertex coordinates are rounded to this grid first (None: not), so faces that touch
+    in the CAD but differ by float noise (float32 GLB from cascadio, placement transforms: ~1e-8 m)
+    coincide exactly; manifold3d's booleans are exact, and a 1 nm gap would otherwise be no contact.
 
     Raises:
         SpecError: no bodies, a body manifold3d does not accept as a closed oriented 2-manifold, or a
@@ -158,6 +162,8 @@ def unite_bodies(bodies) -> UnionMesh:
     base_id = int(m3d.Manifold.reserve_ids(len(bodies)))
     for k, b in enumerate(bodies):
         V = np.array(b.vertices, dtype=np.float64, order="C")
+        if snap:
+            V = np.ascontiguousarray(np.round(V / snap) * snap)
         F = np.array(b.faces, dtype=np.uint64, order="C")
         mesh = m3d.Mesh64(
             vert_properties=V,
@@ -414,6 +420,7 @@ def detect_joints(
     flip_angle: float = math.radians(75.0),
     flush_angle: float = math.radians(20.0),
     groove_angle: float = math.radians(75.0),
+    snap: float | None = 1e-6,
 ) -> tuple[DetectedSeam, ...]:
     """Detect the weld joints (inside corners) of a CAD part.
 
@@ -433,6 +440,8 @@ def detect_joints(
         flip_angle: split where the nominal torch axis turns by more than this [rad] at one vertex.
         flush_angle: faces of two bodies closer than this [rad] to coplanar form a flush (butt) edge.
         groove_angle: a concave joint with an opening below this [rad] is a ``groove``.
+        snap: grid [m] the vertex coordinates are rounded to before the union (None: off), so
+            faces touching within float noise count as contact (see :func:`unite_bodies`).
 
     Returns:
         The seams, in the deterministic order described in the module docstring.
@@ -447,7 +456,7 @@ def detect_joints(
     for k in kinds or ():
         if k not in KINDS:
             raise SpecError(f"detect_joints: kinds: unknown '{k}' (valid: {', '.join(KINDS)})")
-    um = unite_bodies(body_list)
+    um = unite_bodies(body_list, snap)
     names = um.names
     allowed = _pairs(names, between)
     V, tb, tn = um.vertices, um.tri_body, um.tri_normal
