@@ -286,4 +286,5 @@ def test_contact_within_float_noise_is_still_contact(dz):
     lifted = CadBody("cube", cube.vertices + [0.0, 0.0, dz], cube.faces, True)
     (x,) = detect_joints([plate, lifted])
     assert x.source == "contact" and x.closed and x.length == pytest.approx(0.24, abs=1e-6)
-    assert detect_joints([plate, lifted], snap=None) == () if dz > 0 else True  # exact booleans: a gap
+    if dz > 0:  # without snapping the exact booleans see a gap: no union, no seam
+        assert detect_joints([plate, lifted], snap=None) == ()
