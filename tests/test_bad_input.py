@@ -117,7 +117,8 @@ def test_robot_file_with_unknown_key(tmp_path, capsys):
         spec,
         2,
         re.escape(f"{robot}: controler_rate: unknown key 'controler_rate'; did you mean 'controller_rate'?"),
-        r"\(valid: units, name, description, kinematics, dh, links, joints, controller_rate, .*\) \[line 27\]$",
+        r"\(valid: units, name, description, kinematics, dh, links, joints, controller_rate, .*\) "
+        r"\[line 27\]$",
     )
 
 
