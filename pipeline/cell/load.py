@@ -38,6 +38,7 @@ from pipeline.cell.model import (
     SeamSpec,
     Solid,
 )
+from pipeline.cell.cad import load_cad
 from pipeline.cell.schema import OBSTACLE_KINDS, PoseM, SpecM
 from pipeline.errors import MeshError, SpecError
 from pipeline.geometry.shapes import Shape
@@ -171,17 +172,17 @@ def _check_plausible(key: str, raw: float | None, si: float, units: dict[str, st
     raise rep.error(tuple(key.split(".")), problem, valid)
 
 
-def _resolve_file(value: str, base: Path, rep: Reporter, loc: tuple) -> Path:
+MESH_VALID = "an existing STL/OBJ/PLY file, relative to the spec"
+CAD_VALID = "an existing STEP/STP, GLB/glTF, 3MF, OBJ, STL or PLY file, relative to the spec"
+
+
+def _resolve_file(value: str, base: Path, rep: Reporter, loc: tuple, valid: str = MESH_VALID) -> Path:
     p = Path(value).expanduser()
     p = p if p.is_absolute() else base / p
     if p.exists() and not stat.S_ISREG(p.stat().st_mode):  # stat only: opening a FIFO would block
-        raise rep.error(
-            loc,
-            f"not a regular file: {p} (a device, FIFO or folder)",
-            "an existing STL/OBJ/PLY file, relative to the spec",
-        )
+        raise rep.error(loc, f"not a regular file: {p} (a device, FIFO or folder)", valid)
     if not p.is_file():
-        raise rep.error(loc, f"file not found: {p}", "an existing STL/OBJ/PLY path, relative to the spec")
+        raise rep.error(loc, f"file not found: {p}", valid)
     return p.resolve()
 
 
@@ -255,6 +256,16 @@ def _convert(m: SpecM, source: Path, rep: Reporter) -> Cell:
     solids: list[Solid] = []
     names: list[str] = []
     extents: list[np.ndarray] = []  # corner points [m] in the part frame
+    if wp is not None and wp.file is not None:  # a CAD part: one mesh solid per body
+        path = _resolve_file(wp.file, base, rep, ("workpiece", "file"), CAD_VALID)
+        try:
+            part = load_cad(path, units=wp.units, scale=wp.scale)
+        except SpecError as err:
+            raise rep.error(("workpiece", "file"), str(err).replace(f"{path}: ", "", 1)) from None
+        for solid in part.to_solids(T_world_part):
+            names.append(solid.name)
+            solids.append(solid)
+            extents.append(np.asarray(solid.vertices))
     for i, s in enumerate(wp.solids if wp else []):
         loc = ("workpiece", "solids", i)
         key = keypath(loc)

@@ -84,8 +84,19 @@ class SolidM(_M):
 
 class WorkpieceM(_M):
     pose: PoseM = PoseM()
-    solids: Annotated[list[SolidM], Field(min_length=1)]
+    file: Annotated[str, Field(strict=True, min_length=1)] | None = None
+    units: Literal["m", "mm"] | None = None
+    scale: Pos | None = None
+    solids: list[SolidM] = []
     tolerance: Pos | None = None
+
+    @model_validator(mode="after")
+    def _some_part(self) -> WorkpieceM:
+        if self.file is None and not self.solids:
+            raise ValueError("a workpiece needs a CAD 'file' or at least one of 'solids' (or both)")
+        if self.file is None and (self.units is not None or self.scale is not None):
+            raise ValueError("units and scale are for the CAD file: give 'file' too, or drop them")
+        return self
 
 
 class PlaneM(_M):
