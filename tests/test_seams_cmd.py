@@ -1,0 +1,107 @@
+"""``seamplan seams`` and ``workpiece: {file: PART.step}``: CAD parts in, weld joints out.
+
+Oracles: the generating dimensions of the bundled CAD library (workpieces/cad/make_library.py: a
+60 mm cube on a plate, the 300 mm T-joint, the tee's pipes r 60/30 mm, whose saddle length is
+integrated here from the analytic curve), PNG signature bytes, and the primitive tee's plan.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from conftest import TEE, assert_one_line_error, run_main, write
+
+from pipeline.app.job import run_plan
+from pipeline.resources import workpieces_dir
+
+CAD = workpieces_dir() / "cad"
+
+
+def _saddle_length(R: float, r: float, n: int = 200_000) -> float:
+    """Length of the intersection of x^2 + z^2 = R^2... here: main along x (radius R), branch along z (r)."""
+    t = np.linspace(0.0, 2 * np.pi, n + 1)
+    P = np.stack([r * np.cos(t), r * np.sin(t), np.sqrt(R * R - (r * np.sin(t)) ** 2)], -1)
+    return float(np.linalg.norm(np.diff(P, axis=0), axis=1).sum())
+
+
+def _seams(capsys, *args):
+    code, out, err = run_main(["seams", *map(str, args), "--json"], capsys)
+    assert code == 0, err
+    return json.loads(out)["seams"]
+
+
+def test_cube_on_a_plate_is_one_closed_square(capsys):
+    (s,) = _seams(capsys, CAD / "cube_plate.step")
+    assert s["closed"] and s["kind"] == "fillet" and set(s["bodies"]) == {"plate", "cube"}
+    assert s["length"] == pytest.approx(4 * 0.060, abs=1e-6)
+    assert s["corner_angles"] == pytest.approx([90.0] * 4, abs=0.01)
+
+
+def test_t_joint_has_two_fillets_of_its_length(capsys):
+    seams = _seams(capsys, CAD / "tjoint.step")
+    assert [s["kind"] for s in seams] == ["fillet", "fillet"]
+    assert [s["length"] for s in seams] == pytest.approx([0.3, 0.3], abs=1e-6)
+
+
+def test_a_specs_workpiece_gives_the_tee_saddle(capsys):
+    (s,) = _seams(capsys, TEE)
+    assert s["kind"] == "saddle" and s["closed"] and s["source"] == "intersection"
+    # the spec's pipes are meshed polygons: within 0.5 % of the true saddle
+    assert s["length"] == pytest.approx(_saddle_length(0.060, 0.030), rel=5e-3)
+
+
+def test_fused_stl_needs_units_and_finds_the_creases(capsys):
+    res = run_main(["seams", CAD / "tjoint_fused.stl"], capsys)
+    assert_one_line_error(res, 2, "tjoint_fused.stl", "no units", "m or mm")
+    seams = _seams(capsys, CAD / "tjoint_fused.stl", "--units", "mm")
+    assert [s["source"] for s in seams] == ["crease", "crease"]
+    assert [s["length"] for s in seams] == pytest.approx([0.3, 0.3], abs=1e-4)
+
+
+def test_png_and_bad_options(tmp_path, capsys):
+    png = tmp_path / "cube.png"
+    code, out, err = run_main(["seams", CAD / "cube_plate.step", "--png", png], capsys)
+    assert code == 0, err
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and "fillet" in out and "closed" in out
+    res = run_main(["seams", CAD / "cube_plate.step", "--between", "plate,nope"], capsys)
+    assert_one_line_error(res, 2, "--between", "valid: plate, cube")
+    res = run_main(["seams", tmp_path / "missing.step"], capsys)
+    assert_one_line_error(res, 2, "missing.step", "no such file")
+    res = run_main(["seams", TEE, "--units", "mm"], capsys)
+    assert_one_line_error(res, 2, "--units/--scale are for CAD files")
+
+
+def test_spec_with_a_step_workpiece_plans_like_the_primitive_tee(tmp_path, tee_job):
+    (tmp_path / "tee.step").write_bytes((CAD / "tee.step").read_bytes())
+    text = TEE.read_text()
+    a, b = text.index("workpiece:"), text.index("seams:")
+    text = text[:a] + "workpiece:\n  file: tee.step\n  pose: {xyz: [460, 0, 0], rpy: [0, 0, 0]}\n" + text[b:]
+    job = run_plan(write(tmp_path, text, "tee_step.yaml"), tmp_path / "t.mcap")
+    assert [s.name for s in job.cell.solids] == ["main", "branch"]
+    for key in ("reconfigurations", "gaps", "num_optimal"):
+        assert job.summary[key] == tee_job.summary[key], key
+    assert job.summary["welded_length"] == pytest.approx(_saddle_length(0.060, 0.030), rel=5e-3)
+
+
+@pytest.mark.parametrize(
+    "workpiece, needles",
+    [
+        ("workpiece:\n  file: nope.step\n", ["workpiece.file: file not found", "STEP/STP, GLB/glTF"]),
+        ("workpiece:\n  file: part.stl\n", ["workpiece.file", "no units", "m or mm"]),
+        ("workpiece:\n  file: part.stl\n  units: inch\n", ["workpiece.units", "'m' or 'mm'"]),
+        (
+            "workpiece:\n  units: mm\n  solids: []\n",
+            ["workpiece", "a CAD 'file' or at least one of 'solids'"],
+        ),
+    ],
+)
+def test_bad_workpiece_file_is_one_line(tmp_path, capsys, workpiece, needles):
+    (tmp_path / "part.stl").write_bytes((CAD / "tjoint_fused.stl").read_bytes())
+    text = TEE.read_text()
+    a, b = text.index("workpiece:"), text.index("seams:")
+    spec = write(tmp_path, text[:a] + workpiece + text[b:], "spec.yaml")
+    res = run_main(["plan", spec, "-o", tmp_path / "out" / "x.mcap", "--quiet"], capsys)
+    assert_one_line_error(res, 2, "spec.yaml", *needles)
+    assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
