@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from pipeline.cell.cad import load_cad
 from pipeline.cell.model import (
     ANGLE_UNITS,
     DEFAULTS,
@@ -38,7 +39,6 @@ from pipeline.cell.model import (
     SeamSpec,
     Solid,
 )
-from pipeline.cell.cad import load_cad
 from pipeline.cell.schema import OBSTACLE_KINDS, PoseM, SpecM
 from pipeline.errors import MeshError, SpecError
 from pipeline.geometry.shapes import Shape
