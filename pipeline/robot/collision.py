@@ -51,6 +51,7 @@ import pinocchio as pin
 
 from pipeline.errors import SpecError
 from pipeline.geometry.shapes import Shape
+from pipeline.robot.broadphase import UNDECIDED, Broadphase, Unsupported
 from pipeline.robot.description import LinkShape, Tool, robot_pairs
 from pipeline.robot.model import Robot
 
@@ -153,6 +154,7 @@ class CollisionWorld:
         margin: float = 0.0,
         *,
         self_margin: float = 0.0,
+        broadphase: bool = True,
     ) -> None:
         """Build the geometry model and the ordered pair list.
 
@@ -162,6 +164,8 @@ class CollisionWorld:
             shapes: environment shapes in the world (= ``base_link``) frame.
             margin: clearance to the environment [m], >= 0.
             self_margin: clearance for self pairs [m], >= 0.
+            broadphase: decide what cheap vectorised distance bounds can decide before coal
+                (:mod:`pipeline.robot.broadphase`; the same codes; False: coal only, e.g. for oracles).
 
         Raises:
             SpecError: negative margins, duplicate or malformed environment shapes.
@@ -330,6 +334,19 @@ class CollisionWorld:
             self._groups.append((int(code), gdg))
         self.static_contacts: tuple[str, ...] = tuple(static)
 
+        # ---- vectorised broadphase in front of classify()/check() (same answers, see its module) ----
+        n_prims = len(prims)
+        self.broadphase: Broadphase | None = None
+        """The conservative vectorised bounds (None: disabled, or unsupported for this robot model)."""
+        if broadphase:
+            bp_pairs = [
+                (a, b if c == SELF else b - n_prims, c) for (a, b, c) in ordered
+            ]
+            try:
+                self.broadphase = Broadphase(robot, prims, shapes, bp_pairs, self.margin, self.self_margin)
+            except Unsupported:
+                self.broadphase = None
+
         # ---- air: the same objects and pairs plus the tool's tip (its own model, shared shapes) -----
         self._gm_air, self._gd_air, self._bp_air = gm, self._gd, self._bp
         self._air_pair_code = self._pair_code
@@ -372,7 +389,8 @@ class CollisionWorld:
         """Geometry names of the tool's tip primitives (checked by the air checks only)."""
 
     def __reduce__(self):
-        return (_rebuild, (self.robot, self.tool, self.shapes, self.margin, self.self_margin))
+        args = (self.robot, self.tool, self.shapes, self.margin, self.self_margin, self.broadphase is not None)
+        return (_rebuild, args)
 
     @property
     def n_pairs(self) -> int:
@@ -415,8 +433,13 @@ class CollisionWorld:
         Qa = self._Q(Q)
         m, d, bp = self._model, self._data, self._bp_air if air else self._bp
         out = np.empty(Qa.shape[0], dtype=bool)
+        todo: Any = range(Qa.shape[0])
+        if self.broadphase is not None and not air and Qa.shape[0] > 1:
+            code = self.broadphase.classify(Qa)
+            out[:] = code != FREE
+            todo = np.flatnonzero(code == UNDECIDED).tolist()
         cc = pin.computeCollisions
-        for i in range(Qa.shape[0]):  # pinocchio has no batch API; one C++ call per configuration
+        for i in todo:  # pinocchio has no batch API; one C++ call per configuration
             out[i] = cc(m, d, bp, Qa[i], True)
         return out
 
@@ -450,9 +473,14 @@ class CollisionWorld:
         Qa = self._Q(Q)
         m, d, gm, bp = self._model, self._data, self._gm, self._bp
         out = np.zeros(Qa.shape[0], dtype=np.int64)
+        todo: Any = range(Qa.shape[0])
+        if self.broadphase is not None:  # decides what its bounds can; the rest below, exactly
+            out = self.broadphase.classify(Qa)
+            todo = np.flatnonzero(out == UNDECIDED).tolist()
+            out[todo] = FREE
         cc = pin.computeCollisions
         groups = self._groups
-        for i in range(Qa.shape[0]):
+        for i in todo:
             q = Qa[i]
             if cc(m, d, bp, q, True):  # broadphase first (fast for free configurations)
                 for code, gdg in groups:  # then reason by reason, in evaluation order
@@ -489,8 +517,15 @@ class CollisionWorld:
         return {g.name: gd.oMg[i].homogeneous.copy() for i, g in enumerate(gm.geometryObjects)}
 
 
-def _rebuild(robot: Robot, tool: Tool, shapes: tuple[Shape, ...], margin: float, self_margin: float):
-    return CollisionWorld(robot, tool, shapes, margin, self_margin=self_margin)
+def _rebuild(
+    robot: Robot,
+    tool: Tool,
+    shapes: tuple[Shape, ...],
+    margin: float,
+    self_margin: float,
+    broadphase: bool = True,
+):
+    return CollisionWorld(robot, tool, shapes, margin, self_margin=self_margin, broadphase=broadphase)
 
 
 __all__ = ["CollisionWorld", "FREE", "SELF", "ENV0", "environment_geometry", "tip_geometry"]

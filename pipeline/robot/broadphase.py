@@ -1,0 +1,482 @@
+"""Conservative vectorised distance bounds in front of the exact (coal) collision check.
+
+:class:`Broadphase` decides, for a batch of configurations Q (M, 6) [rad] at once in numpy, the
+``classify`` code of every configuration whose code is *certain* from cheap distance bounds, and
+leaves the others (:data:`UNDECIDED`) to the exact check. It never decides differently from the
+exact check: every bound below is a rigorous lower (and, where used, upper) bound on the distance
+coal computes, and a pair is called free (colliding) only when its lower (upper) bound clears the
+pair's clearance by :data:`TOL`.
+
+Model
+-----
+* every robot/tool primitive is its segment ``p0``-``p1`` with radius ``r`` (a capsule; a sphere is a
+  zero-length segment; a cylinder is contained in the capsule of the same segment and radius, so its
+  capsule distance is a lower bound only and a cylinder never makes a pair *certainly* colliding,
+  except against halfspaces, where its lowest point is exact);
+* primitive poses: the joint-origin chain of the robot (``T_base_link_base``, ``joint_origins``),
+  one fixed transform per primitive from its chain frame to the primitive, computed at construction
+  and verified against pinocchio at random configurations (:class:`Unsupported` if it does not
+  match, e.g. a model whose joints are not the chain's);
+* pair bounds: halfspaces exact (signed heights of the segment ends); self pairs and environment
+  spheres/capsules the exact segment-segment distance; environment cylinders the capsule bound and
+  the two cap planes; boxes the six face planes (lower) and the point-box distance of the ends and
+  the midpoint (upper); meshes a :class:`DistanceGrid` pair (coarse, far reaching; fine, near the
+  surface) of the triangle *surface* (the exact check tests the surface, not the solid) plus the
+  mesh's bounding box.
+
+Decision (the same order as the exact check): the exact check reports the first *group* (a
+``classify`` code, in evaluation order) that has a colliding pair. Going through the groups in that
+order, a configuration is decided as soon as a group is certainly colliding (its code) while every
+earlier group was certainly free; it is FREE when every group is certainly free; otherwise undecided.
+Groups are evaluated lazily, only for the configurations still open.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from collections import OrderedDict
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from pipeline.geometry.shapes import Shape
+from pipeline.robot.description import LinkShape
+from pipeline.robot.model import Robot
+
+UNDECIDED = -1
+"""Code of a configuration the bounds cannot decide (the exact check must)."""
+TOL = 1e-5
+"""Safety band [m] around every clearance: bounds within it decide nothing (coal's GJK tolerance)."""
+_SELF = 1
+_ENV0 = 2
+_SQRT3_2 = 0.5 * np.sqrt(3.0)
+
+
+class Unsupported(ValueError):
+    """The robot's pinocchio model does not follow its joint-origin chain (no broadphase for it)."""
+
+
+# ---- geometry kernels ------------------------------------------------------------------------------
+
+
+def segment_distance(p0: np.ndarray, p1: np.ndarray, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
+    """Exact distance between segments p0-p1 and q0-q1, broadcast over leading axes (..., 3) -> (...).
+
+    Ericson, Real-Time Collision Detection 5.1.9, vectorised; zero-length segments (points) included.
+    """
+    d1, d2, r = p1 - p0, q1 - q0, p0 - q0
+    a = np.einsum("...i,...i->...", d1, d1)
+    e = np.einsum("...i,...i->...", d2, d2)
+    f = np.einsum("...i,...i->...", d2, r)
+    c = np.einsum("...i,...i->...", d1, r)
+    b = np.einsum("...i,...i->...", d1, d2)
+    eps = 1e-18
+    a_ok, e_ok = a > eps, e > eps
+    a_s, e_s = np.where(a_ok, a, 1.0), np.where(e_ok, e, 1.0)
+    den = a * e - b * b
+    den_ok = den > 1e-18 * np.maximum(a * e, eps)
+    s = np.where(den_ok, np.clip((b * f - c * e) / np.where(den_ok, den, 1.0), 0.0, 1.0), 0.0)
+    t = (b * s + f) / e_s
+    s = np.where(t < 0.0, np.clip(-c / a_s, 0.0, 1.0), np.where(t > 1.0, np.clip((b - c) / a_s, 0.0, 1.0), s))
+    t = np.clip(t, 0.0, 1.0)
+    # degenerate segments: p a point -> s = 0, t = clip(f / e); q a point -> t = 0, s = clip(-c / a)
+    s = np.where(a_ok, np.where(e_ok, s, np.clip(-c / a_s, 0.0, 1.0)), 0.0)
+    t = np.where(e_ok, np.where(a_ok, t, np.clip(f / e_s, 0.0, 1.0)), 0.0)
+    diff = r + s[..., None] * d1 - t[..., None] * d2
+    return np.sqrt(np.einsum("...i,...i->...", diff, diff))
+
+
+def _subdivide(tri: np.ndarray, edge: float) -> np.ndarray:
+    """Triangles (T, 3, 3) split at their longest edge's midpoint until every edge is <= ``edge`` [m]."""
+    done = []
+    while len(tri):
+        e = np.stack([np.linalg.norm(tri[:, (k + 1) % 3] - tri[:, k], axis=1) for k in range(3)], 1)
+        big = e.max(axis=1) > edge
+        done.append(tri[~big])
+        tri, e = tri[big], e[big]
+        k = e.argmax(axis=1)  # longest edge k: vertices k, k+1 (opposite vertex k+2)
+        i = np.arange(len(tri))
+        va, vb, vc = tri[i, k], tri[i, (k + 1) % 3], tri[i, (k + 2) % 3]
+        m = 0.5 * (va + vb)
+        tri = np.concatenate([np.stack([va, m, vc], 1), np.stack([m, vb, vc], 1)])
+    return np.concatenate(done) if done else np.zeros((0, 3, 3))
+
+
+def _windowed_edt(marked: np.ndarray, K: int) -> np.ndarray:
+    """Euclidean distance [cells] from every node to the nearest marked node, exact where < K.
+
+    Returns float64 of ``marked.shape``: the exact distance where it is < K, else a value >= K (never
+    below the exact distance, never below K where the exact one is >= K). Separable: an exact pass
+    along axis 0, then windowed (|offset| <= K) min-plus passes along axes 1 and 2.
+    """
+    n0 = marked.shape[0]
+    ar = np.arange(n0, dtype=np.int64)[:, None, None]
+    big = np.int64(1 << 40)
+    fwd = np.maximum.accumulate(np.where(marked, ar, -big), axis=0)
+    bwd = np.minimum.accumulate(np.where(marked, ar, big)[::-1], axis=0)[::-1]
+    d0 = np.minimum(ar - fwd, bwd - ar).astype(np.float64)
+    cap = float((K + 1) ** 2)
+    f = np.minimum(d0 * d0, cap)
+    for axis in (1, 2):
+        g = f.copy()
+        n = f.shape[axis]
+        for s in range(1, min(K, n - 1) + 1):
+            lo = [slice(None)] * 3
+            hi = [slice(None)] * 3
+            lo[axis], hi[axis] = slice(s, None), slice(None, -s)
+            lo_t, hi_t = tuple(lo), tuple(hi)
+            s2 = float(s * s)
+            np.minimum(g[lo_t], f[hi_t] + s2, out=g[lo_t])
+            np.minimum(g[hi_t], f[lo_t] + s2, out=g[hi_t])
+        f = g
+    return np.sqrt(f)
+
+
+@dataclass(frozen=True)
+class DistanceGrid:
+    """Bounds on the distance to a triangle surface, on a regular grid (world frame, axis aligned).
+
+    Built from surface samples (the vertices of the surface subdivided to edges <= ``h / 2``, every
+    surface point within ``cover`` of one), each marked at its nearest node (within ``snap``), and the
+    windowed Euclidean distance transform of the marked nodes (exact below ``K`` cells). For any
+    point x and any node g: ``d(x) >= lower[g] - |x - g|`` and, where ``upper[g]`` is finite,
+    ``d(x) <= upper[g] + |x - g|`` (the distance is 1-Lipschitz).
+
+    Attributes:
+        origin: position of node (0, 0, 0) (3,) [m].
+        h: node spacing [m].
+        shape: nodes per axis (3,).
+        lower: lower bounds at the nodes (nx, ny, nz) [m]: min(EDT, K h) - cover - snap.
+        upper: upper bounds at the nodes (nx, ny, nz) [m]: EDT + snap, inf at or beyond K h.
+        reach: K h [m]: the lower bound saturates at ``reach - cover - snap``.
+    """
+
+    origin: np.ndarray
+    h: float
+    shape: tuple[int, int, int]
+    lower: np.ndarray
+    upper: np.ndarray
+    reach: float
+
+    @staticmethod
+    def build(triangles: np.ndarray, h: float, pad: float) -> DistanceGrid:
+        """Grid of spacing ``h`` [m] over the triangles' (T, 3, 3) [m] box padded by ``pad`` [m]."""
+        lo = triangles.reshape(-1, 3).min(axis=0) - pad
+        hi = triangles.reshape(-1, 3).max(axis=0) + pad
+        shape = tuple(int(n) for n in np.ceil((hi - lo) / h).astype(int) + 1)
+        sub = _subdivide(triangles, 0.5 * h)
+        emax = max(float(np.linalg.norm(sub[:, (k + 1) % 3] - sub[:, k], axis=1).max()) for k in range(3))
+        cover = emax / np.sqrt(3.0)  # covering radius of a triangle by its vertices <= longest edge / sqrt 3
+        pts = sub.reshape(-1, 3)
+        idx = np.clip(np.rint((pts - lo) / h).astype(np.int64), 0, np.array(shape) - 1)
+        snap = float(np.linalg.norm(pts - (lo + idx * h), axis=1).max())
+        marked = np.zeros(shape, dtype=bool)
+        marked[idx[:, 0], idx[:, 1], idx[:, 2]] = True
+        K = int(np.ceil(pad / h))
+        edt = _windowed_edt(marked, K)
+        lower = np.minimum(edt, K) * h - cover - snap
+        upper = np.where(edt < K, edt * h + snap, np.inf)
+        for a in (lower, upper):
+            a.flags.writeable = False
+        return DistanceGrid(origin=lo, h=float(h), shape=shape, lower=lower, upper=upper, reach=K * h)
+
+    def bounds(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Lower and upper bounds (...,) [m] on the surface distance of points X (..., 3) [m]."""
+        f = (X - self.origin) / self.h
+        idx = np.rint(f)
+        np.clip(idx, 0, np.array(self.shape) - 1, out=idx)
+        gap = np.sqrt(np.einsum("...i,...i->...", f - idx, f - idx)) * self.h
+        ii = idx.astype(np.intp)
+        lin = (ii[..., 0] * self.shape[1] + ii[..., 1]) * self.shape[2] + ii[..., 2]
+        return self.lower.ravel()[lin] - gap, self.upper.ravel()[lin] + gap
+
+
+_GRID_CACHE: OrderedDict[tuple, tuple[DistanceGrid, DistanceGrid]] = OrderedDict()
+_GRID_CACHE_SIZE = 8
+
+
+def mesh_grids(triangles: np.ndarray, reach: float) -> tuple[DistanceGrid, DistanceGrid]:
+    """(coarse, fine) :class:`DistanceGrid` of a triangle surface (T, 3, 3) [m] (world frame), cached.
+
+    The coarse grid reaches ``reach`` [m] from the surface (spacing >= 8 mm, <= 0.5 M nodes); the fine
+    one 30 mm (spacing >= 3 mm, <= 1.5 M nodes). Cached by content (the last few meshes).
+    """
+    tri = np.ascontiguousarray(triangles, dtype=float)
+    key = (hashlib.sha1(tri.tobytes()).hexdigest(), round(reach, 6))
+    if key in _GRID_CACHE:
+        _GRID_CACHE.move_to_end(key)
+        return _GRID_CACHE[key]
+    ext = tri.reshape(-1, 3).max(axis=0) - tri.reshape(-1, 3).min(axis=0)
+
+    def spacing(pad: float, h_min: float, n_max: float) -> float:
+        h = h_min
+        while np.prod(np.ceil((ext + 2 * pad) / h) + 1) > n_max:
+            h *= 1.1
+        return h
+
+    h_c = spacing(reach, 0.008, 0.5e6)
+    coarse = DistanceGrid.build(tri, h_c, reach + 2 * h_c)
+    h_f = spacing(0.03, 0.003, 1.5e6)
+    fine = DistanceGrid.build(tri, h_f, 0.03)
+    _GRID_CACHE[key] = (coarse, fine)
+    while len(_GRID_CACHE) > _GRID_CACHE_SIZE:
+        _GRID_CACHE.popitem(last=False)
+    return coarse, fine
+
+
+# ---- the broadphase --------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class _Group:
+    """One ``classify`` code's pairs: kind ``self`` / ``halfspace`` / ``sphere`` ... / ``mesh``."""
+
+    code: int
+    kind: str
+    a: np.ndarray  # primitive indices (n,)
+    b: np.ndarray  # self: primitive indices (n,); env: unused (empty)
+    clearance: float
+    env: int  # environment index k (-1 for self)
+
+
+def _chain_frames(T0: np.ndarray, origins: np.ndarray, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Rotations (M, 7, 3, 3) and origins (M, 7, 3) of base_link (frame 0) and chain frames 1..6."""
+    M = Q.shape[0]
+    R_all = np.empty((M, 7, 3, 3))
+    t_all = np.empty((M, 7, 3))
+    R_all[:, 0] = np.eye(3)
+    t_all[:, 0] = 0.0
+    c, s = np.cos(Q), np.sin(Q)
+    R = np.broadcast_to(T0[:3, :3], (M, 3, 3))
+    t = np.broadcast_to(T0[:3, 3], (M, 3))
+    for j in range(6):
+        O = origins[j] if j else T0 @ origins[0]
+        if j:
+            t = t + R @ O[:3, 3]
+            R = R @ O[:3, :3]
+        else:
+            R = np.broadcast_to(O[:3, :3], (M, 3, 3))
+            t = np.broadcast_to(O[:3, 3], (M, 3))
+        x, y = R[:, :, 0], R[:, :, 1]
+        Rn = np.empty((M, 3, 3))
+        Rn[:, :, 0] = c[:, j, None] * x + s[:, j, None] * y
+        Rn[:, :, 1] = c[:, j, None] * y - s[:, j, None] * x
+        Rn[:, :, 2] = R[:, :, 2]
+        R = Rn
+        R_all[:, j + 1] = R
+        t_all[:, j + 1] = t
+    return R_all, t_all
+
+
+class Broadphase:
+    """Vectorised conservative ``classify`` (see the module docstring).
+
+    Attributes:
+        n_prims: number of robot/tool primitives P.
+        grids: (coarse, fine) :class:`DistanceGrid` per mesh environment shape index.
+        build_seconds: construction time [s] (the mesh grids dominate; cached per mesh).
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        prims: Sequence[LinkShape],
+        shapes: Sequence[Shape],
+        pairs: Sequence[tuple[int, int, int]],
+        margin: float,
+        self_margin: float,
+    ) -> None:
+        """Prepare frames, pair groups and mesh grids.
+
+        Args:
+            robot: the robot (chain and pinocchio model).
+            prims: every checked primitive (robot link shapes, then tool shapes in ``tool0``), index p.
+            shapes: environment shapes (world frame), index k.
+            pairs: checked pairs in evaluation order: ``(p, p2, SELF)`` or ``(p, k, ENV0 + k)``.
+            margin: environment clearance [m].
+            self_margin: self-pair clearance [m].
+
+        Raises:
+            Unsupported: the pinocchio model does not match the chain (primitive poses differ).
+        """
+        import time
+
+        import pinocchio as pin
+
+        t_start = time.perf_counter()
+        model, data = robot.model, robot.model.createData()
+        self._T0 = np.asarray(robot.T_base_link_base, dtype=float)
+        self._origins = np.asarray(robot.joint_origins, dtype=float)
+        P = len(prims)
+        self.n_prims = P
+        frame = np.zeros(P, dtype=np.int64)
+        X = np.zeros((P, 4, 4))
+        rng = np.random.default_rng(12345)
+        Qt = rng.uniform(-np.pi, np.pi, size=(3, 6))
+        Rt, tt = _chain_frames(self._T0, self._origins, Qt)
+        oMf = []
+        for q in Qt:
+            pin.framesForwardKinematics(model, data, q)
+            oMf.append([data.oMf[robot.frame_id(s.link)].homogeneous.copy() for s in prims])
+        for p, s in enumerate(prims):
+            j = int(model.frames[robot.frame_id(s.link)].parentJoint)
+            if not 0 <= j <= 6:
+                raise Unsupported(f"primitive {s.full_name}: parent joint {j} is not a chain joint")
+            frame[p] = j
+            Tj = [np.block([[Rt[i, j], tt[i, j][:, None]], [np.zeros((1, 3)), np.ones((1, 1))]]) for i in range(3)]
+            Xs = [np.linalg.solve(Tj[i], oMf[i][p]) @ s.T_link_shape for i in range(3)]
+            if max(np.abs(Xs[i] - Xs[0]).max() for i in (1, 2)) > 1e-9:
+                raise Unsupported(f"primitive {s.full_name}: link frame is not fixed in chain frame {j}")
+            X[p] = Xs[0]
+        half = np.array([0.5 * s.length for s in prims])
+        # segment ends in their chain frames: the primitive frame's z axis through its origin
+        self._frame = frame
+        self._a = X[:, :3, 3] - half[:, None] * X[:, :3, 2]
+        self._b = X[:, :3, 3] + half[:, None] * X[:, :3, 2]
+        self._r = np.array([s.radius for s in prims])
+        self._cyl = np.array([s.kind == "cylinder" for s in prims])
+        self._len = 2.0 * half
+        self._frames_used = np.unique(frame)
+
+        # ---- groups in evaluation order ------------------------------------------------------------
+        by_code: dict[int, list[tuple[int, int]]] = {}
+        for a, b, code in pairs:
+            by_code.setdefault(int(code), []).append((int(a), int(b)))
+        self.grids: dict[int, tuple[DistanceGrid, DistanceGrid]] = {}
+        self._env: dict[int, dict] = {}
+        groups: list[_Group] = []
+        r_max = float(self._r.max()) if P else 0.0
+        for code, lst in by_code.items():
+            a = np.array([x for x, _ in lst], dtype=np.int64)
+            b = np.array([y for _, y in lst], dtype=np.int64)
+            if code == _SELF:
+                groups.append(_Group(code, "self", a, b, float(self_margin), -1))
+                continue
+            k = code - _ENV0
+            sh = shapes[k]
+            T = np.asarray(sh.T_world_shape, dtype=float)
+            R, c = T[:3, :3], T[:3, 3]
+            info: dict = {}
+            if sh.kind == "halfspace":
+                info = {"n": R[:, 2].copy(), "off": float(R[:, 2] @ c)}
+            elif sh.kind == "sphere":
+                info = {"c0": c.copy(), "c1": c.copy(), "R": float(sh.radius)}
+            elif sh.kind in ("capsule", "cylinder"):
+                u = R[:, 2].copy()
+                info = {"c0": c - 0.5 * sh.length * u, "c1": c + 0.5 * sh.length * u, "R": float(sh.radius)}
+                info["u"], info["c"], info["half"] = u, c.copy(), 0.5 * sh.length
+            elif sh.kind == "box":
+                info = {"R": R.copy(), "c": c.copy(), "e": 0.5 * np.asarray(sh.size, dtype=float)}
+            elif sh.kind == "mesh":
+                v = np.asarray(sh.vertices, dtype=float) @ R.T + c
+                tri = v[np.asarray(sh.faces, dtype=np.int64)]
+                self.grids[k] = mesh_grids(tri, r_max + float(margin) + 0.03)
+                info = {"lo": v.min(axis=0), "hi": v.max(axis=0)}
+            self._env[k] = info
+            groups.append(_Group(code, sh.kind, a, np.zeros(0, dtype=np.int64), float(margin), k))
+        self._groups = groups
+        self.build_seconds = time.perf_counter() - t_start
+
+    # ---- per-configuration geometry ---------------------------------------------------------------
+    def segments(self, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """World segment ends A, B (M, P, 3) [m] of every primitive for Q (M, 6) [rad]."""
+        R, t = _chain_frames(self._T0, self._origins, np.asarray(Q, dtype=float))
+        Rf, tf = R[:, self._frame], t[:, self._frame]  # (M, P, 3, 3), (M, P, 3)
+        A = np.einsum("mpij,pj->mpi", Rf, self._a) + tf
+        B = np.einsum("mpij,pj->mpi", Rf, self._b) + tf
+        return A, B
+
+    def _group_bounds(self, g: _Group, A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Lower and upper bounds (m, n) [m] on (distance - clearance) of the group's pairs."""
+        Aa, Ba = A[:, g.a], B[:, g.a]
+        ra, cyl = self._r[g.a], self._cyl[g.a]
+        inf = np.inf
+        if g.kind == "self":
+            rb, cylb = self._r[g.b], self._cyl[g.b]
+            d = segment_distance(Aa, Ba, A[:, g.b], B[:, g.b]) - ra - rb - g.clearance
+            return d, np.where(cyl | cylb, inf, d)
+        e = self._env[g.env]
+        if g.kind == "halfspace":
+            ha, hb = Aa @ e["n"] - e["off"], Ba @ e["n"] - e["off"]
+            # a capsule's lowest point: the lower end minus r; a cylinder's: minus r sin(angle to n)
+            L = np.where(self._len[g.a] > 0, self._len[g.a], 1.0)
+            cosang = (hb - ha) / L
+            rr = np.where(cyl, ra * np.sqrt(np.maximum(0.0, 1.0 - cosang**2)), ra)
+            d = np.minimum(ha, hb) - rr - g.clearance
+            return d, d
+        if g.kind in ("sphere", "capsule", "cylinder"):
+            d = segment_distance(Aa, Ba, e["c0"], e["c1"]) - e["R"] - ra - g.clearance
+            ub = np.where(cyl, inf, d)
+            if g.kind == "cylinder":  # the capsule contains the cylinder; the cap planes bound it too
+                sa, sb = (Aa - e["c"]) @ e["u"], (Ba - e["c"]) @ e["u"]
+                cap = np.maximum(np.minimum(sa, sb) - e["half"], -np.maximum(sa, sb) - e["half"])
+                d = np.maximum(d, cap - ra - g.clearance)
+                ub = np.full_like(d, inf)
+            return d, ub
+        if g.kind == "box":
+            la, lb_ = (Aa - e["c"]) @ e["R"], (Ba - e["c"]) @ e["R"]  # ends in box coordinates
+            ext = e["e"]
+            faces = np.maximum(np.minimum(la, lb_) - ext, -np.maximum(la, lb_) - ext)  # (m, n, 3)
+            d = faces.max(axis=-1) - ra - g.clearance
+            pts = np.stack([la, lb_, 0.5 * (la + lb_)], axis=-2)  # (m, n, 3, 3)
+            out = np.linalg.norm(np.maximum(np.abs(pts) - ext, 0.0), axis=-1).min(axis=-1)
+            return d, np.where(cyl, inf, out - ra - g.clearance)
+        return self._mesh_bounds(g, Aa, Ba, ra, cyl)
+
+    def _mesh_bounds(self, g: _Group, A: np.ndarray, B: np.ndarray, r: np.ndarray, cyl: np.ndarray):
+        """Mesh bounds: box planes, then the coarse grid, then the fine grid on what is still open."""
+        e = self._env[g.env]
+        coarse, fine = self.grids[g.env]
+        lo, hi = e["lo"], e["hi"]
+        faces = np.maximum(np.minimum(A, B) - hi, lo - np.maximum(A, B))  # (m, n, 3)
+        lb = faces.max(axis=-1) - r - g.clearance
+        ub = np.full_like(lb, np.inf)
+        todo = np.flatnonzero(lb.ravel() <= TOL)
+        n = A.shape[1]
+        L = np.broadcast_to(self._len[g.a], lb.shape).ravel()
+        for grid in (coarse, fine):
+            if not len(todo):
+                break
+            ci, pi = np.divmod(todo, n)
+            ns = np.maximum(1, np.ceil(L[todo] / grid.h)).astype(np.int64)
+            kmax = int(ns.max())
+            tpar = (np.arange(kmax)[None, :] + 0.5) / ns[:, None]  # (t, kmax) sample parameters
+            valid = np.arange(kmax)[None, :] < ns[:, None]
+            a, b = A[ci, pi], B[ci, pi]
+            X = a[:, None] + np.minimum(tpar, 1.0)[..., None] * (b - a)[:, None]
+            lo_g, up_g = grid.bounds(X)
+            # points outside the mesh box: at least their box distance
+            box = np.linalg.norm(np.maximum(np.maximum(lo - X, X - hi), 0.0), axis=-1)
+            lo_g = np.maximum(lo_g, box)
+            half_gap = 0.5 * L[todo] / ns
+            lb_s = np.where(valid, lo_g, np.inf).min(axis=1) - half_gap - r[pi] - g.clearance
+            ub_s = np.where(valid, up_g, np.inf).min(axis=1) - r[pi] - g.clearance
+            flat_lb, flat_ub = lb.ravel(), ub.ravel()
+            flat_lb[todo] = np.maximum(flat_lb[todo], lb_s)
+            flat_ub[todo] = np.minimum(flat_ub[todo], np.where(cyl[pi], np.inf, ub_s))
+            todo = todo[(flat_lb[todo] <= TOL) & (flat_ub[todo] >= -TOL)]
+        return lb, ub
+
+    def classify(self, Q: np.ndarray) -> np.ndarray:
+        """``classify`` codes (M,) int64 for Q (M, 6) [rad]; :data:`UNDECIDED` where the bounds cannot tell."""
+        Qa = np.asarray(Q, dtype=float)
+        M = Qa.shape[0]
+        out = np.full(M, UNDECIDED, dtype=np.int64)
+        if M == 0:
+            return out
+        A, B = self.segments(Qa)
+        open_ = np.arange(M)
+        for g in self._groups:
+            if not len(open_):
+                break
+            lb, ub = self._group_bounds(g, A[open_], B[open_])
+            free = (lb > TOL).all(axis=1)
+            hit = (ub < -TOL).any(axis=1)
+            out[open_[hit]] = g.code
+            open_ = open_[free & ~hit]  # undecided ones stay UNDECIDED and leave the scan
+        out[open_] = 0
+        return out
+
+
+__all__ = ["TOL", "UNDECIDED", "Broadphase", "DistanceGrid", "Unsupported", "mesh_grids", "segment_distance"]
