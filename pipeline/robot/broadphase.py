@@ -87,20 +87,39 @@ def segment_distance(p0: np.ndarray, p1: np.ndarray, q0: np.ndarray, q1: np.ndar
     return np.sqrt(np.einsum("...i,...i->...", diff, diff))
 
 
-def _subdivide(tri: np.ndarray, edge: float) -> np.ndarray:
-    """Triangles (T, 3, 3) split at their longest edge's midpoint until every edge is <= ``edge`` [m]."""
-    done = []
-    while len(tri):
-        e = np.stack([np.linalg.norm(tri[:, (k + 1) % 3] - tri[:, k], axis=1) for k in range(3)], 1)
-        big = e.max(axis=1) > edge
-        done.append(tri[~big])
-        tri, e = tri[big], e[big]
-        k = e.argmax(axis=1)  # longest edge k: vertices k, k+1 (opposite vertex k+2)
-        i = np.arange(len(tri))
-        va, vb, vc = tri[i, k], tri[i, (k + 1) % 3], tri[i, (k + 2) % 3]
-        m = 0.5 * (va + vb)
-        tri = np.concatenate([np.stack([va, m, vc], 1), np.stack([m, vb, vc], 1)])
-    return np.concatenate(done) if done else np.zeros((0, 3, 3))
+def surface_samples(tri: np.ndarray, spacing: float) -> tuple[np.ndarray, float]:
+    """Points on triangles (T, 3, 3) [m] covering them: every surface point is within ``cover`` of one.
+
+    Each triangle is sampled on a fan grid from the vertex opposite its shortest edge: rows along the
+    two long edges every <= spacing / 2, columns across every <= spacing / 2, so that a sliver costs
+    length / spacing rows of a few points, not (length / spacing)^2. Every grid cell is two triangles
+    with edges <= spacing, whose vertices cover them within spacing / sqrt(3) (the covering radius of
+    a triangle by its vertices is at most its longest edge / sqrt(3)).
+
+    Returns:
+        samples (S, 3) [m] and cover [m].
+    """
+    e = np.stack([np.linalg.norm(tri[:, (k + 2) % 3] - tri[:, (k + 1) % 3], axis=1) for k in range(3)], 1)
+    k0 = e.argmin(axis=1)  # vertex k0 is opposite its shortest edge
+    i = np.arange(len(tri))
+    v0, v1, v2 = tri[i, k0], tri[i, (k0 + 1) % 3], tri[i, (k0 + 2) % 3]
+    e1, e2 = v1 - v0, v2 - v0
+    half = 0.5 * spacing
+    ns = np.maximum(1, np.ceil(np.maximum(np.linalg.norm(e1, axis=1), np.linalg.norm(e2, axis=1)) / half))
+    nt = np.maximum(1, np.ceil(np.linalg.norm(e2 - e1, axis=1) / half))
+    ns, nt = ns.astype(np.int64), nt.astype(np.int64)
+    counts = (ns + 1) * (nt + 1)
+    tid = np.repeat(i, counts)
+    local = np.arange(int(counts.sum())) - np.repeat(np.cumsum(counts) - counts, counts)
+    si, ti = np.divmod(local, nt[tid] + 1)
+    s_ = (si / ns[tid])[:, None]
+    t_ = (ti / nt[tid])[:, None]
+    pts = v0[tid] + s_ * ((1.0 - t_) * e1[tid] + t_ * e2[tid])
+    # cell sides: along a row <= max(|e1|, |e2|) / ns, across <= |e2 - e1| / nt; diagonal <= their sum
+    a = np.maximum(np.linalg.norm(e1, axis=1), np.linalg.norm(e2, axis=1)) / ns
+    b = np.linalg.norm(e2 - e1, axis=1) / nt
+    cover = float((a + b).max()) / np.sqrt(3.0) if len(tri) else 0.0
+    return pts, cover
 
 
 def _windowed_edt(marked: np.ndarray, K: int) -> np.ndarray:
@@ -137,8 +156,8 @@ def _windowed_edt(marked: np.ndarray, K: int) -> np.ndarray:
 class DistanceGrid:
     """Bounds on the distance to a triangle surface, on a regular grid (world frame, axis aligned).
 
-    Built from surface samples (the vertices of the surface subdivided to edges <= ``h / 2``, every
-    surface point within ``cover`` of one), each marked at its nearest node (within ``snap``), and the
+    Built from surface samples (:func:`surface_samples` at spacing ``h / 2``, every surface point
+    within ``cover`` of one), each marked at its nearest node (within ``snap``), and the
     windowed Euclidean distance transform of the marked nodes (exact below ``K`` cells). For any
     point x and any node g: ``d(x) >= lower[g] - |x - g|`` and, where ``upper[g]`` is finite,
     ``d(x) <= upper[g] + |x - g|`` (the distance is 1-Lipschitz).
@@ -165,10 +184,7 @@ class DistanceGrid:
         lo = triangles.reshape(-1, 3).min(axis=0) - pad
         hi = triangles.reshape(-1, 3).max(axis=0) + pad
         shape = tuple(int(n) for n in np.ceil((hi - lo) / h).astype(int) + 1)
-        sub = _subdivide(triangles, 0.5 * h)
-        emax = max(float(np.linalg.norm(sub[:, (k + 1) % 3] - sub[:, k], axis=1).max()) for k in range(3))
-        cover = emax / np.sqrt(3.0)  # covering radius of a triangle by its vertices <= longest edge / sqrt 3
-        pts = sub.reshape(-1, 3)
+        pts, cover = surface_samples(triangles, 0.5 * h)
         idx = np.clip(np.rint((pts - lo) / h).astype(np.int64), 0, np.array(shape) - 1)
         snap = float(np.linalg.norm(pts - (lo + idx * h), axis=1).max())
         marked = np.zeros(shape, dtype=bool)
@@ -223,6 +239,55 @@ def mesh_grids(triangles: np.ndarray, reach: float) -> tuple[DistanceGrid, Dista
     while len(_GRID_CACHE) > _GRID_CACHE_SIZE:
         _GRID_CACHE.popitem(last=False)
     return coarse, fine
+
+
+def _segment_grid_bounds(
+    grid: DistanceGrid,
+    a: np.ndarray,
+    b: np.ndarray,
+    L: np.ndarray,
+    thr: np.ndarray,
+    box: tuple[np.ndarray, np.ndarray],
+) -> tuple[np.ndarray, np.ndarray]:
+    """Bounds on (surface distance - thr) of segments a-b (T, 3) [m] of lengths L (T,), by bisection.
+
+    A piece of a segment with centre c and half-length l is at least ``lower(c) - l`` from the
+    surface (``lower(c)``: the grid's bound, and the distance to the mesh box ``box`` = (lo, hi)); a
+    piece whose bound does not clear ``thr`` (T,) [m] is halved until l <= h / 2, then its segment
+    stays open. A segment is certainly closer than ``thr`` where the grid's upper bound at a piece
+    centre is below it.
+
+    Returns:
+        lb (T,): a lower bound where every piece cleared it, else -inf; ub (T,): an upper bound
+        (inf where none was found) [m], both minus ``thr``.
+    """
+    T = len(a)
+    lb = np.full(T, np.inf)
+    ub = np.full(T, np.inf)
+    done = np.zeros(T, dtype=bool)  # a piece failed at the finest level, or certainly hit: stop
+    row = np.arange(T)
+    tc = np.full(T, 0.5)
+    hl = 0.5  # half-length of every current piece, in segment parameter units
+    lo, hi = box
+    d = b - a
+    while len(row):
+        X = a[row] + tc[:, None] * d[row]
+        low, up = grid.bounds(X)
+        low = np.maximum(low, np.linalg.norm(np.maximum(np.maximum(lo - X, X - hi), 0.0), axis=-1))
+        half_len = hl * L[row]
+        t = thr[row]
+        lbp = low - half_len - t
+        ok = lbp > TOL
+        np.minimum.at(lb, row[ok], lbp[ok])
+        np.minimum.at(ub, row, up - t)
+        hit = up - t < -TOL
+        last = ~ok & (half_len <= 0.5 * grid.h)
+        done[row[hit | last]] = True
+        split = ~ok & ~done[row]
+        row, tc = np.concatenate([row[split], row[split]]), np.concatenate([tc[split] - 0.5 * hl, tc[split] + 0.5 * hl])
+        hl *= 0.5
+    lb[done] = -np.inf  # some piece did not clear: no bound for the whole segment
+    return lb, ub
 
 
 # ---- the broadphase --------------------------------------------------------------------------------
@@ -432,30 +497,17 @@ class Broadphase:
         faces = np.maximum(np.minimum(A, B) - hi, lo - np.maximum(A, B))  # (m, n, 3)
         lb = faces.max(axis=-1) - r - g.clearance
         ub = np.full_like(lb, np.inf)
-        todo = np.flatnonzero(lb.ravel() <= TOL)
-        n = A.shape[1]
-        L = np.broadcast_to(self._len[g.a], lb.shape).ravel()
+        ci, pi = np.nonzero(lb <= TOL)  # (configuration, primitive) pairs still open
         for grid in (coarse, fine):
-            if not len(todo):
+            if not len(ci):
                 break
-            ci, pi = np.divmod(todo, n)
-            ns = np.maximum(1, np.ceil(L[todo] / grid.h)).astype(np.int64)
-            kmax = int(ns.max())
-            tpar = (np.arange(kmax)[None, :] + 0.5) / ns[:, None]  # (t, kmax) sample parameters
-            valid = np.arange(kmax)[None, :] < ns[:, None]
-            a, b = A[ci, pi], B[ci, pi]
-            X = a[:, None] + np.minimum(tpar, 1.0)[..., None] * (b - a)[:, None]
-            lo_g, up_g = grid.bounds(X)
-            # points outside the mesh box: at least their box distance
-            box = np.linalg.norm(np.maximum(np.maximum(lo - X, X - hi), 0.0), axis=-1)
-            lo_g = np.maximum(lo_g, box)
-            half_gap = 0.5 * L[todo] / ns
-            lb_s = np.where(valid, lo_g, np.inf).min(axis=1) - half_gap - r[pi] - g.clearance
-            ub_s = np.where(valid, up_g, np.inf).min(axis=1) - r[pi] - g.clearance
-            flat_lb, flat_ub = lb.ravel(), ub.ravel()
-            flat_lb[todo] = np.maximum(flat_lb[todo], lb_s)
-            flat_ub[todo] = np.minimum(flat_ub[todo], np.where(cyl[pi], np.inf, ub_s))
-            todo = todo[(flat_lb[todo] <= TOL) & (flat_ub[todo] >= -TOL)]
+            lb_s, ub_s = _segment_grid_bounds(
+                grid, A[ci, pi], B[ci, pi], self._len[g.a][pi], r[pi] + g.clearance, (lo, hi)
+            )
+            lb[ci, pi] = np.maximum(lb[ci, pi], lb_s)
+            ub[ci, pi] = np.minimum(ub[ci, pi], np.where(cyl[pi], np.inf, ub_s))
+            still = (lb[ci, pi] <= TOL) & (ub[ci, pi] >= -TOL)
+            ci, pi = ci[still], pi[still]
         return lb, ub
 
     def classify(self, Q: np.ndarray) -> np.ndarray:
