@@ -284,7 +284,10 @@ def _segment_grid_bounds(
         last = ~ok & (half_len <= 0.5 * grid.h)
         done[row[hit | last]] = True
         split = ~ok & ~done[row]
-        row, tc = np.concatenate([row[split], row[split]]), np.concatenate([tc[split] - 0.5 * hl, tc[split] + 0.5 * hl])
+        row, tc = (
+            np.concatenate([row[split], row[split]]),
+            np.concatenate([tc[split] - 0.5 * hl, tc[split] + 0.5 * hl]),
+        )
         hl *= 0.5
     lb[done] = -np.inf  # some piece did not clear: no bound for the whole segment
     return lb, ub
@@ -303,6 +306,7 @@ class _Group:
     b: np.ndarray  # self: primitive indices (n,); env: unused (empty)
     clearance: float
     env: int  # environment index k (-1 for self)
+    idx: np.ndarray  # positions of the group's pairs in the constructor's pair list (n,)
 
 
 def _chain_frames(T0: np.ndarray, origins: np.ndarray, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -316,13 +320,13 @@ def _chain_frames(T0: np.ndarray, origins: np.ndarray, Q: np.ndarray) -> tuple[n
     R = np.broadcast_to(T0[:3, :3], (M, 3, 3))
     t = np.broadcast_to(T0[:3, 3], (M, 3))
     for j in range(6):
-        O = origins[j] if j else T0 @ origins[0]
+        Oj = origins[j] if j else T0 @ origins[0]
         if j:
-            t = t + R @ O[:3, 3]
-            R = R @ O[:3, :3]
+            t = t + R @ Oj[:3, 3]
+            R = R @ Oj[:3, :3]
         else:
-            R = np.broadcast_to(O[:3, :3], (M, 3, 3))
-            t = np.broadcast_to(O[:3, 3], (M, 3))
+            R = np.broadcast_to(Oj[:3, :3], (M, 3, 3))
+            t = np.broadcast_to(Oj[:3, 3], (M, 3))
         x, y = R[:, :, 0], R[:, :, 1]
         Rn = np.empty((M, 3, 3))
         Rn[:, :, 0] = c[:, j, None] * x + s[:, j, None] * y
@@ -389,7 +393,10 @@ class Broadphase:
             if not 0 <= j <= 6:
                 raise Unsupported(f"primitive {s.full_name}: parent joint {j} is not a chain joint")
             frame[p] = j
-            Tj = [np.block([[Rt[i, j], tt[i, j][:, None]], [np.zeros((1, 3)), np.ones((1, 1))]]) for i in range(3)]
+            Tj = [
+                np.block([[Rt[i, j], tt[i, j][:, None]], [np.zeros((1, 3)), np.ones((1, 1))]])
+                for i in range(3)
+            ]
             Xs = [np.linalg.solve(Tj[i], oMf[i][p]) @ s.T_link_shape for i in range(3)]
             if max(np.abs(Xs[i] - Xs[0]).max() for i in (1, 2)) > 1e-9:
                 raise Unsupported(f"primitive {s.full_name}: link frame is not fixed in chain frame {j}")
@@ -405,18 +412,20 @@ class Broadphase:
         self._frames_used = np.unique(frame)
 
         # ---- groups in evaluation order ------------------------------------------------------------
-        by_code: dict[int, list[tuple[int, int]]] = {}
-        for a, b, code in pairs:
-            by_code.setdefault(int(code), []).append((int(a), int(b)))
+        by_code: dict[int, list[tuple[int, int, int]]] = {}
+        for i, (a, b, code) in enumerate(pairs):
+            by_code.setdefault(int(code), []).append((int(a), int(b), i))
+        self.n_pairs = len(pairs)
         self.grids: dict[int, tuple[DistanceGrid, DistanceGrid]] = {}
         self._env: dict[int, dict] = {}
         groups: list[_Group] = []
         r_max = float(self._r.max()) if P else 0.0
         for code, lst in by_code.items():
-            a = np.array([x for x, _ in lst], dtype=np.int64)
-            b = np.array([y for _, y in lst], dtype=np.int64)
+            a = np.array([x for x, _, _ in lst], dtype=np.int64)
+            b = np.array([y for _, y, _ in lst], dtype=np.int64)
+            idx = np.array([i for _, _, i in lst], dtype=np.int64)
             if code == _SELF:
-                groups.append(_Group(code, "self", a, b, float(self_margin), -1))
+                groups.append(_Group(code, "self", a, b, float(self_margin), -1, idx))
                 continue
             k = code - _ENV0
             sh = shapes[k]
@@ -439,7 +448,7 @@ class Broadphase:
                 self.grids[k] = mesh_grids(tri, r_max + float(margin) + 0.03)
                 info = {"lo": v.min(axis=0), "hi": v.max(axis=0)}
             self._env[k] = info
-            groups.append(_Group(code, sh.kind, a, np.zeros(0, dtype=np.int64), float(margin), k))
+            groups.append(_Group(code, sh.kind, a, np.zeros(0, dtype=np.int64), float(margin), k, idx))
         self._groups = groups
         self.build_seconds = time.perf_counter() - t_start
 
@@ -510,8 +519,24 @@ class Broadphase:
             ci, pi = ci[still], pi[still]
         return lb, ub
 
+    def pair_bounds(self, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Bounds on (distance - clearance) [m] of every pair, (M, n_pairs) each, in pair-list order.
+
+        ``lower <= coal distance - clearance <= upper`` where the exact distance is positive (a pair
+        whose lower bound is > 0 is free; one whose upper bound is < 0 collides); -inf / inf: no bound.
+        For tests and diagnostics: every group on every configuration, no early exit.
+        """
+        Qa = np.asarray(Q, dtype=float)
+        A, B = self.segments(Qa)
+        lo = np.full((Qa.shape[0], self.n_pairs), -np.inf)
+        up = np.full((Qa.shape[0], self.n_pairs), np.inf)
+        for g in self._groups:
+            lb, ub = self._group_bounds(g, A, B)
+            lo[:, g.idx], up[:, g.idx] = lb, ub
+        return lo, up
+
     def classify(self, Q: np.ndarray) -> np.ndarray:
-        """``classify`` codes (M,) int64 for Q (M, 6) [rad]; :data:`UNDECIDED` where the bounds cannot tell."""
+        """``classify`` codes (M,) int64 for Q (M, 6) [rad]; :data:`UNDECIDED` where bounds cannot tell."""
         Qa = np.asarray(Q, dtype=float)
         M = Qa.shape[0]
         out = np.full(M, UNDECIDED, dtype=np.int64)

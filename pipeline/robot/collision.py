@@ -339,9 +339,7 @@ class CollisionWorld:
         self.broadphase: Broadphase | None = None
         """The conservative vectorised bounds (None: disabled, or unsupported for this robot model)."""
         if broadphase:
-            bp_pairs = [
-                (a, b if c == SELF else b - n_prims, c) for (a, b, c) in ordered
-            ]
+            bp_pairs = [(a, b if c == SELF else b - n_prims, c) for (a, b, c) in ordered]
             try:
                 self.broadphase = Broadphase(robot, prims, shapes, bp_pairs, self.margin, self.self_margin)
             except Unsupported:
@@ -389,7 +387,14 @@ class CollisionWorld:
         """Geometry names of the tool's tip primitives (checked by the air checks only)."""
 
     def __reduce__(self):
-        args = (self.robot, self.tool, self.shapes, self.margin, self.self_margin, self.broadphase is not None)
+        args = (
+            self.robot,
+            self.tool,
+            self.shapes,
+            self.margin,
+            self.self_margin,
+            self.broadphase is not None,
+        )
         return (_rebuild, args)
 
     @property
