@@ -62,8 +62,8 @@ def main() -> None:
         for nm, g in (("coarse", coarse), ("fine", fine)):
             n = int(np.prod(g.shape))
             print(
-                f"  grid '{w_on.env_names[k]}' {nm}: h = {1e3 * g.h:.1f} mm, {g.shape} = {n / 1e6:.2f} M nodes "
-                f"({(g.lower.nbytes + g.upper.nbytes) / 2**20:.0f} MiB), reach {1e3 * g.reach:.0f} mm"
+                f"  grid '{w_on.env_names[k]}' {nm}: h = {1e3 * g.h:.1f} mm, {g.shape} = {n / 1e6:.2f} M "
+                f"nodes ({(g.lower.nbytes + g.upper.nbytes) / 2**20:.0f} MiB), reach {1e3 * g.reach:.0f} mm"
             )
 
     seam = ctx.seams[0]

@@ -97,7 +97,7 @@ def surface_samples(tri: np.ndarray, spacing: float) -> tuple[np.ndarray, float]
     a triangle by its vertices is at most its longest edge / sqrt(3)).
 
     Returns:
-        samples (S, 3) [m] and cover [m].
+        samples (S, 3) float32 [m] and cover [m].
     """
     e = np.stack([np.linalg.norm(tri[:, (k + 2) % 3] - tri[:, (k + 1) % 3], axis=1) for k in range(3)], 1)
     k0 = e.argmin(axis=1)  # vertex k0 is opposite its shortest edge
@@ -109,23 +109,28 @@ def surface_samples(tri: np.ndarray, spacing: float) -> tuple[np.ndarray, float]
     nt = np.maximum(1, np.ceil(np.linalg.norm(e2 - e1, axis=1) / half))
     ns, nt = ns.astype(np.int64), nt.astype(np.int64)
     counts = (ns + 1) * (nt + 1)
-    tid = np.repeat(i, counts)
     local = np.arange(int(counts.sum())) - np.repeat(np.cumsum(counts) - counts, counts)
-    si, ti = np.divmod(local, nt[tid] + 1)
-    s_ = (si / ns[tid])[:, None]
-    t_ = (ti / nt[tid])[:, None]
-    pts = v0[tid] + s_ * ((1.0 - t_) * e1[tid] + t_ * e2[tid])
+    si, ti = np.divmod(local, np.repeat(nt + 1, counts))
+    s_ = (si / np.repeat(ns, counts)).astype(np.float32)
+    t_ = (ti / np.repeat(nt, counts)).astype(np.float32)
+    beta = s_ * t_
+    alpha = s_ - beta  # s (1 - t)
+    f32 = np.float32
+    pts = np.repeat(v0.astype(f32), counts, axis=0)
+    pts += alpha[:, None] * np.repeat(e1.astype(f32), counts, axis=0)
+    pts += beta[:, None] * np.repeat(e2.astype(f32), counts, axis=0)
     # cell sides: along a row <= max(|e1|, |e2|) / ns, across <= |e2 - e1| / nt; diagonal <= their sum
     a = np.maximum(np.linalg.norm(e1, axis=1), np.linalg.norm(e2, axis=1)) / ns
     b = np.linalg.norm(e2 - e1, axis=1) / nt
-    cover = float((a + b).max()) / np.sqrt(3.0) if len(tri) else 0.0
+    # + float32 rounding of the samples (<= 1e-7 relative, a few 1e-7 m at most)
+    cover = float((a + b).max()) / np.sqrt(3.0) + 1e-6 if len(tri) else 0.0
     return pts, cover
 
 
 def _windowed_edt(marked: np.ndarray, K: int) -> np.ndarray:
     """Euclidean distance [cells] from every node to the nearest marked node, exact where < K.
 
-    Returns float64 of ``marked.shape``: the exact distance where it is < K, else a value >= K (never
+    Returns float32 of ``marked.shape``: the exact distance where it is < K, else a value >= K (never
     below the exact distance, never below K where the exact one is >= K). Separable: an exact pass
     along axis 0, then windowed (|offset| <= K) min-plus passes along axes 1 and 2.
     """
@@ -134,9 +139,8 @@ def _windowed_edt(marked: np.ndarray, K: int) -> np.ndarray:
     big = np.int64(1 << 40)
     fwd = np.maximum.accumulate(np.where(marked, ar, -big), axis=0)
     bwd = np.minimum.accumulate(np.where(marked, ar, big)[::-1], axis=0)[::-1]
-    d0 = np.minimum(ar - fwd, bwd - ar).astype(np.float64)
-    cap = float((K + 1) ** 2)
-    f = np.minimum(d0 * d0, cap)
+    d0 = np.minimum(np.minimum(ar - fwd, bwd - ar), K + 1).astype(np.float32)
+    f = d0 * d0  # squared distances in cells: small integers, exact in float32
     for axis in (1, 2):
         g = f.copy()
         n = f.shape[axis]
@@ -145,7 +149,7 @@ def _windowed_edt(marked: np.ndarray, K: int) -> np.ndarray:
             hi = [slice(None)] * 3
             lo[axis], hi[axis] = slice(s, None), slice(None, -s)
             lo_t, hi_t = tuple(lo), tuple(hi)
-            s2 = float(s * s)
+            s2 = np.float32(s * s)
             np.minimum(g[lo_t], f[hi_t] + s2, out=g[lo_t])
             np.minimum(g[hi_t], f[lo_t] + s2, out=g[hi_t])
         f = g
@@ -156,18 +160,18 @@ def _windowed_edt(marked: np.ndarray, K: int) -> np.ndarray:
 class DistanceGrid:
     """Bounds on the distance to a triangle surface, on a regular grid (world frame, axis aligned).
 
-    Built from surface samples (:func:`surface_samples` at spacing ``h / 2``, every surface point
-    within ``cover`` of one), each marked at its nearest node (within ``snap``), and the
-    windowed Euclidean distance transform of the marked nodes (exact below ``K`` cells). For any
-    point x and any node g: ``d(x) >= lower[g] - |x - g|`` and, where ``upper[g]`` is finite,
-    ``d(x) <= upper[g] + |x - g|`` (the distance is 1-Lipschitz).
+    Built from surface samples (:func:`surface_samples`, every surface point within ``cover`` of
+    one), each marked at its nearest node (within ``snap``), and the windowed Euclidean distance
+    transform (EDT) of the marked nodes (exact below ``K`` cells). For any point x and any node g:
+    ``d(x) >= lower[g] - |x - g|`` and, where ``upper[g]`` is finite, ``d(x) <= upper[g] + |x - g|``
+    (the distance is 1-Lipschitz).
 
     Attributes:
         origin: position of node (0, 0, 0) (3,) [m].
         h: node spacing [m].
         shape: nodes per axis (3,).
-        lower: lower bounds at the nodes (nx, ny, nz) [m]: min(EDT, K h) - cover - snap.
-        upper: upper bounds at the nodes (nx, ny, nz) [m]: EDT + snap, inf at or beyond K h.
+        lower: lower bounds at the nodes (nx, ny, nz) float32 [m]: min(EDT, K h) - cover - snap.
+        upper: upper bounds at the nodes (nx, ny, nz) float32 [m]: EDT + snap, inf at or beyond K h.
         reach: K h [m]: the lower bound saturates at ``reach - cover - snap``.
     """
 
@@ -179,20 +183,30 @@ class DistanceGrid:
     reach: float
 
     @staticmethod
-    def build(triangles: np.ndarray, h: float, pad: float) -> DistanceGrid:
-        """Grid of spacing ``h`` [m] over the triangles' (T, 3, 3) [m] box padded by ``pad`` [m]."""
-        lo = triangles.reshape(-1, 3).min(axis=0) - pad
-        hi = triangles.reshape(-1, 3).max(axis=0) + pad
+    def build(samples: np.ndarray, cover: float, h: float, pad: float) -> DistanceGrid:
+        """Grid of spacing ``h`` [m] over the samples' (S, 3) [m] box padded by ``pad`` [m].
+
+        Args:
+            samples: surface points (:func:`surface_samples`).
+            cover: their covering radius [m] (every surface point is within ``cover`` of a sample).
+            h: node spacing [m].
+            pad: padding of the box [m]; also the reach of the exact distance transform.
+        """
+        lo = samples.min(axis=0).astype(float) - pad
+        hi = samples.max(axis=0).astype(float) + pad
         shape = tuple(int(n) for n in np.ceil((hi - lo) / h).astype(int) + 1)
-        pts, cover = surface_samples(triangles, 0.5 * h)
-        idx = np.clip(np.rint((pts - lo) / h).astype(np.int64), 0, np.array(shape) - 1)
-        snap = float(np.linalg.norm(pts - (lo + idx * h), axis=1).max())
+        f = (samples - lo.astype(np.float32)) * np.float32(1.0 / h)
+        idx = np.rint(f)
+        f -= idx
+        snap = float(np.sqrt(np.einsum("ij,ij->i", f, f).max())) * h + 1e-6
+        ii = idx.astype(np.intp)
         marked = np.zeros(shape, dtype=bool)
-        marked[idx[:, 0], idx[:, 1], idx[:, 2]] = True
+        marked[ii[:, 0], ii[:, 1], ii[:, 2]] = True
         K = int(np.ceil(pad / h))
         edt = _windowed_edt(marked, K)
-        lower = np.minimum(edt, K) * h - cover - snap
-        upper = np.where(edt < K, edt * h + snap, np.inf)
+        # float32 storage: shifted by 1e-6 m outwards to stay bounds after rounding
+        lower = np.minimum(edt, np.float32(K)) * np.float32(h) - np.float32(cover + snap + 1e-6)
+        upper = np.where(edt < K, edt * np.float32(h) + np.float32(snap + 1e-6), np.float32(np.inf))
         for a in (lower, upper):
             a.flags.writeable = False
         return DistanceGrid(origin=lo, h=float(h), shape=shape, lower=lower, upper=upper, reach=K * h)
@@ -232,9 +246,10 @@ def mesh_grids(triangles: np.ndarray, reach: float) -> tuple[DistanceGrid, Dista
         return h
 
     h_c = spacing(reach, 0.008, 0.5e6)
-    coarse = DistanceGrid.build(tri, h_c, reach + 2 * h_c)
     h_f = spacing(0.03, 0.003, 1.5e6)
-    fine = DistanceGrid.build(tri, h_f, 0.03)
+    samples, cover = surface_samples(tri, h_f)  # one sampling for both grids
+    coarse = DistanceGrid.build(samples, cover, h_c, reach + 2 * h_c)
+    fine = DistanceGrid.build(samples, cover, h_f, 0.03)
     _GRID_CACHE[key] = (coarse, fine)
     while len(_GRID_CACHE) > _GRID_CACHE_SIZE:
         _GRID_CACHE.popitem(last=False)
@@ -242,7 +257,7 @@ def mesh_grids(triangles: np.ndarray, reach: float) -> tuple[DistanceGrid, Dista
 
 
 def _segment_grid_bounds(
-    grid: DistanceGrid,
+    grids: tuple[DistanceGrid, DistanceGrid],
     a: np.ndarray,
     b: np.ndarray,
     L: np.ndarray,
@@ -252,10 +267,11 @@ def _segment_grid_bounds(
     """Bounds on (surface distance - thr) of segments a-b (T, 3) [m] of lengths L (T,), by bisection.
 
     A piece of a segment with centre c and half-length l is at least ``lower(c) - l`` from the
-    surface (``lower(c)``: the grid's bound, and the distance to the mesh box ``box`` = (lo, hi)); a
-    piece whose bound does not clear ``thr`` (T,) [m] is halved until l <= h / 2, then its segment
-    stays open. A segment is certainly closer than ``thr`` where the grid's upper bound at a piece
-    centre is below it.
+    surface (``lower(c)``: the grid's bound, at least the distance to the mesh box ``box`` = (lo, hi)).
+    A piece whose bound does not clear ``thr`` (T,) [m] is halved on the coarse grid down to
+    l <= h_coarse / 2, then handed to the fine grid (if that one reaches far enough for ``thr``) and
+    halved down to l <= h_fine / 2; failing there, its segment has no bound. A segment is certainly
+    closer than ``thr`` where a grid's upper bound at a piece centre is below it.
 
     Returns:
         lb (T,): a lower bound where every piece cleared it, else -inf; ub (T,): an upper bound
@@ -264,33 +280,62 @@ def _segment_grid_bounds(
     T = len(a)
     lb = np.full(T, np.inf)
     ub = np.full(T, np.inf)
-    done = np.zeros(T, dtype=bool)  # a piece failed at the finest level, or certainly hit: stop
-    row = np.arange(T)
-    tc = np.full(T, 0.5)
-    hl = 0.5  # half-length of every current piece, in segment parameter units
+    done = np.zeros(T, dtype=bool)  # a piece failed for good, or certainly hit: stop
     lo, hi = box
     d = b - a
-    while len(row):
-        X = a[row] + tc[:, None] * d[row]
-        low, up = grid.bounds(X)
-        low = np.maximum(low, np.linalg.norm(np.maximum(np.maximum(lo - X, X - hi), 0.0), axis=-1))
-        half_len = hl * L[row]
-        t = thr[row]
-        lbp = low - half_len - t
-        ok = lbp > TOL
-        np.minimum.at(lb, row[ok], lbp[ok])
-        np.minimum.at(ub, row, up - t)
-        hit = up - t < -TOL
-        last = ~ok & (half_len <= 0.5 * grid.h)
-        done[row[hit | last]] = True
-        split = ~ok & ~done[row]
-        row, tc = (
-            np.concatenate([row[split], row[split]]),
-            np.concatenate([tc[split] - 0.5 * hl, tc[split] + 0.5 * hl]),
-        )
-        hl *= 0.5
+    fine_reach = float(grids[1].lower.max())  # the fine bound never exceeds this
+    pieces: list = [(np.arange(T), np.full(T, 0.5), np.full(T, 0.5)), None]  # per grid: rows, centres, halves
+    while pieces[0] is not None or pieces[1] is not None:
+        nxt: list = [None, None]
+        for level, grid in enumerate(grids):
+            if pieces[level] is None:
+                continue
+            row, tc, hp = pieces[level]
+            keep = ~done[row]
+            row, tc, hp = row[keep], tc[keep], hp[keep]
+            if not len(row):
+                continue
+            X = a[row] + tc[:, None] * d[row]
+            low, up = grid.bounds(X)
+            if level == 0:
+                low = np.maximum(low, np.linalg.norm(np.maximum(np.maximum(lo - X, X - hi), 0.0), axis=-1))
+            half_len = hp * L[row]
+            t = thr[row]
+            lbp = low - half_len - t
+            ok = lbp > TOL
+            np.minimum.at(lb, row[ok], lbp[ok])
+            np.minimum.at(ub, row, up - t)
+            done[row[up - t < -TOL]] = True
+            bad = ~ok
+            split = bad & (half_len > 0.5 * grid.h)
+            if level == 0:
+                hand = bad & ~split & (t + 0.5 * grids[1].h < fine_reach)  # the fine grid may clear it
+                done[row[bad & ~split & ~hand]] = True
+                _append(nxt, 1, row[hand], tc[hand], hp[hand])
+            else:
+                done[row[bad & ~split]] = True
+            r2, t2, h2 = row[split], tc[split], 0.5 * hp[split]
+            _append(
+                nxt,
+                level,
+                np.concatenate([r2, r2]),
+                np.concatenate([t2 - h2, t2 + h2]),
+                np.concatenate([h2, h2]),
+            )
+        pieces = nxt
     lb[done] = -np.inf  # some piece did not clear: no bound for the whole segment
     return lb, ub
+
+
+def _append(store: list, level: int, row: np.ndarray, tc: np.ndarray, hp: np.ndarray) -> None:
+    """Add pieces (rows, centres, half-lengths) to ``store[level]``."""
+    if not len(row):
+        return
+    if store[level] is None:
+        store[level] = (row, tc, hp)
+    else:
+        r0, t0, h0 = store[level]
+        store[level] = (np.concatenate([r0, row]), np.concatenate([t0, tc]), np.concatenate([h0, hp]))
 
 
 # ---- the broadphase --------------------------------------------------------------------------------
@@ -409,7 +454,13 @@ class Broadphase:
         self._r = np.array([s.radius for s in prims])
         self._cyl = np.array([s.kind == "cylinder" for s in prims])
         self._len = 2.0 * half
-        self._frames_used = np.unique(frame)
+        ends = np.concatenate([self._a, self._b])
+        self._ends_h = np.hstack([ends, np.ones((2 * P, 1))])
+        f2 = np.concatenate([frame, frame])
+        self._ends_on = [np.flatnonzero(f2 == j) for j in range(7)]
+        self._OT0 = (self._T0 @ self._origins[0])[:3, :].T.copy()  # (4, 3): columns of the first origin
+        self._OT = self._origins.transpose(0, 2, 1).copy()
+        self._half = half
 
         # ---- groups in evaluation order ------------------------------------------------------------
         by_code: dict[int, list[tuple[int, int, int]]] = {}
@@ -454,12 +505,39 @@ class Broadphase:
 
     # ---- per-configuration geometry ---------------------------------------------------------------
     def segments(self, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """World segment ends A, B (M, P, 3) [m] of every primitive for Q (M, 6) [rad]."""
-        R, t = _chain_frames(self._T0, self._origins, np.asarray(Q, dtype=float))
-        Rf, tf = R[:, self._frame], t[:, self._frame]  # (M, P, 3, 3), (M, P, 3)
-        A = np.einsum("mpij,pj->mpi", Rf, self._a) + tf
-        B = np.einsum("mpij,pj->mpi", Rf, self._b) + tf
-        return A, B
+        """World segment ends A, B (M, P, 3) [m] of every primitive for Q (M, 6) [rad].
+
+        The chain as in :mod:`pipeline.robot.chain`: the frame kept as four (3, M) columns, each joint
+        origin one (4, 4) x (4, 3M) product, each Rz(q) a few vector operations; the ends of the
+        primitives on frame j are one (n_j, 4) x (4, 3M) product.
+        """
+        Qa = np.asarray(Q, dtype=float)
+        M = Qa.shape[0]
+        P = self.n_prims
+        out = np.empty((2 * P, 3, M))
+        H = self._ends_h  # (2P, 4) homogeneous ends in their chain frames
+        on0 = self._ends_on[0]
+        if len(on0):
+            out[on0] = H[on0, :3, None]
+        c, s = np.cos(Qa.T), np.sin(Qa.T)
+        S = np.empty((4, 3, M))
+        S[:] = self._OT0[:, :, None]
+        tmp = np.empty(M)
+        for j in range(6):
+            if j:
+                S = (self._OT[j] @ S.reshape(4, 3 * M)).reshape(4, 3, M)
+            x, y = S[0], S[1]  # right-multiplied by Rz(q_j)
+            for r in range(3):
+                np.multiply(s[j], x[r], out=tmp)
+                x[r] *= c[j]
+                x[r] += s[j] * y[r]
+                y[r] *= c[j]
+                y[r] -= tmp
+            on = self._ends_on[j + 1]
+            if len(on):
+                out[on] = (H[on] @ S.reshape(4, 3 * M)).reshape(len(on), 3, M)
+        W = np.ascontiguousarray(out.transpose(2, 0, 1))
+        return W[:, :P], W[:, P:]
 
     def _group_bounds(self, g: _Group, A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Lower and upper bounds (m, n) [m] on (distance - clearance) of the group's pairs."""
@@ -468,8 +546,22 @@ class Broadphase:
         inf = np.inf
         if g.kind == "self":
             rb, cylb = self._r[g.b], self._cyl[g.b]
-            d = segment_distance(Aa, Ba, A[:, g.b], B[:, g.b]) - ra - rb - g.clearance
-            return d, np.where(cyl | cylb, inf, d)
+            Ab, Bb = A[:, g.b], B[:, g.b]
+            # bounding spheres first (centre distance - half lengths - radii), exact where they touch
+            dc = 0.5 * (Aa + Ba - Ab - Bb)
+            lb = np.sqrt(np.einsum("...i,...i->...", dc, dc)) - self._half[g.a] - self._half[g.b]
+            lb -= ra + rb + g.clearance
+            ub = np.full_like(lb, inf)
+            ci, pi = np.nonzero(lb <= TOL)
+            if len(ci):
+                d = (
+                    segment_distance(Aa[ci, pi], Ba[ci, pi], Ab[ci, pi], Bb[ci, pi])
+                    - (ra + rb)[pi]
+                    - g.clearance
+                )
+                lb[ci, pi] = d
+                ub[ci, pi] = np.where((cyl | cylb)[pi], inf, d)
+            return lb, ub
         e = self._env[g.env]
         if g.kind == "halfspace":
             ha, hb = Aa @ e["n"] - e["off"], Ba @ e["n"] - e["off"]
@@ -493,13 +585,18 @@ class Broadphase:
             ext = e["e"]
             faces = np.maximum(np.minimum(la, lb_) - ext, -np.maximum(la, lb_) - ext)  # (m, n, 3)
             d = faces.max(axis=-1) - ra - g.clearance
-            pts = np.stack([la, lb_, 0.5 * (la + lb_)], axis=-2)  # (m, n, 3, 3)
-            out = np.linalg.norm(np.maximum(np.abs(pts) - ext, 0.0), axis=-1).min(axis=-1)
-            return d, np.where(cyl, inf, out - ra - g.clearance)
+            ub = np.full_like(d, inf)
+            ci, pi = np.nonzero(d <= TOL)
+            if len(ci):  # upper bound: the box distance of the ends and the midpoint
+                a, b = la[ci, pi], lb_[ci, pi]
+                pts = np.stack([a, b, 0.5 * (a + b)], axis=-2)  # (t, 3, 3)
+                out = np.linalg.norm(np.maximum(np.abs(pts) - ext, 0.0), axis=-1).min(axis=-1)
+                ub[ci, pi] = np.where(cyl[pi], inf, out - ra[pi] - g.clearance)
+            return d, ub
         return self._mesh_bounds(g, Aa, Ba, ra, cyl)
 
     def _mesh_bounds(self, g: _Group, A: np.ndarray, B: np.ndarray, r: np.ndarray, cyl: np.ndarray):
-        """Mesh bounds: box planes, then the coarse grid, then the fine grid on what is still open."""
+        """Mesh bounds: the box planes, then the grids (:func:`_segment_grid_bounds`) on what is open."""
         e = self._env[g.env]
         coarse, fine = self.grids[g.env]
         lo, hi = e["lo"], e["hi"]
@@ -507,16 +604,12 @@ class Broadphase:
         lb = faces.max(axis=-1) - r - g.clearance
         ub = np.full_like(lb, np.inf)
         ci, pi = np.nonzero(lb <= TOL)  # (configuration, primitive) pairs still open
-        for grid in (coarse, fine):
-            if not len(ci):
-                break
+        if len(ci):
             lb_s, ub_s = _segment_grid_bounds(
-                grid, A[ci, pi], B[ci, pi], self._len[g.a][pi], r[pi] + g.clearance, (lo, hi)
+                (coarse, fine), A[ci, pi], B[ci, pi], self._len[g.a][pi], r[pi] + g.clearance, (lo, hi)
             )
             lb[ci, pi] = np.maximum(lb[ci, pi], lb_s)
-            ub[ci, pi] = np.minimum(ub[ci, pi], np.where(cyl[pi], np.inf, ub_s))
-            still = (lb[ci, pi] <= TOL) & (ub[ci, pi] >= -TOL)
-            ci, pi = ci[still], pi[still]
+            ub[ci, pi] = np.where(cyl[pi], np.inf, ub_s)
         return lb, ub
 
     def pair_bounds(self, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
