@@ -34,11 +34,13 @@ Groups are evaluated lazily, only for the configurations still open.
 from __future__ import annotations
 
 import hashlib
+import time
 from collections import OrderedDict
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+import pinocchio as pin
 
 from pipeline.geometry.shapes import Shape
 from pipeline.robot.description import LinkShape
@@ -50,7 +52,6 @@ TOL = 1e-5
 """Safety band [m] around every clearance: bounds within it decide nothing (coal's GJK tolerance)."""
 _SELF = 1
 _ENV0 = 2
-_SQRT3_2 = 0.5 * np.sqrt(3.0)
 
 
 class Unsupported(ValueError):
@@ -130,17 +131,19 @@ def surface_samples(tri: np.ndarray, spacing: float) -> tuple[np.ndarray, float]
 def _windowed_edt(marked: np.ndarray, K: int) -> np.ndarray:
     """Euclidean distance [cells] from every node to the nearest marked node, exact where < K.
 
-    Returns float32 of ``marked.shape``: the exact distance where it is < K, else a value >= K (never
-    below the exact distance, never below K where the exact one is >= K). Separable: an exact pass
-    along axis 0, then windowed (|offset| <= K) min-plus passes along axes 1 and 2.
+    Returns float32 of ``marked.shape``: the exact distance where that is < K, a value >= K elsewhere
+    (so ``min(edt, K)`` is a lower bound and ``edt < K`` is exact). Separable: an exact pass along
+    axis 0 (capped at K + 1), then windowed (|offset| <= K) min-plus passes along axes 1 and 2, in
+    uint16 squared cells.
     """
     n0 = marked.shape[0]
-    ar = np.arange(n0, dtype=np.int64)[:, None, None]
-    big = np.int64(1 << 40)
+    ar = np.arange(n0, dtype=np.int32)[:, None, None]
+    big = np.int32(1 << 30)
     fwd = np.maximum.accumulate(np.where(marked, ar, -big), axis=0)
     bwd = np.minimum.accumulate(np.where(marked, ar, big)[::-1], axis=0)[::-1]
-    d0 = np.minimum(np.minimum(ar - fwd, bwd - ar), K + 1).astype(np.float32)
-    f = d0 * d0  # squared distances in cells: small integers, exact in float32
+    d0 = np.minimum(np.minimum(ar - fwd, bwd - ar), K + 1).astype(np.uint16)
+    f = d0 * d0  # squared distances in cells, <= (K + 1)^2 throughout: uint16 (K <= 180)
+    tmp = np.empty_like(f)
     for axis in (1, 2):
         g = f.copy()
         n = f.shape[axis]
@@ -149,11 +152,14 @@ def _windowed_edt(marked: np.ndarray, K: int) -> np.ndarray:
             hi = [slice(None)] * 3
             lo[axis], hi[axis] = slice(s, None), slice(None, -s)
             lo_t, hi_t = tuple(lo), tuple(hi)
-            s2 = np.float32(s * s)
-            np.minimum(g[lo_t], f[hi_t] + s2, out=g[lo_t])
-            np.minimum(g[hi_t], f[lo_t] + s2, out=g[hi_t])
+            s2 = np.uint16(s * s)
+            t = tmp[lo_t]
+            np.add(f[hi_t], s2, out=t)
+            np.minimum(g[lo_t], t, out=g[lo_t])
+            np.add(f[lo_t], s2, out=t)
+            np.minimum(g[hi_t], t, out=g[hi_t])
         f = g
-    return np.sqrt(f)
+    return np.sqrt(f.astype(np.float32))
 
 
 @dataclass(frozen=True)
@@ -202,7 +208,7 @@ class DistanceGrid:
         ii = idx.astype(np.intp)
         marked = np.zeros(shape, dtype=bool)
         marked[ii[:, 0], ii[:, 1], ii[:, 2]] = True
-        K = int(np.ceil(pad / h))
+        K = min(int(np.ceil(pad / h)), 180)
         edt = _windowed_edt(marked, K)
         # float32 storage: shifted by 1e-6 m outwards to stay bounds after rounding
         lower = np.minimum(edt, np.float32(K)) * np.float32(h) - np.float32(cover + snap + 1e-6)
@@ -414,10 +420,6 @@ class Broadphase:
         Raises:
             Unsupported: the pinocchio model does not match the chain (primitive poses differ).
         """
-        import time
-
-        import pinocchio as pin
-
         t_start = time.perf_counter()
         model, data = robot.model, robot.model.createData()
         self._T0 = np.asarray(robot.T_base_link_base, dtype=float)
@@ -461,6 +463,19 @@ class Broadphase:
         self._OT0 = (self._T0 @ self._origins[0])[:3, :].T.copy()  # (4, 3): columns of the first origin
         self._OT = self._origins.transpose(0, 2, 1).copy()
         self._half = half
+        # the runtime FK (segments) against pinocchio at the test configurations
+        A, B = self.segments(Qt)
+        for i in range(len(Qt)):
+            for p, s in enumerate(prims):
+                T = oMf[i][p] @ s.T_link_shape
+                err = max(
+                    np.abs(A[i, p] - (T[:3, 3] - half[p] * T[:3, 2])).max(),
+                    np.abs(B[i, p] - (T[:3, 3] + half[p] * T[:3, 2])).max(),
+                )
+                if err > 1e-9:
+                    raise Unsupported(
+                        f"primitive {s.full_name}: chain FK differs from pinocchio by {err:.2e} m"
+                    )
 
         # ---- groups in evaluation order ------------------------------------------------------------
         by_code: dict[int, list[tuple[int, int, int]]] = {}

@@ -37,7 +37,11 @@ Speed: pairs are evaluated cheap-first (halfspaces, self pairs, environment prim
 and wrist first inside each group) and :meth:`CollisionWorld.check` stops at the first collision.
 Pairs that cannot collide for any q are dropped at construction by a conservative reach bound
 (every moving primitive stays inside a ball around the shoulder whose radius follows from the
-link lengths). Measured numbers: ``benchmarks/bench_collision.py``.
+link lengths). In front of coal, :meth:`CollisionWorld.classify` and batch :meth:`CollisionWorld.check`
+(plain, not air) let a vectorised broadphase (:mod:`pipeline.robot.broadphase`: conservative distance
+bounds of the primitives as capsules) decide every configuration it can, with the same codes; only the
+undecided ones reach coal (``broadphase=False``: coal only). Measured numbers:
+``benchmarks/bench_collision.py``, ``benchmarks/bench_candidates.py``.
 """
 
 from __future__ import annotations
