@@ -17,7 +17,7 @@ from pipeline.app import planner
 from pipeline.cell.load import load_spec
 from pipeline.geometry.shapes import Shape
 from pipeline.geometry.transforms import inv_T, make_T
-from pipeline.resources import workpieces_dir
+from pipeline.resources import list_robots, workpieces_dir
 from pipeline.robot.broadphase import UNDECIDED, DistanceGrid, mesh_grids, segment_distance
 from pipeline.robot.collision import FREE, SELF, CollisionWorld
 from pipeline.robot.description import load_tool
@@ -169,10 +169,10 @@ def _obstacles(rng):
     return shapes
 
 
-@pytest.mark.parametrize("name", ["ur5", "ur10e", "ur5_numeric"])
+@pytest.mark.parametrize("name", list_robots())  # every bundled robot, of every kinematic family
 def test_every_shape_kind_and_robot_same_codes(name):
     robot, tool = load_robot(name), load_tool("torch22")
-    rng = np.random.default_rng(hash(name) % 2**32)
+    rng = np.random.default_rng(sum(map(ord, name)))
     shapes = _obstacles(rng)
     kw = {"margin": 0.01, "self_margin": 0.004}
     w = CollisionWorld(robot, tool, shapes, **kw)
