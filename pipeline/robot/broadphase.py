@@ -236,7 +236,9 @@ def mesh_grids(triangles: np.ndarray, reach: float) -> tuple[DistanceGrid, Dista
     """(coarse, fine) :class:`DistanceGrid` of a triangle surface (T, 3, 3) [m] (world frame), cached.
 
     The coarse grid reaches ``reach`` [m] from the surface (spacing >= 8 mm, <= 0.5 M nodes); the fine
-    one 30 mm (spacing >= 3 mm, <= 1.5 M nodes). Cached by content (the last few meshes).
+    one 30 mm (spacing >= 4 mm, <= 1.5 M nodes; 3 mm decided no more tee candidates and cost twice the
+    build time). Both come from one surface sampling at the fine spacing. Cached by content (the
+    last few meshes), so worlds rebuilt around the same part (other margins, pickling) reuse them.
     """
     tri = np.ascontiguousarray(triangles, dtype=float)
     key = (hashlib.sha1(tri.tobytes()).hexdigest(), round(reach, 6))
@@ -252,7 +254,7 @@ def mesh_grids(triangles: np.ndarray, reach: float) -> tuple[DistanceGrid, Dista
         return h
 
     h_c = spacing(reach, 0.008, 0.5e6)
-    h_f = spacing(0.03, 0.003, 1.5e6)
+    h_f = spacing(0.03, 0.004, 1.5e6)
     samples, cover = surface_samples(tri, h_f)  # one sampling for both grids
     coarse = DistanceGrid.build(samples, cover, h_c, reach + 2 * h_c)
     fine = DistanceGrid.build(samples, cover, h_f, 0.03)
