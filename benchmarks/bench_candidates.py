@@ -48,15 +48,15 @@ def main() -> None:
     # construction: the mesh grids dominate (built once per mesh; cached by content)
     t_off = median_s(lambda: CollisionWorld(*args, self_margin=w_on.self_margin, broadphase=False), 5)
 
-    def build_cold():
+    def build_cold():  # the world and its mesh grids (built lazily, at the first query)
         bpm._GRID_CACHE.clear()
-        CollisionWorld(*args, self_margin=w_on.self_margin)
+        CollisionWorld(*args, self_margin=w_on.self_margin).broadphase.grids  # noqa: B018
 
     t_cold = median_s(build_cold, 5)
-    t_warm = median_s(lambda: CollisionWorld(*args, self_margin=w_on.self_margin), 5)
+    t_warm = median_s(lambda: CollisionWorld(*args, self_margin=w_on.self_margin).broadphase.grids, 5)
     print(
         f"CollisionWorld construction: {1e3 * t_off:.1f} ms without broadphase, {1e3 * t_cold:.1f} ms "
-        f"with (mesh grids built), {1e3 * t_warm:.1f} ms with (grids cached)"
+        f"with (mesh grids built), {1e3 * t_warm:.1f} ms with (grids cached by content)"
     )
     for k, (coarse, fine) in w_on.broadphase.grids.items():
         for nm, g in (("coarse", coarse), ("fine", fine)):

@@ -179,6 +179,7 @@ class DistanceGrid:
         lower: lower bounds at the nodes (nx, ny, nz) float32 [m]: min(EDT, K h) - cover - snap.
         upper: upper bounds at the nodes (nx, ny, nz) float32 [m]: EDT + snap, inf at or beyond K h.
         reach: K h [m]: the lower bound saturates at ``reach - cover - snap``.
+        saturation: the largest lower bound of any node [m] (a point's bound never exceeds it).
     """
 
     origin: np.ndarray
@@ -187,6 +188,7 @@ class DistanceGrid:
     lower: np.ndarray
     upper: np.ndarray
     reach: float
+    saturation: float
 
     @staticmethod
     def build(samples: np.ndarray, cover: float, h: float, pad: float) -> DistanceGrid:
@@ -215,7 +217,15 @@ class DistanceGrid:
         upper = np.where(edt < K, edt * np.float32(h) + np.float32(snap + 1e-6), np.float32(np.inf))
         for a in (lower, upper):
             a.flags.writeable = False
-        return DistanceGrid(origin=lo, h=float(h), shape=shape, lower=lower, upper=upper, reach=K * h)
+        return DistanceGrid(
+            origin=lo,
+            h=float(h),
+            shape=shape,
+            lower=lower,
+            upper=upper,
+            reach=K * h,
+            saturation=float(lower.max()),
+        )
 
     def bounds(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Lower and upper bounds (...,) [m] on the surface distance of points X (..., 3) [m]."""
@@ -291,7 +301,7 @@ def _segment_grid_bounds(
     done = np.zeros(T, dtype=bool)  # a piece failed for good, or certainly hit: stop
     lo, hi = box
     d = b - a
-    fine_reach = float(grids[1].lower.max())  # the fine bound never exceeds this
+    fine_reach = grids[1].saturation  # the fine bound never exceeds this
     pieces: list = [(np.arange(T), np.full(T, 0.5), np.full(T, 0.5)), None]  # per grid: rows, centres, halves
     while pieces[0] is not None or pieces[1] is not None:
         nxt: list = [None, None]
@@ -396,8 +406,11 @@ class Broadphase:
 
     Attributes:
         n_prims: number of robot/tool primitives P.
-        grids: (coarse, fine) :class:`DistanceGrid` per mesh environment shape index.
-        build_seconds: construction time [s] (the mesh grids dominate; cached per mesh).
+        grids: (coarse, fine) :class:`DistanceGrid` per mesh environment shape index k.
+        build_seconds: construction time [s], without the mesh grids.
+        grid_seconds: time spent building mesh grids [s]; a mesh's grids are built when a query first
+            reaches its pairs (a world only asked single configurations never pays them), and are
+            cached by content across worlds.
     """
 
     def __init__(
@@ -484,10 +497,11 @@ class Broadphase:
         for i, (a, b, code) in enumerate(pairs):
             by_code.setdefault(int(code), []).append((int(a), int(b), i))
         self.n_pairs = len(pairs)
-        self.grids: dict[int, tuple[DistanceGrid, DistanceGrid]] = {}
+        self._mesh_tri: dict[int, np.ndarray] = {}  # world-frame triangles (T, 3, 3) of mesh shapes
+        self._grids: dict[int, tuple[DistanceGrid, DistanceGrid]] = {}
+        self._reach = (float(self._r.max()) if P else 0.0) + float(margin) + 0.03
         self._env: dict[int, dict] = {}
         groups: list[_Group] = []
-        r_max = float(self._r.max()) if P else 0.0
         for code, lst in by_code.items():
             a = np.array([x for x, _, _ in lst], dtype=np.int64)
             b = np.array([y for _, y, _ in lst], dtype=np.int64)
@@ -513,12 +527,13 @@ class Broadphase:
             elif sh.kind == "mesh":
                 v = np.asarray(sh.vertices, dtype=float) @ R.T + c
                 tri = v[np.asarray(sh.faces, dtype=np.int64)]
-                self.grids[k] = mesh_grids(tri, r_max + float(margin) + 0.03)
+                self._mesh_tri[k] = tri
                 info = {"lo": v.min(axis=0), "hi": v.max(axis=0)}
             self._env[k] = info
             groups.append(_Group(code, sh.kind, a, np.zeros(0, dtype=np.int64), float(margin), k, idx))
         self._groups = groups
         self.build_seconds = time.perf_counter() - t_start
+        self.grid_seconds = 0.0
 
     # ---- per-configuration geometry ---------------------------------------------------------------
     def segments(self, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -615,7 +630,7 @@ class Broadphase:
     def _mesh_bounds(self, g: _Group, A: np.ndarray, B: np.ndarray, r: np.ndarray, cyl: np.ndarray):
         """Mesh bounds: the box planes, then the grids (:func:`_segment_grid_bounds`) on what is open."""
         e = self._env[g.env]
-        coarse, fine = self.grids[g.env]
+        coarse, fine = self.grids_of(g.env)
         lo, hi = e["lo"], e["hi"]
         faces = np.maximum(np.minimum(A, B) - hi, lo - np.maximum(A, B))  # (m, n, 3)
         lb = faces.max(axis=-1) - r - g.clearance
@@ -628,6 +643,19 @@ class Broadphase:
             lb[ci, pi] = np.maximum(lb[ci, pi], lb_s)
             ub[ci, pi] = np.where(cyl[pi], np.inf, ub_s)
         return lb, ub
+
+    def grids_of(self, k: int) -> tuple[DistanceGrid, DistanceGrid]:
+        """(coarse, fine) grids of mesh shape k, built at first use (:func:`mesh_grids`, cached)."""
+        if k not in self._grids:
+            t0 = time.perf_counter()
+            self._grids[k] = mesh_grids(self._mesh_tri[k], self._reach)
+            self.grid_seconds += time.perf_counter() - t0
+        return self._grids[k]
+
+    @property
+    def grids(self) -> dict[int, tuple[DistanceGrid, DistanceGrid]]:
+        """(coarse, fine) grids per mesh shape index k (builds the missing ones)."""
+        return {k: self.grids_of(k) for k in self._mesh_tri}
 
     def pair_bounds(self, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Bounds on (distance - clearance) [m] of every pair, (M, n_pairs) each, in pair-list order.
