@@ -14,15 +14,17 @@ Model
   capsule distance is a lower bound only and a cylinder never makes a pair *certainly* colliding,
   except against halfspaces, where its lowest point is exact);
 * primitive poses: the joint-origin chain of the robot (``T_base_link_base``, ``joint_origins``),
-  one fixed transform per primitive from its chain frame to the primitive, computed at construction
-  and verified against pinocchio at random configurations (:class:`Unsupported` if it does not
-  match, e.g. a model whose joints are not the chain's);
+  vectorised as in :mod:`pipeline.robot.chain`, with one fixed transform per primitive from its
+  chain frame to the primitive (computed at construction); the segment ends it gives are checked
+  against pinocchio's placements at random configurations (:class:`Unsupported` if they differ by
+  more than 1e-9 m, e.g. a model whose joints are not the chain's: the world then uses coal only);
 * pair bounds: halfspaces exact (signed heights of the segment ends); self pairs and environment
   spheres/capsules the exact segment-segment distance; environment cylinders the capsule bound and
   the two cap planes; boxes the six face planes (lower) and the point-box distance of the ends and
   the midpoint (upper); meshes a :class:`DistanceGrid` pair (coarse, far reaching; fine, near the
   surface) of the triangle *surface* (the exact check tests the surface, not the solid) plus the
-  mesh's bounding box.
+  mesh's bounding box, evaluated by bisecting each segment (:func:`_segment_grid_bounds`); the grids
+  are built when a query first reaches the mesh (tens of ms) and cached by mesh content.
 
 Decision (the same order as the exact check): the exact check reports the first *group* (a
 ``classify`` code, in evaluation order) that has a colliding pair. Going through the groups in that
