@@ -63,17 +63,16 @@ class Unsupported(ValueError):
 # ---- geometry kernels ------------------------------------------------------------------------------
 
 
-def segment_distance(p0: np.ndarray, p1: np.ndarray, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
-    """Exact distance between segments p0-p1 and q0-q1, broadcast over leading axes (..., 3) -> (...).
+def _dot(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Dot product over the first axis (components first): (3, ...) x (3, ...) -> (...)."""
+    return u[0] * v[0] + u[1] * v[1] + u[2] * v[2]
 
-    Ericson, Real-Time Collision Detection 5.1.9, vectorised; zero-length segments (points) included.
-    """
+
+def _segdist(p0: np.ndarray, p1: np.ndarray, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
+    """:func:`segment_distance` on components-first arrays (3, ...) -> (...)."""
     d1, d2, r = p1 - p0, q1 - q0, p0 - q0
-    a = np.einsum("...i,...i->...", d1, d1)
-    e = np.einsum("...i,...i->...", d2, d2)
-    f = np.einsum("...i,...i->...", d2, r)
-    c = np.einsum("...i,...i->...", d1, r)
-    b = np.einsum("...i,...i->...", d1, d2)
+    a, e, f = _dot(d1, d1), _dot(d2, d2), _dot(d2, r)
+    c, b = _dot(d1, r), _dot(d1, d2)
     eps = 1e-18
     a_ok, e_ok = a > eps, e > eps
     a_s, e_s = np.where(a_ok, a, 1.0), np.where(e_ok, e, 1.0)
@@ -86,8 +85,17 @@ def segment_distance(p0: np.ndarray, p1: np.ndarray, q0: np.ndarray, q1: np.ndar
     # degenerate segments: p a point -> s = 0, t = clip(f / e); q a point -> t = 0, s = clip(-c / a)
     s = np.where(a_ok, np.where(e_ok, s, np.clip(-c / a_s, 0.0, 1.0)), 0.0)
     t = np.where(e_ok, np.where(a_ok, t, np.clip(f / e_s, 0.0, 1.0)), 0.0)
-    diff = r + s[..., None] * d1 - t[..., None] * d2
-    return np.sqrt(np.einsum("...i,...i->...", diff, diff))
+    diff = r + s * d1 - t * d2
+    return np.sqrt(_dot(diff, diff))
+
+
+def segment_distance(p0: np.ndarray, p1: np.ndarray, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
+    """Exact distance between segments p0-p1 and q0-q1, broadcast over leading axes (..., 3) -> (...).
+
+    Ericson, Real-Time Collision Detection 5.1.9, vectorised; zero-length segments (points) included.
+    """
+    mv = [np.moveaxis(np.asarray(x, dtype=float), -1, 0) for x in (p0, p1, q0, q1)]
+    return _segdist(*mv)
 
 
 def surface_samples(tri: np.ndarray, spacing: float) -> tuple[np.ndarray, float]:
@@ -481,7 +489,7 @@ class Broadphase:
         self._OT = self._origins.transpose(0, 2, 1).copy()
         self._half = half
         # the runtime FK (segments) against pinocchio at the test configurations
-        A, B = self.segments(Qt)
+        A, B = self.segments(Qt)  # (M, P, 3)
         for i in range(len(Qt)):
             for p, s in enumerate(prims):
                 T = oMf[i][p] @ s.T_link_shape
@@ -538,8 +546,8 @@ class Broadphase:
         self.grid_seconds = 0.0
 
     # ---- per-configuration geometry ---------------------------------------------------------------
-    def segments(self, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """World segment ends A, B (M, P, 3) [m] of every primitive for Q (M, 6) [rad].
+    def _ends(self, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """World segment ends A, B (3, P, M) [m] (components first) for Q (M, 6) [rad].
 
         The chain as in :mod:`pipeline.robot.chain`: the frame kept as four (3, M) columns, each joint
         origin one (4, 4) x (4, 3M) product, each Rz(q) a few vector operations; the ends of the
@@ -570,80 +578,95 @@ class Broadphase:
             on = self._ends_on[j + 1]
             if len(on):
                 out[on] = (H[on] @ S.reshape(4, 3 * M)).reshape(len(on), 3, M)
-        W = np.ascontiguousarray(out.transpose(2, 0, 1))
+        W = np.ascontiguousarray(out.transpose(1, 0, 2))
         return W[:, :P], W[:, P:]
 
+    def segments(self, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """World segment ends A, B (M, P, 3) [m] of every primitive for Q (M, 6) [rad]."""
+        A, B = self._ends(Q)
+        return A.transpose(2, 1, 0), B.transpose(2, 1, 0)
+
     def _group_bounds(self, g: _Group, A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Lower and upper bounds (m, n) [m] on (distance - clearance) of the group's pairs."""
-        Aa, Ba = A[:, g.a], B[:, g.a]
-        ra, cyl = self._r[g.a], self._cyl[g.a]
+        """Lower and upper bounds (n, m) [m] on (distance - clearance) of the group's n pairs.
+
+        A, B: segment ends (3, P, m) of the m configurations (components first).
+        """
+        Aa, Ba = A[:, g.a], B[:, g.a]  # (3, n, m)
+        ra, cyl = self._r[g.a, None], self._cyl[g.a, None]
         inf = np.inf
         if g.kind == "self":
-            rb, cylb = self._r[g.b], self._cyl[g.b]
             Ab, Bb = A[:, g.b], B[:, g.b]
             # bounding spheres first (centre distance - half lengths - radii), exact where they touch
             dc = 0.5 * (Aa + Ba - Ab - Bb)
-            lb = np.sqrt(np.einsum("...i,...i->...", dc, dc)) - self._half[g.a] - self._half[g.b]
-            lb -= ra + rb + g.clearance
+            lb = (
+                np.sqrt(_dot(dc, dc))
+                - (self._half[g.a] + self._half[g.b] + self._r[g.a] + self._r[g.b])[:, None]
+            )
+            lb -= g.clearance
             ub = np.full_like(lb, inf)
-            ci, pi = np.nonzero(lb <= TOL)
+            pi, ci = np.nonzero(lb <= TOL)
             if len(ci):
-                d = (
-                    segment_distance(Aa[ci, pi], Ba[ci, pi], Ab[ci, pi], Bb[ci, pi])
-                    - (ra + rb)[pi]
-                    - g.clearance
-                )
-                lb[ci, pi] = d
-                ub[ci, pi] = np.where((cyl | cylb)[pi], inf, d)
+                d = _segdist(Aa[:, pi, ci], Ba[:, pi, ci], Ab[:, pi, ci], Bb[:, pi, ci])
+                d -= (self._r[g.a] + self._r[g.b])[pi] + g.clearance
+                lb[pi, ci] = d
+                ub[pi, ci] = np.where((self._cyl[g.a] | self._cyl[g.b])[pi], inf, d)
             return lb, ub
         e = self._env[g.env]
         if g.kind == "halfspace":
-            ha, hb = Aa @ e["n"] - e["off"], Ba @ e["n"] - e["off"]
+            n = e["n"][:, None, None]
+            ha, hb = _dot(Aa, n) - e["off"], _dot(Ba, n) - e["off"]
             # a capsule's lowest point: the lower end minus r; a cylinder's: minus r sin(angle to n)
-            L = np.where(self._len[g.a] > 0, self._len[g.a], 1.0)
+            L = np.where(self._len[g.a] > 0, self._len[g.a], 1.0)[:, None]
             cosang = (hb - ha) / L
             rr = np.where(cyl, ra * np.sqrt(np.maximum(0.0, 1.0 - cosang**2)), ra)
             d = np.minimum(ha, hb) - rr - g.clearance
             return d, d
         if g.kind in ("sphere", "capsule", "cylinder"):
-            d = segment_distance(Aa, Ba, e["c0"], e["c1"]) - e["R"] - ra - g.clearance
+            d = _segdist(Aa, Ba, e["c0"][:, None, None], e["c1"][:, None, None]) - e["R"] - ra - g.clearance
             ub = np.where(cyl, inf, d)
             if g.kind == "cylinder":  # the capsule contains the cylinder; the cap planes bound it too
-                sa, sb = (Aa - e["c"]) @ e["u"], (Ba - e["c"]) @ e["u"]
+                u, c = e["u"][:, None, None], e["c"][:, None, None]
+                sa, sb = _dot(Aa - c, u), _dot(Ba - c, u)
                 cap = np.maximum(np.minimum(sa, sb) - e["half"], -np.maximum(sa, sb) - e["half"])
                 d = np.maximum(d, cap - ra - g.clearance)
                 ub = np.full_like(d, inf)
             return d, ub
         if g.kind == "box":
-            la, lb_ = (Aa - e["c"]) @ e["R"], (Ba - e["c"]) @ e["R"]  # ends in box coordinates
-            ext = e["e"]
-            faces = np.maximum(np.minimum(la, lb_) - ext, -np.maximum(la, lb_) - ext)  # (m, n, 3)
-            d = faces.max(axis=-1) - ra - g.clearance
+            c, RT, ext = e["c"][:, None, None], e["R"].T, e["e"][:, None, None]
+            la = np.tensordot(RT, Aa - c, axes=1)  # ends in box coordinates (3, n, m)
+            lb_ = np.tensordot(RT, Ba - c, axes=1)
+            faces = np.maximum(np.minimum(la, lb_) - ext, -np.maximum(la, lb_) - ext)
+            d = faces.max(axis=0) - ra - g.clearance
             ub = np.full_like(d, inf)
-            ci, pi = np.nonzero(d <= TOL)
+            pi, ci = np.nonzero(d <= TOL)
             if len(ci):  # upper bound: the box distance of the ends and the midpoint
-                a, b = la[ci, pi], lb_[ci, pi]
-                pts = np.stack([a, b, 0.5 * (a + b)], axis=-2)  # (t, 3, 3)
-                out = np.linalg.norm(np.maximum(np.abs(pts) - ext, 0.0), axis=-1).min(axis=-1)
-                ub[ci, pi] = np.where(cyl[pi], inf, out - ra[pi] - g.clearance)
+                a, b = la[:, pi, ci], lb_[:, pi, ci]  # (3, t)
+                pts = np.stack([a, b, 0.5 * (a + b)])  # (3 points, 3, t)
+                gap = np.maximum(np.abs(pts) - e["e"][None, :, None], 0.0)
+                dist = np.sqrt((gap * gap).sum(axis=1)).min(axis=0)
+                ub[pi, ci] = np.where(self._cyl[g.a][pi], inf, dist - self._r[g.a][pi] - g.clearance)
             return d, ub
-        return self._mesh_bounds(g, Aa, Ba, ra, cyl)
+        return self._mesh_bounds(g, Aa, Ba)
 
-    def _mesh_bounds(self, g: _Group, A: np.ndarray, B: np.ndarray, r: np.ndarray, cyl: np.ndarray):
-        """Mesh bounds: the box planes, then the grids (:func:`_segment_grid_bounds`) on what is open."""
+    def _mesh_bounds(self, g: _Group, A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Mesh bounds (n, m): the box planes, then the grids (:func:`_segment_grid_bounds`) where open.
+
+        A, B: the group's segment ends (3, n, m).
+        """
         e = self._env[g.env]
-        coarse, fine = self.grids_of(g.env)
         lo, hi = e["lo"], e["hi"]
-        faces = np.maximum(np.minimum(A, B) - hi, lo - np.maximum(A, B))  # (m, n, 3)
-        lb = faces.max(axis=-1) - r - g.clearance
+        faces = np.maximum(np.minimum(A, B) - hi[:, None, None], lo[:, None, None] - np.maximum(A, B))
+        r = self._r[g.a]
+        lb = faces.max(axis=0) - r[:, None] - g.clearance
         ub = np.full_like(lb, np.inf)
-        ci, pi = np.nonzero(lb <= TOL)  # (configuration, primitive) pairs still open
+        pi, ci = np.nonzero(lb <= TOL)  # (primitive, configuration) pairs still open
         if len(ci):
+            a, b = np.ascontiguousarray(A[:, pi, ci].T), np.ascontiguousarray(B[:, pi, ci].T)
             lb_s, ub_s = _segment_grid_bounds(
-                (coarse, fine), A[ci, pi], B[ci, pi], self._len[g.a][pi], r[pi] + g.clearance, (lo, hi)
+                self.grids_of(g.env), a, b, self._len[g.a][pi], r[pi] + g.clearance, (lo, hi)
             )
-            lb[ci, pi] = np.maximum(lb[ci, pi], lb_s)
-            ub[ci, pi] = np.where(cyl[pi], np.inf, ub_s)
+            lb[pi, ci] = np.maximum(lb[pi, ci], lb_s)
+            ub[pi, ci] = np.where(self._cyl[g.a][pi], np.inf, ub_s)
         return lb, ub
 
     def grids_of(self, k: int) -> tuple[DistanceGrid, DistanceGrid]:
@@ -667,12 +690,12 @@ class Broadphase:
         For tests and diagnostics: every group on every configuration, no early exit.
         """
         Qa = np.asarray(Q, dtype=float)
-        A, B = self.segments(Qa)
+        A, B = self._ends(Qa)
         lo = np.full((Qa.shape[0], self.n_pairs), -np.inf)
         up = np.full((Qa.shape[0], self.n_pairs), np.inf)
         for g in self._groups:
             lb, ub = self._group_bounds(g, A, B)
-            lo[:, g.idx], up[:, g.idx] = lb, ub
+            lo[:, g.idx], up[:, g.idx] = lb.T, ub.T
         return lo, up
 
     def classify(self, Q: np.ndarray) -> np.ndarray:
@@ -682,16 +705,18 @@ class Broadphase:
         out = np.full(M, UNDECIDED, dtype=np.int64)
         if M == 0:
             return out
-        A, B = self.segments(Qa)
+        A, B = self._ends(Qa)
         open_ = np.arange(M)
         for g in self._groups:
             if not len(open_):
                 break
-            lb, ub = self._group_bounds(g, A[open_], B[open_])
-            free = (lb > TOL).all(axis=1)
-            hit = (ub < -TOL).any(axis=1)
+            lb, ub = self._group_bounds(g, A, B)
+            free = (lb > TOL).all(axis=0)
+            hit = (ub < -TOL).any(axis=0)
             out[open_[hit]] = g.code
-            open_ = open_[free & ~hit]  # undecided ones stay UNDECIDED and leave the scan
+            keep = free & ~hit  # undecided ones stay UNDECIDED and leave the scan
+            if not keep.all():
+                open_, A, B = open_[keep], A[:, :, keep], B[:, :, keep]
         out[open_] = 0
         return out
 
