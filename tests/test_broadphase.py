@@ -193,6 +193,30 @@ def test_every_shape_kind_and_robot_same_codes(name):
     assert (lo <= d + 1e-6).all() and (d[up < 0] < 1e-6).all()
 
 
+def test_moved_part_reuses_its_grids_and_gives_the_same_codes(tee):
+    """``seamplan place`` moves the part (its pose, not its vertices): the grids live in its frame."""
+    w, robot, tool = tee.world, tee.robot, tee.tool
+    k = w.env_names.index("part")
+    T = make_T(pin.exp3(np.array([0.0, 0.0, 0.3])), [0.05, -0.04, 0.01])
+    moved = [
+        Shape(s.name, s.kind, T @ s.T_world_shape, vertices=s.vertices, faces=s.faces)
+        if s.kind == "mesh"
+        else s
+        for s in w.shapes
+    ]
+    w2 = CollisionWorld(robot, tool, moved, w.margin)
+    w0 = CollisionWorld(robot, tool, moved, w.margin, broadphase=False)
+    rng = np.random.default_rng(9)
+    seam = T @ tee.seams[0].T_world_tcp
+    Q = np.concatenate(
+        [ik_configs(robot, tool, near_poses(seam, rng, 400)), rng.uniform(robot.lower, robot.upper, (800, 6))]
+    )
+    assert np.array_equal(w2.classify(Q), w0.classify(Q))
+    grids = w2.broadphase.grids_of(k)
+    assert CollisionWorld(robot, tool, w.shapes, w.margin).broadphase.grids_of(k) is grids  # unmoved
+    assert (w2.broadphase.classify(Q) != UNDECIDED).mean() >= 0.8
+
+
 def test_cylinder_tool_is_conservative(ur5):
     """A tool made of cylinders: the capsule bound may free, never collide (except vs halfspaces)."""
     torch = load_tool("torch22")

@@ -24,7 +24,8 @@ Model
   the midpoint (upper); meshes a :class:`DistanceGrid` pair (coarse, far reaching; fine, near the
   surface) of the triangle *surface* (the exact check tests the surface, not the solid) plus the
   mesh's bounding box, evaluated by bisecting each segment (:func:`_segment_grid_bounds`); the grids
-  are built when a query first reaches the mesh (tens of ms) and cached by mesh content.
+  are built in the mesh's own frame when a query first reaches the mesh (tens of ms) and cached by
+  mesh content (a moved part reuses them).
 
 Decision (the same order as the exact check): the exact check reports the first *group* (a
 ``classify`` code, in evaluation order) that has a colliding pair. Going through the groups in that
@@ -174,7 +175,7 @@ def _windowed_edt(marked: np.ndarray, K: int) -> np.ndarray:
 
 @dataclass(frozen=True)
 class DistanceGrid:
-    """Bounds on the distance to a triangle surface, on a regular grid (world frame, axis aligned).
+    """Bounds on the distance to a triangle surface, on a regular grid (axis aligned in the mesh frame).
 
     Built from surface samples (:func:`surface_samples`, every surface point within ``cover`` of
     one), each marked at its nearest node (within ``snap``), and the windowed Euclidean distance
@@ -253,12 +254,13 @@ _GRID_CACHE_SIZE = 8
 
 
 def mesh_grids(triangles: np.ndarray, reach: float) -> tuple[DistanceGrid, DistanceGrid]:
-    """(coarse, fine) :class:`DistanceGrid` of a triangle surface (T, 3, 3) [m] (world frame), cached.
+    """(coarse, fine) :class:`DistanceGrid` of a triangle surface (T, 3, 3) [m] (its own frame), cached.
 
     The coarse grid reaches ``reach`` [m] from the surface (spacing >= 8 mm, <= 0.5 M nodes); the fine
     one 30 mm (spacing >= 4 mm, <= 1.5 M nodes; 3 mm decided no more tee candidates and cost twice the
     build time). Both come from one surface sampling at the fine spacing. Cached by content (the
-    last few meshes), so worlds rebuilt around the same part (other margins, pickling) reuse them.
+    last few meshes), so worlds rebuilt around the same part (moved: ``seamplan place``; other margins;
+    pickling) reuse them.
     """
     tri = np.ascontiguousarray(triangles, dtype=float)
     key = (hashlib.sha1(tri.tobytes()).hexdigest(), round(reach, 6))
@@ -507,7 +509,7 @@ class Broadphase:
         for i, (a, b, code) in enumerate(pairs):
             by_code.setdefault(int(code), []).append((int(a), int(b), i))
         self.n_pairs = len(pairs)
-        self._mesh_tri: dict[int, np.ndarray] = {}  # world-frame triangles (T, 3, 3) of mesh shapes
+        self._mesh_tri: dict[int, np.ndarray] = {}  # triangles (T, 3, 3) of mesh shapes, shape frame
         self._grids: dict[int, tuple[DistanceGrid, DistanceGrid]] = {}
         self._reach = (float(self._r.max()) if P else 0.0) + float(margin) + 0.03
         self._env: dict[int, dict] = {}
@@ -534,11 +536,10 @@ class Broadphase:
                 info["u"], info["c"], info["half"] = u, c.copy(), 0.5 * sh.length
             elif sh.kind == "box":
                 info = {"R": R.copy(), "c": c.copy(), "e": 0.5 * np.asarray(sh.size, dtype=float)}
-            elif sh.kind == "mesh":
-                v = np.asarray(sh.vertices, dtype=float) @ R.T + c
-                tri = v[np.asarray(sh.faces, dtype=np.int64)]
-                self._mesh_tri[k] = tri
-                info = {"lo": v.min(axis=0), "hi": v.max(axis=0)}
+            elif sh.kind == "mesh":  # grids in the shape's own frame: a moved part reuses them
+                v = np.asarray(sh.vertices, dtype=float)
+                self._mesh_tri[k] = v[np.asarray(sh.faces, dtype=np.int64)]
+                info = {"lo": v.min(axis=0), "hi": v.max(axis=0), "RT": R.T.copy(), "c": c.copy()}
             self._env[k] = info
             groups.append(_Group(code, sh.kind, a, np.zeros(0, dtype=np.int64), float(margin), k, idx))
         self._groups = groups
@@ -651,10 +652,12 @@ class Broadphase:
     def _mesh_bounds(self, g: _Group, A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Mesh bounds (n, m): the box planes, then the grids (:func:`_segment_grid_bounds`) where open.
 
-        A, B: the group's segment ends (3, n, m).
+        A, B: the group's segment ends (3, n, m) in the world, taken to the mesh's own frame here.
         """
         e = self._env[g.env]
         lo, hi = e["lo"], e["hi"]
+        c = e["c"][:, None, None]
+        A, B = np.tensordot(e["RT"], A - c, axes=1), np.tensordot(e["RT"], B - c, axes=1)
         faces = np.maximum(np.minimum(A, B) - hi[:, None, None], lo[:, None, None] - np.maximum(A, B))
         r = self._r[g.a]
         lb = faces.max(axis=0) - r[:, None] - g.clearance
