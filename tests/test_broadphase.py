@@ -235,6 +235,19 @@ def ur5():
     return load_robot("ur5")
 
 
+def test_chain_mismatch_falls_back_to_coal(ur5, monkeypatch):
+    """A robot whose pinocchio model the chain does not reproduce gets no broadphase (coal only)."""
+    from pipeline.robot import broadphase as bpm
+
+    orig = bpm.Broadphase._ends
+    monkeypatch.setattr(bpm.Broadphase, "_ends", lambda self, Q: tuple(x + 1e-6 for x in orig(self, Q)))
+    torch = load_tool("torch22")
+    w = CollisionWorld(ur5, torch, [FLOOR])
+    assert w.broadphase is None
+    Q = np.random.default_rng(10).uniform(ur5.lower, ur5.upper, (200, 6))
+    assert np.array_equal(w.classify(Q), CollisionWorld(ur5, torch, [FLOOR], broadphase=False).classify(Q))
+
+
 def test_flag_pickle_and_check(ur5):
     torch = load_tool("torch22")
     w = CollisionWorld(ur5, torch, [FLOOR], broadphase=False)

@@ -457,24 +457,21 @@ class Broadphase:
         X = np.zeros((P, 4, 4))
         rng = np.random.default_rng(12345)
         Qt = rng.uniform(-np.pi, np.pi, size=(3, 6))
-        Rt, tt = _chain_frames(self._T0, self._origins, Qt)
+        Rt, tt = _chain_frames(self._T0, self._origins, Qt[:1])
+        T_link_shape = [s.T_link_shape for s in prims]
+        fids = [robot.frame_id(s.link) for s in prims]
         oMf = []
         for q in Qt:
             pin.framesForwardKinematics(model, data, q)
-            oMf.append([data.oMf[robot.frame_id(s.link)].homogeneous.copy() for s in prims])
+            oMf.append([data.oMf[f].homogeneous @ T for f, T in zip(fids, T_link_shape, strict=True)])
         for p, s in enumerate(prims):
-            j = int(model.frames[robot.frame_id(s.link)].parentJoint)
+            j = int(model.frames[fids[p]].parentJoint)
             if not 0 <= j <= 6:
                 raise Unsupported(f"primitive {s.full_name}: parent joint {j} is not a chain joint")
             frame[p] = j
-            Tj = [
-                np.block([[Rt[i, j], tt[i, j][:, None]], [np.zeros((1, 3)), np.ones((1, 1))]])
-                for i in range(3)
-            ]
-            Xs = [np.linalg.solve(Tj[i], oMf[i][p]) @ s.T_link_shape for i in range(3)]
-            if max(np.abs(Xs[i] - Xs[0]).max() for i in (1, 2)) > 1e-9:
-                raise Unsupported(f"primitive {s.full_name}: link frame is not fixed in chain frame {j}")
-            X[p] = Xs[0]
+            Tj = np.eye(4)
+            Tj[:3, :3], Tj[:3, 3] = Rt[0, j], tt[0, j]
+            X[p] = np.linalg.solve(Tj, oMf[0][p])  # chain frame j -> primitive (checked below)
         half = np.array([0.5 * s.length for s in prims])
         # segment ends in their chain frames: the primitive frame's z axis through its origin
         self._frame = frame
@@ -493,16 +490,13 @@ class Broadphase:
         # the runtime FK (segments) against pinocchio at the test configurations
         A, B = self.segments(Qt)  # (M, P, 3)
         for i in range(len(Qt)):
-            for p, s in enumerate(prims):
-                T = oMf[i][p] @ s.T_link_shape
-                err = max(
-                    np.abs(A[i, p] - (T[:3, 3] - half[p] * T[:3, 2])).max(),
-                    np.abs(B[i, p] - (T[:3, 3] + half[p] * T[:3, 2])).max(),
-                )
-                if err > 1e-9:
-                    raise Unsupported(
-                        f"primitive {s.full_name}: chain FK differs from pinocchio by {err:.2e} m"
-                    )
+            T = np.stack(oMf[i])  # (P, 4, 4) primitive frames
+            err = max(
+                np.abs(A[i] - (T[:, :3, 3] - half[:, None] * T[:, :3, 2])).max(),
+                np.abs(B[i] - (T[:, :3, 3] + half[:, None] * T[:, :3, 2])).max(),
+            )
+            if err > 1e-9:
+                raise Unsupported(f"the chain FK of the primitives differs from pinocchio by {err:.2e} m")
 
         # ---- groups in evaluation order ------------------------------------------------------------
         by_code: dict[int, list[tuple[int, int, int]]] = {}
