@@ -26,7 +26,10 @@ from pipeline.robot import broadphase as bpm
 from pipeline.robot.collision import CollisionWorld
 from pipeline.robot.ik import expand_shifts
 
-REPEAT = 9
+REPEAT = 11
+
+
+BEST: dict[int, float] = {}  # BEST[0]: best time of the last median_s call (less load-sensitive)
 
 
 def median_s(fn, repeat=REPEAT) -> float:
@@ -35,6 +38,7 @@ def median_s(fn, repeat=REPEAT) -> float:
         t0 = time.perf_counter()
         fn()
         times.append(time.perf_counter() - t0)
+    BEST[0] = min(times)
     return statistics.median(times)
 
 
@@ -92,17 +96,25 @@ def main() -> None:
         f"classified, {c.q.shape[0]} candidates; broadphase decides {decided.mean():.1%} "
         f"({int(decided.sum())}/{physical})"
     )
+    print(f"  (median of {REPEAT} runs; best in brackets: the machine may be shared)")
     for label, fn in (("on ", cand_on), ("off", cand_off)):
         s = median_s(lambda fn=fn: fn(Ts))
         print(
             f"  compute_candidates, broadphase {label}: {1e3 * s:.2f} ms = {1e6 * s / physical:.2f} us "
-            f"per physical configuration ({1e6 * s / branches:.2f} us per branch)"
+            f"[{1e6 * BEST[0] / physical:.2f}] per physical configuration ({1e6 * s / branches:.2f} us "
+            "per branch)"
         )
     for label, w in (("on ", w_on), ("off", w_off)):
         s = median_s(lambda w=w: w.classify(Q))
-        print(f"  classify alone, broadphase {label}: {1e6 * s / physical:.2f} us per configuration")
+        print(
+            f"  classify alone, broadphase {label}: {1e6 * s / physical:.2f} us "
+            f"[{1e6 * BEST[0] / physical:.2f}] per configuration"
+        )
     s = median_s(lambda: w_on.broadphase.classify(Q))
-    print(f"  broadphase bounds alone: {1e6 * s / physical:.2f} us per configuration")
+    print(
+        f"  broadphase bounds alone: {1e6 * s / physical:.2f} us [{1e6 * BEST[0] / physical:.2f}] "
+        "per configuration"
+    )
 
     rng = np.random.default_rng(0)
     U = rng.uniform(robot.lower, robot.upper, (5000, 6))

@@ -695,27 +695,36 @@ class Broadphase:
             lo[:, g.idx], up[:, g.idx] = lb.T, ub.T
         return lo, up
 
-    def classify(self, Q: np.ndarray) -> np.ndarray:
-        """``classify`` codes (M,) int64 for Q (M, 6) [rad]; :data:`UNDECIDED` where bounds cannot tell."""
+    def classify(
+        self, Q: np.ndarray, *, first_open: bool = False
+    ) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
+        """``classify`` codes (M,) int64 for Q (M, 6) [rad]; :data:`UNDECIDED` where bounds cannot tell.
+
+        Args:
+            Q: configurations (M, 6) [rad].
+            first_open: also return, per configuration, the code of the first group the bounds left
+                open (every earlier group is certainly free; -1 where decided).
+        """
         Qa = np.asarray(Q, dtype=float)
         M = Qa.shape[0]
         out = np.full(M, UNDECIDED, dtype=np.int64)
-        if M == 0:
-            return out
-        A, B = self._ends(Qa)
-        open_ = np.arange(M)
-        for g in self._groups:
-            if not len(open_):
-                break
-            lb, ub = self._group_bounds(g, A, B)
-            free = (lb > TOL).all(axis=0)
-            hit = (ub < -TOL).any(axis=0)
-            out[open_[hit]] = g.code
-            keep = free & ~hit  # undecided ones stay UNDECIDED and leave the scan
-            if not keep.all():
-                open_, A, B = open_[keep], A[:, :, keep], B[:, :, keep]
-        out[open_] = 0
-        return out
+        first = np.full(M, -1, dtype=np.int64)
+        if M:
+            A, B = self._ends(Qa)
+            open_ = np.arange(M)
+            for g in self._groups:
+                if not len(open_):
+                    break
+                lb, ub = self._group_bounds(g, A, B)
+                free = (lb > TOL).all(axis=0)
+                hit = (ub < -TOL).any(axis=0)
+                out[open_[hit]] = g.code
+                first[open_[~free & ~hit]] = g.code
+                keep = free & ~hit  # undecided ones stay UNDECIDED and leave the scan
+                if not keep.all():
+                    open_, A, B = open_[keep], A[:, :, keep], B[:, :, keep]
+            out[open_] = 0
+        return (out, first) if first_open else out
 
 
 __all__ = ["TOL", "UNDECIDED", "Broadphase", "DistanceGrid", "Unsupported", "mesh_grids", "segment_distance"]

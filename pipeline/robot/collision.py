@@ -483,16 +483,20 @@ class CollisionWorld:
         m, d, gm, bp = self._model, self._data, self._gm, self._bp
         out = np.zeros(Qa.shape[0], dtype=np.int64)
         todo: Any = range(Qa.shape[0])
+        groups = self._groups
+        start = np.zeros(Qa.shape[0], dtype=np.int64)
         if self.broadphase is not None:  # decides what its bounds can; the rest below, exactly
-            out = self.broadphase.classify(Qa)
+            out, first = self.broadphase.classify(Qa, first_open=True)
             todo = np.flatnonzero(out == UNDECIDED).tolist()
             out[todo] = FREE
+            # the groups before the first open one are certainly free: coal need not check them
+            index = {code: i for i, (code, _) in enumerate(groups)}
+            start[todo] = [index[c] for c in first[todo].tolist()]
         cc = pin.computeCollisions
-        groups = self._groups
         for i in todo:
             q = Qa[i]
             if cc(m, d, bp, q, True):  # broadphase first (fast for free configurations)
-                for code, gdg in groups:  # then reason by reason, in evaluation order
+                for code, gdg in groups[start[i] :]:  # then reason by reason, in evaluation order
                     if cc(m, d, gm, gdg, q, True):
                         out[i] = code
                         break
