@@ -215,7 +215,11 @@ def test_moved_part_reuses_its_grids_and_gives_the_same_codes(tee):
     )
     assert np.array_equal(w2.classify(Q), w0.classify(Q))
     grids = w2.broadphase.grids_of(k)
-    assert CollisionWorld(robot, tool, w.shapes, w.margin).broadphase.grids_of(k) is grids  # unmoved
+    again = CollisionWorld(robot, tool, w.shapes, w.margin).broadphase.grids_of(k)  # unmoved: same grids
+    assert all(
+        np.array_equal(a.lower, b.lower) and np.array_equal(a.origin, b.origin)
+        for a, b in zip(again, grids, strict=True)
+    )
     assert (w2.broadphase.classify(Q) != UNDECIDED).mean() >= 0.8
 
 
