@@ -408,32 +408,48 @@ def _check_limits(lower: np.ndarray, upper: np.ndarray) -> tuple[np.ndarray, np.
     return lo, hi
 
 
-def _first_k(Q: np.ndarray, bound: np.ndarray, side: int) -> np.ndarray:
-    """Smallest (side=+1) or largest (side=-1) integer k [-] with Q + k*2pi >= / <= bound, exactly.
+def _shift_range(QT: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """First admissible shift ``k_lo`` and number of shifts ``n`` [-] per (joint, solution), exactly.
+
+    ``k_lo`` is the smallest integer with ``Q + k_lo*2pi >= lo`` and ``k_hi`` the largest with
+    ``Q + k_hi*2pi <= hi`` (the float test itself defines both); ``n = max(k_hi - k_lo + 1, 0)``.
 
     Args:
-        Q: Angles (6, P) [rad].
-        bound: Lower (side=+1) or upper (side=-1) limits (6, 1) [rad].
-        side: +1 for the lower limit, -1 for the upper limit.
+        QT: Angles (6, P) [rad].
+        lo: Lower limits (6,) [rad].
+        hi: Upper limits (6,) [rad].
+
+    Returns:
+        ``k_lo`` (6, P) and ``n`` (6, P), float arrays with integral values.
     """
-    t = bound - Q
-    t *= 1.0 / TWO_PI
-    k = np.ceil(t) if side > 0 else np.floor(t)
-    r = np.rint(t)
-    r -= t
+    P = QT.shape[1]
+    # X[0] = (lo - Q) / 2pi, X[1] = (Q - hi) / 2pi = -((hi - Q) / 2pi) bit for bit, so one ceil gives
+    # k_lo = ceil(X[0]) and k_hi = floor((hi - Q) / 2pi) = -ceil(X[1]); the float estimate is corrected
+    # near integers, where rounding may put it off by one
+    X = np.empty((2, 6, P))
+    np.subtract(lo[:, None], QT, out=X[0])
+    np.subtract(QT, hi[:, None], out=X[1])
+    X *= 1.0 / TWO_PI
+    K = np.ceil(X)
+    r = np.rint(X)
+    r -= X
     near = np.abs(r, out=r) < 1e-9
     if near.any():
-        j, c = np.nonzero(near)
-        q, b, kk = Q[j, c], bound[j, 0], k[j, c]
+        s, j, c = np.nonzero(near)
+        q, kk = QT[j, c], K[s, j, c]
+        low = s == 0
+        b = np.where(low, lo[j], hi[j])
+        kk = np.where(low, kk, -kk)  # k_lo resp. k_hi
         for _ in range(2):  # the estimate is off by at most one near an integer
-            if side > 0:
-                kk = np.where(q + kk * TWO_PI < b, kk + 1.0, kk)
-                kk = np.where(q + (kk - 1.0) * TWO_PI >= b, kk - 1.0, kk)
-            else:
-                kk = np.where(q + kk * TWO_PI > b, kk - 1.0, kk)
-                kk = np.where(q + (kk + 1.0) * TWO_PI <= b, kk + 1.0, kk)
-        k[j, c] = kk
-    return k
+            kk = np.where(low & (q + kk * TWO_PI < b), kk + 1.0, kk)
+            kk = np.where(low & (q + (kk - 1.0) * TWO_PI >= b), kk - 1.0, kk)
+            kk = np.where(~low & (q + kk * TWO_PI > b), kk - 1.0, kk)
+            kk = np.where(~low & (q + (kk + 1.0) * TWO_PI <= b), kk + 1.0, kk)
+        K[s, j, c] = np.where(low, kk, -kk)
+    n = 1.0 - K[0]
+    n -= K[1]
+    np.maximum(n, 0.0, out=n)
+    return K[0], n
 
 
 def expand_shifts(Q: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -468,60 +484,86 @@ def _expand(Q: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, 
     P = Qa.shape[0]
     if P == 0:
         return np.zeros((0, 6)), np.zeros(0, dtype=np.int32), np.zeros(0, dtype=np.int64)
-    # first / last admissible k per (joint, solution), joint-major so numpy runs long inner loops; the
-    # exact test lo <= Q + k*2pi <= hi defines them, the float estimate is corrected near integers
+    # first admissible k and number of shifts per (joint, solution), joint-major so numpy runs long
+    # inner loops; the exact test lo <= Q + k*2pi <= hi defines them
     QT = np.ascontiguousarray(Qa.T)  # (6, P)
-    k_lo = _first_k(QT, lo[:, None], +1)  # (6, P) float, integral values
-    k_hi = _first_k(QT, hi[:, None], -1)
-    n = np.maximum(k_hi - k_lo + 1.0, 0.0).astype(np.int32)  # (6, P) options per joint
-    n64 = n.astype(np.int64)
-    count = n64[0] * n64[1] * n64[2] * n64[3] * n64[4] * n64[5]  # (P,) int64, no overflow
+    k_lo, nf = _shift_range(QT, lo, hi)  # (6, P) float, integral values
+    n_lo, n_hi = nf.min(axis=1), nf.max(axis=1)
+    if (n_lo == n_hi).all():  # every solution has the same number of shifts per joint (the usual case)
+        nj = tuple(int(x) for x in n_hi)
+        c = nj[0] * nj[1] * nj[2] * nj[3] * nj[4] * nj[5]
+        count = np.full(P, c, dtype=np.int64)
+        parent = np.repeat(np.arange(P, dtype=np.int32), c)
+        if c == 0:
+            return np.zeros((0, 6)), parent, count
+        return _expand_uniform(QT, k_lo, nj), parent, count
+    n = nf.astype(np.int64)  # (6, P) options per joint
+    count = n[0] * n[1] * n[2] * n[3] * n[4] * n[5]  # (P,) int64
     parent = np.repeat(np.arange(P, dtype=np.int32), count)
     M = parent.shape[0]
     if M == 0:
         return np.zeros((0, 6)), parent, count
-    nmax = int(n.max())
-    # joint-pair table: entry (pair m, a, b) holds (Q_2m + (k_lo + a) 2pi, Q_2m+1 + (k_lo + b) 2pi); read
-    # as complex128 so the gather below moves 16-byte items (1.4x faster than 8-byte ones)
-    vals = [QT + (k_lo + i) * TWO_PI for i in range(nmax)]  # nmax x (6, P), ascending in k
-    pairs_t = np.empty((3, nmax, nmax, P, 2))  # built joint-major (long inner loops), transposed once
-    for a in range(nmax):
-        for b in range(nmax):
-            pairs_t[:, a, b, :, 0] = vals[a][0::2]
-            pairs_t[:, a, b, :, 1] = vals[b][1::2]
-    pairs = pairs_t.reshape(3 * nmax * nmax, 2 * P).view(np.complex128)
-    pairs = np.ascontiguousarray(pairs.T)  # (P, 3 nmax^2)
-    n = n64.T  # (P, 6)
+    nmax = int(n_hi.max())
+    pairs = _pair_table(QT, k_lo, (nmax,) * 6)  # (P, 3 nmax^2) complex128
+    n = n.T  # (P, 6)
 
     has = count > 0
     base = nmax + 1
     code = n[:, 0] + base * (
         n[:, 1] + base * (n[:, 2] + base * (n[:, 3] + base * (n[:, 4] + base * n[:, 5])))
     )
-    all_has = bool(has.all())
-    code_h = code if all_has else code[has]
-    if (code_h == code_h[0]).all():
-        groups = [None] if all_has else [np.flatnonzero(has)]
-    else:
-        groups = [np.flatnonzero(code == u) for u in np.unique(code_h)]
-
-    Qx = None
+    code_h = code[has]
+    groups = [np.flatnonzero(code == u) for u in np.unique(code_h)]
+    Qx = np.empty((M, 6))
     offsets = np.cumsum(count) - count
     for idx in groups:
-        nj = n[int(np.argmax(has))] if idx is None else n[idx[0]]
-        # lexicographic digits (joint 6 fastest) -> column of the joint-pair table
-        digits = np.indices(tuple(int(x) for x in nj)).reshape(6, -1).T  # (c, 6)
-        take_cols = (np.arange(3) * nmax * nmax + digits[:, 0::2] * nmax + digits[:, 1::2]).ravel()
-        src = pairs if idx is None else pairs[idx]
-        block = np.take(src, take_cols, axis=1).view(np.float64).reshape(-1, 6)  # (G * c, 6)
-        if len(groups) == 1:
-            Qx = block
-        else:
-            if Qx is None:
-                Qx = np.empty((M, 6))
-            dest = (offsets[idx][:, None] + np.arange(digits.shape[0])).ravel()
-            Qx[dest] = block
+        nj = tuple(int(x) for x in n[idx[0]])
+        take_cols = _pair_columns(nj, (nmax,) * 6)
+        block = np.take(pairs[idx], take_cols, axis=1).view(np.float64).reshape(-1, 6)  # (G * c, 6)
+        dest = (offsets[idx][:, None] + np.arange(len(take_cols) // 3)).ravel()
+        Qx[dest] = block
     return Qx, parent, count
+
+
+def _pair_table(QT: np.ndarray, k_lo: np.ndarray, size: tuple[int, ...]) -> np.ndarray:
+    """Joint-pair table (P, L) complex128 of shifted values, L = sum over pairs m of size[2m] size[2m+1].
+
+    Pair ``m`` (joints ``2m``, ``2m+1``) occupies the columns from ``sum_{m' < m} size[2m'] size[2m'+1]``
+    on; its entry ``(a, b)`` (column offset ``a * size[2m+1] + b``) holds the two floats
+    ``(Q_2m + (k_lo + a) 2pi, Q_2m+1 + (k_lo + b) 2pi)``. Read as complex128 the gather in the caller
+    moves 16-byte items (1.4x faster than 8-byte ones).
+    """
+    P = QT.shape[1]
+    vals = [QT + (k_lo + i) * TWO_PI for i in range(max(size))]  # (6, P) each, ascending in k
+    L = sum(size[2 * m] * size[2 * m + 1] for m in range(3))
+    table = np.empty((L, P, 2))  # built joint-major (long inner loops), transposed once
+    col = 0
+    for m in range(3):
+        for a in range(size[2 * m]):
+            for b in range(size[2 * m + 1]):
+                table[col, :, 0] = vals[a][2 * m]
+                table[col, :, 1] = vals[b][2 * m + 1]
+                col += 1
+    return np.ascontiguousarray(table.view(np.complex128)[..., 0].T)
+
+
+def _pair_columns(nj: tuple[int, ...], size: tuple[int, ...]) -> np.ndarray:
+    """Columns of a :func:`_pair_table` (laid out for ``size``) giving the shifts ``nj`` per joint.
+
+    Returns ``(c * 3,)`` intp, ``c = prod(nj)``: for each shift combination in lexicographic order
+    (joint 6 fastest) the columns of pairs 0, 1, 2.
+    """
+    digits = np.indices(nj).reshape(6, -1).T  # (c, 6)
+    width = np.array([size[2 * m] * size[2 * m + 1] for m in range(3)])
+    start = np.cumsum(width) - width
+    cols = start + digits[:, 0::2] * np.array(size[1::2]) + digits[:, 1::2]
+    return cols.ravel()
+
+
+def _expand_uniform(QT: np.ndarray, k_lo: np.ndarray, nj: tuple[int, ...]) -> np.ndarray:
+    """Rows (P * c, 6) of :func:`_expand` when every solution has ``nj`` shifts per joint (c > 0)."""
+    pairs = _pair_table(QT, k_lo, nj)
+    return np.take(pairs, _pair_columns(nj, nj), axis=1).view(np.float64).reshape(-1, 6)
 
 
 @dataclass(frozen=True)
