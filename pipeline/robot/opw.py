@@ -153,8 +153,14 @@ def _acos_checked(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.arccos(np.clip(np.where(ok, x, 0.0), -1.0, 1.0)), ok
 
 
-def _wrap(a: np.ndarray) -> np.ndarray:
-    return (a + np.pi) % (2 * np.pi) - np.pi
+#: Solution pairs ``(i, j)``, ``i < j``, of the repeat check.
+_PAIR_I, _PAIR_J = np.triu_indices(8, 1)
+
+
+def _wrapped_abs(d: np.ndarray) -> np.ndarray:
+    """``|d|`` modulo ``2 pi`` (distance to the nearest multiple of ``2 pi``), in place."""
+    d -= (2.0 * np.pi) * np.rint(d * (1.0 / (2.0 * np.pi)))
+    return np.abs(d, out=d)
 
 
 def opw_ik(params: OpwParameters, Ts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -177,15 +183,23 @@ def opw_ik(params: OpwParameters, Ts: np.ndarray) -> tuple[np.ndarray, np.ndarra
     pose are usually not singular and keep both wrist solutions. (The robot's ``q4`` is
     ``offsets[3] * sign``, 0 for the bundled arms.) Near the singularity ``t4`` is ill-conditioned
     but ``t5`` and ``t6`` are solved for the ``t4`` chosen, so the FK residual stays at rounding level.
+
+    Implementation: component formulas with the branch axis first and the N poses as the contiguous
+    last axis (no per-pose 3x3 products). The FK confirmation evaluates the flange pose of the four
+    arm solutions by the same closed forms as :func:`opw_fk`; a wrist flip ``s + 4`` has the same
+    flange pose as ``s`` (``Rz(t4 + pi) Ry(-t5) Rz(t6 - pi) = Rz(t4) Ry(t5) Rz(t6)``), so it shares the
+    residual of ``s`` (to rounding).
     """
     Ts = np.asarray(Ts, dtype=float)
     single = Ts.ndim == 2
     Ts = Ts.reshape(-1, 4, 4)
     N = len(Ts)
     p = params
-    R = Ts[:, :3, :3]
-    c = Ts[:, :3, 3] - p.c4 * R[:, :, 2]
-    cx, cy, cz = c[:, 0], c[:, 1], c[:, 2]
+    A = np.ascontiguousarray(Ts.reshape(N, 16)[:, :12].T)  # (12, N): row 4 i + j is T[:, i, j]
+    r00, r01, r02, px, r10, r11, r12, py, r20, r21, r22, pz = A
+    cx = px - p.c4 * r02
+    cy = py - p.c4 * r12
+    cz = pz - p.c4 * r22
 
     r2 = cx * cx + cy * cy - p.b * p.b
     ok_shoulder = r2 >= 0.0
@@ -213,49 +227,119 @@ def opw_ik(params: OpwParameters, Ts: np.ndarray) -> tuple[np.ndarray, np.ndarra
     phi_b = np.arctan2(tmp4, tmp3)
     psi3 = np.arctan2(p.a2, p.c3)
 
-    # four arm solutions (N, 4): (t1, t2, t3)
-    t1 = np.stack([t1_i, t1_i, t1_ii, t1_ii], -1)
-    t2 = np.stack([-acos_2a + phi_a, acos_2a + phi_a, -acos_2b - phi_b, acos_2b - phi_b], -1)
-    t3 = np.stack([acos_3a - psi3, -acos_3a - psi3, acos_3b - psi3, -acos_3b - psi3], -1)
-    ok_arm = np.stack([ok_2a & ok_3a, ok_2a & ok_3a, ok_2b & ok_3b, ok_2b & ok_3b], -1)
-    ok_arm &= ok_shoulder[:, None]
+    # the 8 solutions as OPW angles, (6, 8, N): four arm solutions s = 0..3 (t1, t2, t3), wrist s and
+    # its flip s + 4 share them
+    t = np.empty((6, 8, N))
+    t[0, 0] = t[0, 1] = t1_i
+    t[0, 2] = t[0, 3] = t1_ii
+    np.subtract(phi_a, acos_2a, out=t[1, 0])
+    np.add(acos_2a, phi_a, out=t[1, 1])
+    np.subtract(-acos_2b, phi_b, out=t[1, 2])
+    np.subtract(acos_2b, phi_b, out=t[1, 3])
+    np.subtract(acos_3a, psi3, out=t[2, 0])
+    np.subtract(-acos_3a, psi3, out=t[2, 1])
+    np.subtract(acos_3b, psi3, out=t[2, 2])
+    np.subtract(-acos_3b, psi3, out=t[2, 3])
+    t[:3, 4:] = t[:3, :4]
+    ok_a = ok_2a & ok_3a & ok_shoulder
+    ok_b = ok_2b & ok_3b & ok_shoulder
 
-    # wrist: R_ce = (Rz(t1) Ry(t2 + t3))^T R = Rz(t4) Ry(t5) Rz(t6) (ZYZ Euler angles); this is
-    # the same as opw_kinematics' explicit formulas, computed via the matrix product for accuracy.
-    R0c = _rz(t1) @ _ry(t2 + t3)  # (N, 4, 3, 3)
-    Rce = np.swapaxes(R0c, -1, -2) @ R[:, None]
-    sin5 = np.hypot(Rce[..., 0, 2], Rce[..., 1, 2])
+    # wrist: R_ce = (Rz(t1) Ry(t23))^T R = Rz(t4) Ry(t5) Rz(t6) (ZYZ Euler angles), row by row:
+    # row 1 = -s1 R_0. + c1 R_1. (per t1), u = c1 R_0. + s1 R_1., row 0 = c23 u - s23 R_2.,
+    # row 2 = s23 u + c23 R_2. (per arm solution); the same as opw_kinematics' explicit formulas
+    c1 = np.cos(t[0, 0:4:2])  # (2, N): t1_i, t1_ii
+    s1 = np.sin(t[0, 0:4:2])
+    t23 = t[1, :4] + t[2, :4]  # (4, N)
+    c23, s23 = np.cos(t23), np.sin(t23)
+    rows = ((r00, r10, r20), (r01, r11, r21), (r02, r12, r22))  # columns k of R: (R_0k, R_1k, R_2k)
+    u = np.empty((3, 4, N))
+    Rce0 = np.empty((3, 4, N))  # R_ce[0, k]
+    Rce1 = np.empty((3, 4, N))  # R_ce[1, k]
+    for k, (a0, a1, a2) in enumerate(rows):
+        uk = c1 * a0 + s1 * a1  # (2, N)
+        vk = c1 * a1 - s1 * a0
+        u[k, 0] = u[k, 1] = uk[0]
+        u[k, 2] = u[k, 3] = uk[1]
+        Rce1[k, 0] = Rce1[k, 1] = vk[0]
+        Rce1[k, 2] = Rce1[k, 3] = vk[1]
+        np.subtract(c23 * u[k], s23 * a2, out=Rce0[k])
+    Rce22 = s23 * u[2] + c23 * r22
+    sin5 = np.hypot(Rce0[2], Rce1[2])
     singular = sin5 < WRIST_TOL
-    t4 = np.where(singular, 0.0, np.arctan2(Rce[..., 1, 2], Rce[..., 0, 2]))
+    t4 = np.where(singular, 0.0, np.arctan2(Rce1[2], Rce0[2]))
     # M = Rz(-t4) Rce = Ry(t5) Rz(t6): t5 and t6 from M are exact for the t4 actually chosen, so
     # near the singularity (t4 ill-conditioned) the residual stays at rounding level; at the
     # singularity t4 = 0 and t6 takes the whole rotation about the aligned axes 4 and 6.
     c4, s4 = np.cos(t4), np.sin(t4)
-    m02 = c4 * Rce[..., 0, 2] + s4 * Rce[..., 1, 2]
-    m10 = -s4 * Rce[..., 0, 0] + c4 * Rce[..., 1, 0]
-    m11 = -s4 * Rce[..., 0, 1] + c4 * Rce[..., 1, 1]
-    t5 = np.arctan2(m02, Rce[..., 2, 2])
+    m02 = c4 * Rce0[2] + s4 * Rce1[2]
+    m10 = -s4 * Rce0[0] + c4 * Rce1[0]
+    m11 = -s4 * Rce0[1] + c4 * Rce1[1]
+    t5 = np.arctan2(m02, Rce22)
     t6 = np.arctan2(m10, m11)
-    t5 = np.where(singular, np.where(Rce[..., 2, 2] >= 0.0, 0.0, np.pi), t5)
+    t5 = np.where(singular, np.where(Rce22 >= 0.0, 0.0, np.pi), t5)
+    t[3, :4] = t4
+    t[4, :4] = t5
+    t[5, :4] = t6
+    np.add(t4, np.pi, out=t[3, 4:])
+    np.negative(t5, out=t[4, 4:])
+    np.subtract(t6, np.pi, out=t[5, 4:])
 
-    arm = np.stack([t1, t2, t3], -1)  # (N, 4, 3)
-    wrist = np.stack([t4, t5, t6], -1)
-    flip = np.stack([t4 + np.pi, -t5, t6 - np.pi], -1)
-    T = np.concatenate([np.concatenate([arm, wrist], -1), np.concatenate([arm, flip], -1)], 1)
-    valid = np.concatenate([ok_arm, ok_arm & ~singular], 1)  # (N, 8)
+    # FK confirmation of the four arm solutions (see opw_fk): R_fk = Rz(t1) Ry(t23) W with
+    # W = Rz(t4) Ry(t5) Rz(t6), flange = wrist centre + c4 R_fk[:, 2]
+    c5, s5 = np.cos(t5), np.sin(t5)
+    c6, s6 = np.cos(t6), np.sin(t6)
+    c5c6, c5s6 = c5 * c6, c5 * s6
+    W = (
+        (c4 * c5c6 - s4 * s6, -c4 * c5s6 - s4 * c6, c4 * s5),
+        (s4 * c5c6 + c4 * s6, c4 * c6 - s4 * c5s6, s4 * s5),
+        (-s5 * c6, s5 * s6, c5),
+    )
+    c1a = np.empty((4, N))
+    s1a = np.empty((4, N))
+    c1a[0] = c1a[1] = c1[0]
+    c1a[2] = c1a[3] = c1[1]
+    s1a[0] = s1a[1] = s1[0]
+    s1a[2] = s1a[3] = s1[1]
+    t2 = t[1, :4]
+    k_len = np.hypot(p.a2, p.c3)
+    cx1 = p.c2 * np.sin(t2) + k_len * np.sin(t23 + psi3) + p.a1
+    cz1 = p.c2 * np.cos(t2) + k_len * np.cos(t23 + psi3)
+    err = np.zeros((4, N))
+    for k, col in enumerate(rows):
+        w0, w1, w2 = W[0][k], W[1][k], W[2][k]
+        uk = c23 * w0 + s23 * w2  # row 0 of Ry(t23) W
+        fk = (c1a * uk - s1a * w1, s1a * uk + c1a * w1, c23 * w2 - s23 * w0)  # column k of R_fk
+        if k == 2:  # flange position: wrist centre + c4 R_fk[:, 2]
+            centre = (cx1 * c1a - p.b * s1a, cx1 * s1a + p.b * c1a, cz1 + p.c1)
+            for ci, fi, target in zip(centre, fk, (px, py, pz), strict=True):
+                d = ci + p.c4 * fi
+                d -= target
+                np.maximum(err, np.abs(d, out=d), out=err)
+        for fi, target in zip(fk, col, strict=True):
+            fi -= target
+            np.maximum(err, np.abs(fi, out=fi), out=err)
+    ok = err < CHECK_TOL  # False for NaN
+    ok[:2] &= ok_a
+    ok[2:] &= ok_b
+    valid = np.concatenate([ok, ok & ~singular])  # (8, N)
 
-    q = _from_opw(p, T)
-    q = np.where(valid[..., None] & np.isfinite(q), q, 0.0)
+    q = t  # robot convention, in place: q = (t + offsets) * sign_corrections
+    q += np.asarray(p.offsets)[:, None, None]
+    q *= np.asarray(p.sign_corrections)[:, None, None]
 
-    # confirm by FK; reject repeats (modulo 2 pi) of lower-index valid solutions
-    Tq = opw_fk(p, q.reshape(-1, 6)).reshape(N, 8, 4, 4)
-    err = np.abs(Tq[:, :, :3, :] - Ts[:, None, :3, :]).max(axis=(-1, -2))
-    valid &= err < CHECK_TOL
-    diff = np.abs(_wrap(q[:, :, None, :] - q[:, None, :, :])).max(-1)  # (N, 8, 8)
-    same = (diff < 1e-9) & valid[:, None, :] & valid[:, :, None]
-    earlier = np.tril(np.ones((8, 8), dtype=bool), -1)
-    valid &= ~(same & earlier).any(-1)
-    q = np.where(valid[..., None], q, 0.0)
+    # reject repeats (modulo 2 pi, to 1e-9 rad) of lower-index valid solutions, over the 28 pairs
+    # i < j: joint 3 preselects the candidate pairs (a repeat needs every joint within 1e-9), the
+    # full comparison then runs on the candidates only
+    d3 = _wrapped_abs(q[2, _PAIR_I] - q[2, _PAIR_J])  # (28, N)
+    cand = (d3 < 1e-9) & valid[_PAIR_I] & valid[_PAIR_J]
+    if cand.any():
+        pc, nc = np.nonzero(cand)
+        ic, jc = _PAIR_I[pc], _PAIR_J[pc]
+        same = _wrapped_abs(q[:, ic, nc] - q[:, jc, nc]).max(axis=0) < 1e-9
+        valid[jc[same], nc[same]] = False
+    q = np.where(valid, q, 0.0)  # also clears non-finite values of invalid solutions
+    Q = np.ascontiguousarray(q.transpose(2, 1, 0))  # (N, 8, 6)
+    valid = np.ascontiguousarray(valid.T)  # (N, 8)
     if single:
-        return q[0], valid[0]
-    return q, valid
+        return Q[0], valid[0]
+    return Q, valid
