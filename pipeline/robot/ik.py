@@ -503,17 +503,51 @@ def _expand(Q: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, 
     M = parent.shape[0]
     if M == 0:
         return np.zeros((0, 6)), parent, count
+    if M <= 8 * P:  # few rows per solution: decode the shift digits row by row
+        return _expand_rows(QT, k_lo, n, n_hi, parent, count), parent, count
+    return _expand_groups(QT, k_lo, n, n_hi, count), parent, count
+
+
+def _expand_rows(
+    QT: np.ndarray, k_lo: np.ndarray, n: np.ndarray, n_hi: np.ndarray, parent: np.ndarray, count: np.ndarray
+) -> np.ndarray:
+    """Rows (M, 6) of :func:`_expand` from per-row mixed-radix digits (cheap when M is a few times P).
+
+    Row ``r`` of parent ``p`` has the local index ``l = r - offset_p``; its digit for joint ``j`` (joint 6
+    fastest) is ``a_j``, and its value ``Q[p, j] + (k_lo[j, p] + a_j) 2pi``, the same float operations as
+    the joint-pair table of the other paths.
+    """
+    M = parent.shape[0]
+    offsets = np.cumsum(count) - count
+    local = np.arange(M, dtype=np.int64) - np.repeat(offsets, count)
+    X = np.empty((6, M))
+    for j in range(5, -1, -1):
+        kk = k_lo[j].take(parent)
+        if n_hi[j] > 1.0:
+            nj = n[j].take(parent)
+            kk += local % nj
+            local //= nj
+        else:
+            kk += 0.0  # digit 0 (as k_lo + 0 in the table: -0.0 becomes +0.0)
+        kk *= TWO_PI
+        np.add(QT[j].take(parent), kk, out=X[j])
+    return np.ascontiguousarray(X.T)
+
+
+def _expand_groups(
+    QT: np.ndarray, k_lo: np.ndarray, n: np.ndarray, n_hi: np.ndarray, count: np.ndarray
+) -> np.ndarray:
+    """Rows (M, 6) of :func:`_expand`, one gather per group of solutions with the same shift counts."""
+    M = int(count.sum())
     nmax = int(n_hi.max())
     pairs = _pair_table(QT, k_lo, (nmax,) * 6)  # (P, 3 nmax^2) complex128
     n = n.T  # (P, 6)
-
     has = count > 0
     base = nmax + 1
     code = n[:, 0] + base * (
         n[:, 1] + base * (n[:, 2] + base * (n[:, 3] + base * (n[:, 4] + base * n[:, 5])))
     )
-    code_h = code[has]
-    groups = [np.flatnonzero(code == u) for u in np.unique(code_h)]
+    groups = [np.flatnonzero(code == u) for u in np.unique(code[has])]
     Qx = np.empty((M, 6))
     offsets = np.cumsum(count) - count
     for idx in groups:
@@ -522,7 +556,7 @@ def _expand(Q: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, 
         block = np.take(pairs[idx], take_cols, axis=1).view(np.float64).reshape(-1, 6)  # (G * c, 6)
         dest = (offsets[idx][:, None] + np.arange(len(take_cols) // 3)).ravel()
         Qx[dest] = block
-    return Qx, parent, count
+    return Qx
 
 
 def _pair_table(QT: np.ndarray, k_lo: np.ndarray, size: tuple[int, ...]) -> np.ndarray:
