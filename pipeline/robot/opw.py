@@ -244,26 +244,21 @@ def opw_ik(params: OpwParameters, Ts: np.ndarray) -> tuple[np.ndarray, np.ndarra
     ok_a = ok_2a & ok_3a & ok_shoulder
     ok_b = ok_2b & ok_3b & ok_shoulder
 
-    # wrist: R_ce = (Rz(t1) Ry(t23))^T R = Rz(t4) Ry(t5) Rz(t6) (ZYZ Euler angles), row by row:
-    # row 1 = -s1 R_0. + c1 R_1. (per t1), u = c1 R_0. + s1 R_1., row 0 = c23 u - s23 R_2.,
-    # row 2 = s23 u + c23 R_2. (per arm solution); the same as opw_kinematics' explicit formulas
-    c1 = np.cos(t[0, 0:4:2])  # (2, N): t1_i, t1_ii
-    s1 = np.sin(t[0, 0:4:2])
-    t23 = t[1, :4] + t[2, :4]  # (4, N)
+    # wrist: R_ce = (Rz(t1) Ry(t23))^T R = Rz(t4) Ry(t5) Rz(t6) (ZYZ Euler angles), row by row with
+    # the arm axis as (2, 2): [t1_i / t1_ii, elbow]: row 1 = -s1 R_0. + c1 R_1. and u = c1 R_0. + s1 R_1.
+    # depend on t1 only, row 0 = c23 u - s23 R_2., row 2 = s23 u + c23 R_2.; the same as
+    # opw_kinematics' explicit formulas
+    t1 = t[0, 0:4:2, None]  # (2, 1, N)
+    c1, s1 = np.cos(t1), np.sin(t1)
+    t23 = (t[1, :4] + t[2, :4]).reshape(2, 2, N)
     c23, s23 = np.cos(t23), np.sin(t23)
-    rows = ((r00, r10, r20), (r01, r11, r21), (r02, r12, r22))  # columns k of R: (R_0k, R_1k, R_2k)
-    u = np.empty((3, 4, N))
-    Rce0 = np.empty((3, 4, N))  # R_ce[0, k]
-    Rce1 = np.empty((3, 4, N))  # R_ce[1, k]
-    for k, (a0, a1, a2) in enumerate(rows):
-        uk = c1 * a0 + s1 * a1  # (2, N)
-        vk = c1 * a1 - s1 * a0
-        u[k, 0] = u[k, 1] = uk[0]
-        u[k, 2] = u[k, 3] = uk[1]
-        Rce1[k, 0] = Rce1[k, 1] = vk[0]
-        Rce1[k, 2] = Rce1[k, 3] = vk[1]
-        np.subtract(c23 * u[k], s23 * a2, out=Rce0[k])
-    Rce22 = s23 * u[2] + c23 * r22
+    cols = ((r00, r10, r20), (r01, r11, r21), (r02, r12, r22))  # columns k of R: (R_0k, R_1k, R_2k)
+    Rce0, Rce1 = [], []  # R_ce[0, k] (2, 2, N) and R_ce[1, k] (2, 1, N), k = 0, 1, 2
+    for a0, a1, a2 in cols:
+        uk = c1 * a0 + s1 * a1
+        Rce1.append(c1 * a1 - s1 * a0)
+        Rce0.append(c23 * uk - s23 * a2)
+    Rce22 = s23 * uk + c23 * r22
     sin5 = np.hypot(Rce0[2], Rce1[2])
     singular = sin5 < WRIST_TOL
     t4 = np.where(singular, 0.0, np.arctan2(Rce1[2], Rce0[2]))
@@ -277,12 +272,12 @@ def opw_ik(params: OpwParameters, Ts: np.ndarray) -> tuple[np.ndarray, np.ndarra
     t5 = np.arctan2(m02, Rce22)
     t6 = np.arctan2(m10, m11)
     t5 = np.where(singular, np.where(Rce22 >= 0.0, 0.0, np.pi), t5)
-    t[3, :4] = t4
-    t[4, :4] = t5
-    t[5, :4] = t6
-    np.add(t4, np.pi, out=t[3, 4:])
-    np.negative(t5, out=t[4, 4:])
-    np.subtract(t6, np.pi, out=t[5, 4:])
+    t[3, :4] = t4.reshape(4, N)
+    t[4, :4] = t5.reshape(4, N)
+    t[5, :4] = t6.reshape(4, N)
+    np.add(t[3, :4], np.pi, out=t[3, 4:])
+    np.negative(t[4, :4], out=t[4, 4:])
+    np.subtract(t[5, :4], np.pi, out=t[5, 4:])
 
     # FK confirmation of the four arm solutions (see opw_fk): R_fk = Rz(t1) Ry(t23) W with
     # W = Rz(t4) Ry(t5) Rz(t6), flange = wrist centre + c4 R_fk[:, 2]
@@ -294,23 +289,18 @@ def opw_ik(params: OpwParameters, Ts: np.ndarray) -> tuple[np.ndarray, np.ndarra
         (s4 * c5c6 + c4 * s6, c4 * c6 - s4 * c5s6, s4 * s5),
         (-s5 * c6, s5 * s6, c5),
     )
-    c1a = np.empty((4, N))
-    s1a = np.empty((4, N))
-    c1a[0] = c1a[1] = c1[0]
-    c1a[2] = c1a[3] = c1[1]
-    s1a[0] = s1a[1] = s1[0]
-    s1a[2] = s1a[3] = s1[1]
-    t2 = t[1, :4]
+    t2 = t[1, :4].reshape(2, 2, N)
     k_len = np.hypot(p.a2, p.c3)
-    cx1 = p.c2 * np.sin(t2) + k_len * np.sin(t23 + psi3) + p.a1
-    cz1 = p.c2 * np.cos(t2) + k_len * np.cos(t23 + psi3)
-    err = np.zeros((4, N))
-    for k, col in enumerate(rows):
+    # sin / cos(t23 + psi3) by the addition theorem (psi3 is a constant)
+    cx1 = p.c2 * np.sin(t2) + k_len * (s23 * np.cos(psi3) + c23 * np.sin(psi3)) + p.a1
+    cz1 = p.c2 * np.cos(t2) + k_len * (c23 * np.cos(psi3) - s23 * np.sin(psi3))
+    err = np.zeros((2, 2, N))
+    for k, col in enumerate(cols):
         w0, w1, w2 = W[0][k], W[1][k], W[2][k]
         uk = c23 * w0 + s23 * w2  # row 0 of Ry(t23) W
-        fk = (c1a * uk - s1a * w1, s1a * uk + c1a * w1, c23 * w2 - s23 * w0)  # column k of R_fk
+        fk = (c1 * uk - s1 * w1, s1 * uk + c1 * w1, c23 * w2 - s23 * w0)  # column k of R_fk
         if k == 2:  # flange position: wrist centre + c4 R_fk[:, 2]
-            centre = (cx1 * c1a - p.b * s1a, cx1 * s1a + p.b * c1a, cz1 + p.c1)
+            centre = (cx1 * c1 - p.b * s1, cx1 * s1 + p.b * c1, cz1 + p.c1)
             for ci, fi, target in zip(centre, fk, (px, py, pz), strict=True):
                 d = ci + p.c4 * fi
                 d -= target
@@ -318,6 +308,8 @@ def opw_ik(params: OpwParameters, Ts: np.ndarray) -> tuple[np.ndarray, np.ndarra
         for fi, target in zip(fk, col, strict=True):
             fi -= target
             np.maximum(err, np.abs(fi, out=fi), out=err)
+    err = err.reshape(4, N)
+    singular = singular.reshape(4, N)
     ok = err < CHECK_TOL  # False for NaN
     ok[:2] &= ok_a
     ok[2:] &= ok_b
@@ -328,10 +320,11 @@ def opw_ik(params: OpwParameters, Ts: np.ndarray) -> tuple[np.ndarray, np.ndarra
     q *= np.asarray(p.sign_corrections)[:, None, None]
 
     # reject repeats (modulo 2 pi, to 1e-9 rad) of lower-index valid solutions, over the 28 pairs
-    # i < j: joint 3 preselects the candidate pairs (a repeat needs every joint within 1e-9), the
-    # full comparison then runs on the candidates only
-    d3 = _wrapped_abs(q[2, _PAIR_I] - q[2, _PAIR_J])  # (28, N)
-    cand = (d3 < 1e-9) & valid[_PAIR_I] & valid[_PAIR_J]
+    # i < j: joint 4 preselects the candidate pairs (a repeat needs every joint within 1e-9; joint 4
+    # tells the wrist flips and, through R_ce, the arm branches apart), the full comparison then runs
+    # on the candidates only
+    d4 = _wrapped_abs(q[3, _PAIR_I] - q[3, _PAIR_J])  # (28, N)
+    cand = (d4 < 1e-9) & valid[_PAIR_I] & valid[_PAIR_J]
     if cand.any():
         pc, nc = np.nonzero(cand)
         ic, jc = _PAIR_I[pc], _PAIR_J[pc]
