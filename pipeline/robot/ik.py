@@ -61,6 +61,8 @@ from pipeline.errors import RobotModelError
 from pipeline.geometry.arrays import freeze
 
 TWO_PI = 2.0 * np.pi
+#: Solutions per block of the work buffers in :func:`_shift_range` (they stay in cache).
+_BLOCK = 4096
 
 BRANCH_NAMES: tuple[str, ...] = tuple(
     f"shoulder-{s}/wrist-{w}/elbow-{e}"
@@ -421,35 +423,59 @@ def _shift_range(QT: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> tuple[np.nda
 
     Returns:
         ``k_lo`` (6, P) and ``n`` (6, P), float arrays with integral values.
+
+    Raises:
+        ValueError: ``QT`` has a non-finite value.
     """
     P = QT.shape[1]
-    # X[0] = (lo - Q) / 2pi, X[1] = (Q - hi) / 2pi = -((hi - Q) / 2pi) bit for bit, so one ceil gives
-    # k_lo = ceil(X[0]) and k_hi = floor((hi - Q) / 2pi) = -ceil(X[1]); the float estimate is corrected
-    # near integers, where rounding may put it off by one
-    X = np.empty((2, 6, P))
-    np.subtract(lo[:, None], QT, out=X[0])
-    np.subtract(QT, hi[:, None], out=X[1])
-    X *= 1.0 / TWO_PI
-    K = np.ceil(X)
-    r = np.rint(X)
-    r -= X
-    near = np.abs(r, out=r) < 1e-9
-    if near.any():
-        s, j, c = np.nonzero(near)
-        q, kk = QT[j, c], K[s, j, c]
-        low = s == 0
-        b = np.where(low, lo[j], hi[j])
-        kk = np.where(low, kk, -kk)  # k_lo resp. k_hi
-        for _ in range(2):  # the estimate is off by at most one near an integer
-            kk = np.where(low & (q + kk * TWO_PI < b), kk + 1.0, kk)
-            kk = np.where(low & (q + (kk - 1.0) * TWO_PI >= b), kk - 1.0, kk)
-            kk = np.where(~low & (q + kk * TWO_PI > b), kk - 1.0, kk)
-            kk = np.where(~low & (q + (kk + 1.0) * TWO_PI <= b), kk + 1.0, kk)
-        K[s, j, c] = np.where(low, kk, -kk)
-    n = 1.0 - K[0]
-    n -= K[1]
+    k_lo = np.empty((6, P))
+    n = np.empty((6, P))
+    # blocks of _BLOCK solutions: the work buffers stay in cache and fresh memory (page faults, which
+    # cost as much as the arithmetic here) is touched only for the two outputs
+    X = np.empty((2, 6, min(P, _BLOCK)))
+    K = np.empty_like(X)
+    for c0 in range(0, P, _BLOCK):
+        c1 = min(P, c0 + _BLOCK)
+        q = QT[:, c0:c1]
+        x, k = X[:, :, : c1 - c0], K[:, :, : c1 - c0]
+        # x[0] = (lo - Q) / 2pi, x[1] = (Q - hi) / 2pi = -((hi - Q) / 2pi) bit for bit, so one ceil
+        # gives k_lo = ceil(x[0]) and k_hi = floor((hi - Q) / 2pi) = -ceil(x[1]); the float estimate is
+        # corrected near integers, where rounding may put it off by one
+        np.subtract(lo[:, None], q, out=x[0])
+        np.subtract(q, hi[:, None], out=x[1])
+        x *= 1.0 / TWO_PI
+        np.ceil(x, out=k)
+        # gate: D = k - x in [0, 1] is the distance up to the next integer; only when some x comes
+        # within 2e-9 of an integer (a superset of the 1e-9 test below) is the near mask built. NaN in
+        # D means a non-finite Q.
+        D = np.subtract(k, x, out=x)
+        d_lo, d_hi = D.min(), D.max()
+        if not (d_lo >= 0.0 and d_hi <= 1.0):
+            raise ValueError("pipeline.robot.ik: 'Q' must be finite [rad]")
+        if d_lo < 2e-9 or d_hi > 1.0 - 2e-9:
+            np.subtract(lo[:, None], q, out=x[0])  # x again, as above
+            np.subtract(q, hi[:, None], out=x[1])
+            x *= 1.0 / TWO_PI
+            r = np.rint(x)
+            r -= x
+            near = np.abs(r, out=r) < 1e-9
+            if near.any():
+                s, j, c = np.nonzero(near)
+                qn, kk = q[j, c], k[s, j, c]
+                low = s == 0
+                b = np.where(low, lo[j], hi[j])
+                kk = np.where(low, kk, -kk)  # k_lo resp. k_hi
+                for _ in range(2):  # the estimate is off by at most one near an integer
+                    kk = np.where(low & (qn + kk * TWO_PI < b), kk + 1.0, kk)
+                    kk = np.where(low & (qn + (kk - 1.0) * TWO_PI >= b), kk - 1.0, kk)
+                    kk = np.where(~low & (qn + kk * TWO_PI > b), kk - 1.0, kk)
+                    kk = np.where(~low & (qn + (kk + 1.0) * TWO_PI <= b), kk + 1.0, kk)
+                k[s, j, c] = np.where(low, kk, -kk)
+        k_lo[:, c0:c1] = k[0]
+        nb = np.subtract(1.0, k[0], out=n[:, c0:c1])
+        nb -= k[1]
     np.maximum(n, 0.0, out=n)
-    return K[0], n
+    return k_lo, n
 
 
 def expand_shifts(Q: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -479,13 +505,11 @@ def _expand(Q: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, 
     Qa = np.asarray(Q, dtype=float)
     if Qa.ndim != 2 or Qa.shape[1] != 6:
         raise ValueError(f"pipeline.robot.ik: 'Q' must have shape (P, 6), got {Qa.shape}")
-    if not np.isfinite(Qa).all():
-        raise ValueError("pipeline.robot.ik: 'Q' must be finite [rad]")
     P = Qa.shape[0]
     if P == 0:
         return np.zeros((0, 6)), np.zeros(0, dtype=np.int32), np.zeros(0, dtype=np.int64)
     # first admissible k and number of shifts per (joint, solution), joint-major so numpy runs long
-    # inner loops; the exact test lo <= Q + k*2pi <= hi defines them
+    # inner loops; the exact test lo <= Q + k*2pi <= hi defines them (and rejects a non-finite Q)
     QT = np.ascontiguousarray(Qa.T)  # (6, P)
     k_lo, nf = _shift_range(QT, lo, hi)  # (6, P) float, integral values
     n_lo, n_hi = nf.min(axis=1), nf.max(axis=1)
@@ -515,23 +539,28 @@ def _expand_rows(
 
     Row ``r`` of parent ``p`` has the local index ``l = r - offset_p``; its digit for joint ``j`` (joint 6
     fastest) is ``a_j``, and its value ``Q[p, j] + (k_lo[j, p] + a_j) 2pi``, the same float operations as
-    the joint-pair table of the other paths.
+    the joint-pair table of the other paths. Every row starts as its parent's digit-0 row; only the
+    entries with a digit > 0 are then computed.
     """
     M = parent.shape[0]
-    offsets = np.cumsum(count) - count
-    local = np.arange(M, dtype=np.int64) - np.repeat(offsets, count)
-    X = np.empty((6, M))
-    for j in range(5, -1, -1):
-        kk = k_lo[j].take(parent)
-        if n_hi[j] > 1.0:
+    V0 = k_lo + 0  # as k_lo + 0 in the table: -0.0 becomes +0.0
+    V0 *= TWO_PI
+    V0 += QT
+    Qx = np.ascontiguousarray(V0.T).take(parent, axis=0)  # (M, 6)
+    vary = [j for j in range(5, -1, -1) if n_hi[j] > 1.0]  # joint 6 fastest
+    if vary:
+        offsets = np.cumsum(count) - count
+        local = np.arange(M, dtype=np.int64) - np.repeat(offsets, count)
+        for j in vary:
             nj = n[j].take(parent)
-            kk += local % nj
+            digit = local % nj
             local //= nj
-        else:
-            kk += 0.0  # digit 0 (as k_lo + 0 in the table: -0.0 becomes +0.0)
-        kk *= TWO_PI
-        np.add(QT[j].take(parent), kk, out=X[j])
-    return np.ascontiguousarray(X.T)
+            rows = np.flatnonzero(digit)
+            pr = parent[rows]
+            kk = k_lo[j].take(pr) + digit[rows]
+            kk *= TWO_PI
+            Qx[rows, j] = QT[j].take(pr) + kk
+    return Qx
 
 
 def _expand_groups(
@@ -595,9 +624,20 @@ def _pair_columns(nj: tuple[int, ...], size: tuple[int, ...]) -> np.ndarray:
 
 
 def _expand_uniform(QT: np.ndarray, k_lo: np.ndarray, nj: tuple[int, ...]) -> np.ndarray:
-    """Rows (P * c, 6) of :func:`_expand` when every solution has ``nj`` shifts per joint (c > 0)."""
-    pairs = _pair_table(QT, k_lo, nj)
-    return np.take(pairs, _pair_columns(nj, nj), axis=1).view(np.float64).reshape(-1, 6)
+    """Rows (P * c, 6) of :func:`_expand` when every solution has ``nj`` shifts per joint (c > 0).
+
+    Blocks of ``_BLOCK`` solutions: each block's joint-pair table stays in cache and is gathered
+    straight into its (contiguous) slice of the output, so only the output itself is fresh memory.
+    """
+    P = QT.shape[1]
+    cols = _pair_columns(nj, nj)
+    out = np.empty((P, len(cols)), dtype=np.complex128)  # (P, 3c): row p holds the c rows of parent p
+    for b0 in range(0, P, _BLOCK):
+        b1 = min(P, b0 + _BLOCK)
+        pairs = _pair_table(QT[:, b0:b1], k_lo[:, b0:b1], nj)
+        # mode="clip" (the columns are in range) lets take write into out without a buffer
+        np.take(pairs, cols, axis=1, out=out[b0:b1], mode="clip")
+    return out.view(np.float64).reshape(-1, 6)
 
 
 @dataclass(frozen=True)
