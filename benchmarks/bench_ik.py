@@ -5,7 +5,10 @@ Single core: BLAS/OpenMP threads are pinned to 1 before numpy is imported (pipel
 anyway). Poses are FK of joint values drawn uniformly inside the limits (seeded). Each timing is the
 median (and min) over R timed runs after one warm-up run; every run allocates its outputs afresh,
 as a caller would. For context it also times the bare memory floor: allocating and filling an
-(M, 6) float64 array, which expand_shifts cannot beat.
+(M, 6) float64 array, which expand_shifts cannot beat. Target: solve_ik (all 8 branches + 2 pi
+shifts) <= 50 ms per 10k poses. Next to each median it prints the median measured the same way
+before the ikperf speed-up (commit 2255125, same machine, load avg 0.5), for a before/after
+comparison; on a loaded machine compare medians of the same run conditions only.
 """
 
 from __future__ import annotations
@@ -28,6 +31,14 @@ from pipeline.robot.ik import UrDH, expand_shifts, fk_dh, ik_branches, solve_ik 
 UR5 = UrDH(d1=0.089159, a2=-0.425, a3=-0.39225, d4=0.10915, d5=0.09465, d6=0.0823)
 UPPER = np.array([2 * np.pi, 2 * np.pi, np.pi, 2 * np.pi, 2 * np.pi, 2 * np.pi])
 LOWER = -UPPER
+TARGET_MS = 50.0
+#: Medians (ms, 10k poses, 11 runs) before the ikperf speed-up, commit 2255125.
+BEFORE_MS = {
+    "ik_branches": 5.28,
+    "expand_shifts": 45.73,
+    "solve_ik": 62.57,
+    "memory floor (alloc+fill (M,6))": 19.14,
+}
 
 
 def timeit(fn, repeats: int) -> tuple[float, float]:
@@ -66,13 +77,15 @@ def main() -> None:
     print(f"  physical solutions P = {q_phys.shape[0]} ({q_phys.shape[0] / args.poses:.2f}/pose)")
     print(f"  configurations incl. 2pi shifts M = {M} ({M / args.poses:.1f}/pose, {M * 48 / 1e6:.0f} MB)")
     for name, (med, best) in res.items():
-        print(
-            f"  {name:34s} median {med:8.2f} ms   min {best:8.2f} ms   {med * 1e3 / args.poses:7.2f} us/pose"
-        )
-    target = 50.0
-    med = res["solve_ik"][0]
+        before = BEFORE_MS.get(name) if args.poses == 10_000 else None
+        was = f"   (before: {before:6.2f} ms)" if before is not None else ""
+        per_pose = med * 1e3 / args.poses
+        print(f"  {name:34s} median {med:8.2f} ms   min {best:8.2f} ms   {per_pose:7.2f} us/pose{was}")
+    per10k = res["solve_ik"][0] * 1e4 / args.poses
+    verdict = "met" if per10k <= TARGET_MS else "NOT met"
     print(
-        f"  target solve_ik <= {target:.0f} ms: {'met' if med <= target else 'NOT met'} (median {med:.1f} ms)"
+        f"  target <= {TARGET_MS:.0f} ms / 10k poses (solve_ik: all branches + shifts): {verdict} "
+        f"(median {per10k:.1f} ms / 10k)"
     )
 
 

@@ -9,7 +9,9 @@ needs per pose: ``opw_ik`` (all 8 closed-form solutions) then ``expand_shifts`` 
 the median (and min) over R timed runs after one warm-up run. For comparison it times
 ``py_opw_kinematics`` (Rust rs-opw-kinematics, a test extra): its ``batch_inverse`` (one solution per
 pose, no shifts) and its per-pose ``inverse`` (all solutions), when it is installed. Target: <= 50 ms
-per 10k poses for opw_ik + expand_shifts.
+per 10k poses for opw_ik + expand_shifts (all branches + shifts). Next to each median it prints the
+median measured the same way before the ikperf speed-up (commit 2255125, same machine), for a
+before/after comparison; on a loaded machine compare medians of the same run conditions only.
 """
 
 from __future__ import annotations
@@ -33,6 +35,8 @@ from pipeline.robot.ik import expand_shifts  # noqa: E402
 from pipeline.robot.opw import OpwParameters, opw_fk, opw_ik  # noqa: E402
 
 TARGET_MS = 50.0
+#: Medians (ms, 10k poses, 11 runs) before the ikperf speed-up, commit 2255125.
+BEFORE_MS = {"opw_ik (8 branches)": 177.97, "expand_shifts": 22.62, "opw_ik + expand_shifts": 256.87}
 
 
 def load_kr6() -> tuple[OpwParameters, np.ndarray, np.ndarray]:
@@ -80,11 +84,16 @@ def main() -> None:
         "expand_shifts": timeit(lambda: expand_shifts(q_valid, lower, upper), args.repeats),
         "opw_ik + expand_shifts": timeit(lambda: all_solutions(params, Ts, lower, upper), args.repeats),
     }
-    print(f"KR6 R700 sixx, {n} reachable poses, median (min) of {args.repeats} runs, single thread")
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    print(f"KR6 R700 sixx, {n} reachable poses, median (min) of {args.repeats} runs, single thread", end="")
+    print(f", load avg {load:.2f}")
     print(f"  valid branches per pose: {valid.sum() / n:.2f}; in limits incl. 2 pi shifts: {len(Qx) / n:.2f}")
     for label, (med, mn) in res.items():
         per10k, per_pose = med * 1e4 / n, med * 1e3 / n
-        print(f"  {label:24s} {med:8.2f} ms ({mn:.2f}) = {per10k:7.2f} ms / 10k, {per_pose:6.2f} us / pose")
+        before = BEFORE_MS.get(label) if n == 10_000 else None
+        was = f"  (before: {before:6.2f} ms)" if before is not None else ""
+        print(f"  {label:24s} {med:8.2f} ms ({mn:.2f}) = {per10k:7.2f} ms / 10k, ", end="")
+        print(f"{per_pose:6.2f} us / pose{was}")
     total = res["opw_ik + expand_shifts"][0] * 1e4 / n
     verdict = "met" if total <= TARGET_MS else "MISSED"
     print(f"  target <= {TARGET_MS:.0f} ms / 10k poses (all branches + shifts): {verdict}")

@@ -505,12 +505,16 @@ def _expand(Q: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, 
     Qa = np.asarray(Q, dtype=float)
     if Qa.ndim != 2 or Qa.shape[1] != 6:
         raise ValueError(f"pipeline.robot.ik: 'Q' must have shape (P, 6), got {Qa.shape}")
-    P = Qa.shape[0]
+    return _expand_t(np.ascontiguousarray(Qa.T), lo, hi)
+
+
+def _expand_t(QT: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`_expand` of the joint-major solutions ``QT`` (6, P), C-contiguous."""
+    P = QT.shape[1]
     if P == 0:
         return np.zeros((0, 6)), np.zeros(0, dtype=np.int32), np.zeros(0, dtype=np.int64)
     # first admissible k and number of shifts per (joint, solution), joint-major so numpy runs long
     # inner loops; the exact test lo <= Q + k*2pi <= hi defines them (and rejects a non-finite Q)
-    QT = np.ascontiguousarray(Qa.T)  # (6, P)
     k_lo, nf = _shift_range(QT, lo, hi)  # (6, P) float, integral values
     n_lo, n_hi = nf.min(axis=1), nf.max(axis=1)
     if (n_lo == n_hi).all():  # every solution has the same number of shifts per joint (the usual case)
@@ -719,10 +723,11 @@ def solve_ik(
     T, _ = _check_Ts(Ts_base_tool0, "Ts_base_tool0")
     QT, validT = _ik_planes(dh, T, wrist_tol, reach_tol, q6_ref)  # (6, 8, N), (8, N)
     pose_phys, branch_phys = np.nonzero(validT.T)  # pose-major, then branch
-    q_phys = np.ascontiguousarray(QT[:, branch_phys, pose_phys].T)  # (P, 6)
+    q_t = QT[:, branch_phys, pose_phys]  # (6, P), joint-major as the expansion wants it
+    q_phys = np.ascontiguousarray(q_t.T)  # (P, 6)
     pose_phys = pose_phys.astype(np.int32)
     branch_phys = branch_phys.astype(np.int32)
-    Qx, parent, count = _expand(q_phys, lo, hi)
+    Qx, parent, count = _expand_t(q_t, lo, hi)
     return IkSolutions(
         q=Qx,
         pose=np.repeat(pose_phys, count),
