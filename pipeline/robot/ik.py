@@ -45,9 +45,14 @@ configuration for cable winding, the physical pose is identical). Membership is 
 ``lower <= q + k * 2pi <= upper`` (no tolerance), the stored value is that same float.
 
 Performance (``benchmarks/bench_ik.py``, 10k UR5 poses, +-2 pi limits, elbow +-pi): about 7 physical
-solutions and 227 configurations per pose (2.3 M rows, 109 MB). The IK runs with the pose axis last;
-the expansion gathers 16-byte joint pairs per row, which is within about 1.3x of merely allocating
-and filling the output on this machine. Index arrays are int32.
+solutions and 227 configurations per pose (2.3 M rows, 109 MB). The IK runs with the pose axis last.
+The expansion works in cache-sized blocks of solutions: the exact shift range per joint, then (when
+all solutions have the same number of shifts per joint, the usual case) a small joint-pair table per
+block gathered as 16-byte items straight into the output, so that apart from the outputs no fresh
+memory is touched (page faults cost as much as the arithmetic here). Writing the 109 MB output is
+most of the time, within about 1.4x of merely allocating and filling it. Mixed shift counts (OPW
+arms, joints spanning more than 2 pi) copy each row from its parent's digit-0 row and recompute only
+the entries with a nonzero shift digit. Index arrays are int32.
 """
 
 from __future__ import annotations

@@ -185,10 +185,11 @@ def opw_ik(params: OpwParameters, Ts: np.ndarray) -> tuple[np.ndarray, np.ndarra
     but ``t5`` and ``t6`` are solved for the ``t4`` chosen, so the FK residual stays at rounding level.
 
     Implementation: component formulas with the branch axis first and the N poses as the contiguous
-    last axis (no per-pose 3x3 products). The FK confirmation evaluates the flange pose of the four
-    arm solutions by the same closed forms as :func:`opw_fk`; a wrist flip ``s + 4`` has the same
-    flange pose as ``s`` (``Rz(t4 + pi) Ry(-t5) Rz(t6 - pi) = Rz(t4) Ry(t5) Rz(t6)``), so it shares the
-    residual of ``s`` (to rounding).
+    last axis (no per-pose 3x3 products). The FK confirmation evaluates the chain of :func:`opw_fk`
+    (every entry of the flange rotation and position) component by component for the four arm
+    solutions; a wrist flip ``s + 4`` has the same flange pose as ``s`` (``Rz(t4 + pi) Ry(-t5)
+    Rz(t6 - pi) = Rz(t4) Ry(t5) Rz(t6)``), so it shares the residual of ``s`` (to rounding). The repeat
+    check compares the 28 pairs ``i < j`` on the candidates whose joint 4 already agrees.
     """
     Ts = np.asarray(Ts, dtype=float)
     single = Ts.ndim == 2
