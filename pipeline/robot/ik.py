@@ -45,9 +45,14 @@ configuration for cable winding, the physical pose is identical). Membership is 
 ``lower <= q + k * 2pi <= upper`` (no tolerance), the stored value is that same float.
 
 Performance (``benchmarks/bench_ik.py``, 10k UR5 poses, +-2 pi limits, elbow +-pi): about 7 physical
-solutions and 227 configurations per pose (2.3 M rows, 109 MB). The IK runs with the pose axis last;
-the expansion gathers 16-byte joint pairs per row, which is within about 1.3x of merely allocating
-and filling the output on this machine. Index arrays are int32.
+solutions and 227 configurations per pose (2.3 M rows, 109 MB). The IK runs with the pose axis last.
+The expansion works in cache-sized blocks of solutions: the exact shift range per joint, then (when
+all solutions have the same number of shifts per joint, the usual case) a small joint-pair table per
+block gathered as 16-byte items straight into the output, so that apart from the outputs no fresh
+memory is touched (page faults cost as much as the arithmetic here). Writing the 109 MB output is
+most of the time, within about 1.4x of merely allocating and filling it. Mixed shift counts (OPW
+arms, joints spanning more than 2 pi) copy each row from its parent's digit-0 row and recompute only
+the entries with a nonzero shift digit. Index arrays are int32.
 """
 
 from __future__ import annotations
@@ -61,6 +66,8 @@ from pipeline.errors import RobotModelError
 from pipeline.geometry.arrays import freeze
 
 TWO_PI = 2.0 * np.pi
+#: Solutions per block of the work buffers in :func:`_shift_range` (they stay in cache).
+_BLOCK = 4096
 
 BRANCH_NAMES: tuple[str, ...] = tuple(
     f"shoulder-{s}/wrist-{w}/elbow-{e}"
@@ -408,32 +415,72 @@ def _check_limits(lower: np.ndarray, upper: np.ndarray) -> tuple[np.ndarray, np.
     return lo, hi
 
 
-def _first_k(Q: np.ndarray, bound: np.ndarray, side: int) -> np.ndarray:
-    """Smallest (side=+1) or largest (side=-1) integer k [-] with Q + k*2pi >= / <= bound, exactly.
+def _shift_range(QT: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """First admissible shift ``k_lo`` and number of shifts ``n`` [-] per (joint, solution), exactly.
+
+    ``k_lo`` is the smallest integer with ``Q + k_lo*2pi >= lo`` and ``k_hi`` the largest with
+    ``Q + k_hi*2pi <= hi`` (the float test itself defines both); ``n = max(k_hi - k_lo + 1, 0)``.
 
     Args:
-        Q: Angles (6, P) [rad].
-        bound: Lower (side=+1) or upper (side=-1) limits (6, 1) [rad].
-        side: +1 for the lower limit, -1 for the upper limit.
+        QT: Angles (6, P) [rad].
+        lo: Lower limits (6,) [rad].
+        hi: Upper limits (6,) [rad].
+
+    Returns:
+        ``k_lo`` (6, P) and ``n`` (6, P), float arrays with integral values.
+
+    Raises:
+        ValueError: ``QT`` has a non-finite value.
     """
-    t = bound - Q
-    t *= 1.0 / TWO_PI
-    k = np.ceil(t) if side > 0 else np.floor(t)
-    r = np.rint(t)
-    r -= t
-    near = np.abs(r, out=r) < 1e-9
-    if near.any():
-        j, c = np.nonzero(near)
-        q, b, kk = Q[j, c], bound[j, 0], k[j, c]
-        for _ in range(2):  # the estimate is off by at most one near an integer
-            if side > 0:
-                kk = np.where(q + kk * TWO_PI < b, kk + 1.0, kk)
-                kk = np.where(q + (kk - 1.0) * TWO_PI >= b, kk - 1.0, kk)
-            else:
-                kk = np.where(q + kk * TWO_PI > b, kk - 1.0, kk)
-                kk = np.where(q + (kk + 1.0) * TWO_PI <= b, kk + 1.0, kk)
-        k[j, c] = kk
-    return k
+    P = QT.shape[1]
+    k_lo = np.empty((6, P))
+    n = np.empty((6, P))
+    # blocks of _BLOCK solutions: the work buffers stay in cache and fresh memory (page faults, which
+    # cost as much as the arithmetic here) is touched only for the two outputs
+    X = np.empty((2, 6, min(P, _BLOCK)))
+    K = np.empty_like(X)
+    for c0 in range(0, P, _BLOCK):
+        c1 = min(P, c0 + _BLOCK)
+        q = QT[:, c0:c1]
+        x, k = X[:, :, : c1 - c0], K[:, :, : c1 - c0]
+        # x[0] = (lo - Q) / 2pi, x[1] = (Q - hi) / 2pi = -((hi - Q) / 2pi) bit for bit, so one ceil
+        # gives k_lo = ceil(x[0]) and k_hi = floor((hi - Q) / 2pi) = -ceil(x[1]); the float estimate is
+        # corrected near integers, where rounding may put it off by one
+        np.subtract(lo[:, None], q, out=x[0])
+        np.subtract(q, hi[:, None], out=x[1])
+        x *= 1.0 / TWO_PI
+        np.ceil(x, out=k)
+        # gate: D = k - x in [0, 1] is the distance up to the next integer; only when some x comes
+        # within 2e-9 of an integer (a superset of the 1e-9 test below) is the near mask built. NaN in
+        # D means a non-finite Q.
+        D = np.subtract(k, x, out=x)
+        d_lo, d_hi = D.min(), D.max()
+        if not (d_lo >= 0.0 and d_hi <= 1.0):
+            raise ValueError("pipeline.robot.ik: 'Q' must be finite [rad]")
+        if d_lo < 2e-9 or d_hi > 1.0 - 2e-9:
+            np.subtract(lo[:, None], q, out=x[0])  # x again, as above
+            np.subtract(q, hi[:, None], out=x[1])
+            x *= 1.0 / TWO_PI
+            r = np.rint(x)
+            r -= x
+            near = np.abs(r, out=r) < 1e-9
+            if near.any():
+                s, j, c = np.nonzero(near)
+                qn, kk = q[j, c], k[s, j, c]
+                low = s == 0
+                b = np.where(low, lo[j], hi[j])
+                kk = np.where(low, kk, -kk)  # k_lo resp. k_hi
+                for _ in range(2):  # the estimate is off by at most one near an integer
+                    kk = np.where(low & (qn + kk * TWO_PI < b), kk + 1.0, kk)
+                    kk = np.where(low & (qn + (kk - 1.0) * TWO_PI >= b), kk - 1.0, kk)
+                    kk = np.where(~low & (qn + kk * TWO_PI > b), kk - 1.0, kk)
+                    kk = np.where(~low & (qn + (kk + 1.0) * TWO_PI <= b), kk + 1.0, kk)
+                k[s, j, c] = np.where(low, kk, -kk)
+        k_lo[:, c0:c1] = k[0]
+        nb = np.subtract(1.0, k[0], out=n[:, c0:c1])
+        nb -= k[1]
+    np.maximum(n, 0.0, out=n)
+    return k_lo, n
 
 
 def expand_shifts(Q: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -463,65 +510,143 @@ def _expand(Q: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, 
     Qa = np.asarray(Q, dtype=float)
     if Qa.ndim != 2 or Qa.shape[1] != 6:
         raise ValueError(f"pipeline.robot.ik: 'Q' must have shape (P, 6), got {Qa.shape}")
-    if not np.isfinite(Qa).all():
-        raise ValueError("pipeline.robot.ik: 'Q' must be finite [rad]")
-    P = Qa.shape[0]
+    return _expand_t(np.ascontiguousarray(Qa.T), lo, hi)
+
+
+def _expand_t(QT: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`_expand` of the joint-major solutions ``QT`` (6, P), C-contiguous."""
+    P = QT.shape[1]
     if P == 0:
         return np.zeros((0, 6)), np.zeros(0, dtype=np.int32), np.zeros(0, dtype=np.int64)
-    # first / last admissible k per (joint, solution), joint-major so numpy runs long inner loops; the
-    # exact test lo <= Q + k*2pi <= hi defines them, the float estimate is corrected near integers
-    QT = np.ascontiguousarray(Qa.T)  # (6, P)
-    k_lo = _first_k(QT, lo[:, None], +1)  # (6, P) float, integral values
-    k_hi = _first_k(QT, hi[:, None], -1)
-    n = np.maximum(k_hi - k_lo + 1.0, 0.0).astype(np.int32)  # (6, P) options per joint
-    n64 = n.astype(np.int64)
-    count = n64[0] * n64[1] * n64[2] * n64[3] * n64[4] * n64[5]  # (P,) int64, no overflow
+    # first admissible k and number of shifts per (joint, solution), joint-major so numpy runs long
+    # inner loops; the exact test lo <= Q + k*2pi <= hi defines them (and rejects a non-finite Q)
+    k_lo, nf = _shift_range(QT, lo, hi)  # (6, P) float, integral values
+    n_lo, n_hi = nf.min(axis=1), nf.max(axis=1)
+    if (n_lo == n_hi).all():  # every solution has the same number of shifts per joint (the usual case)
+        nj = tuple(int(x) for x in n_hi)
+        c = nj[0] * nj[1] * nj[2] * nj[3] * nj[4] * nj[5]
+        count = np.full(P, c, dtype=np.int64)
+        parent = np.repeat(np.arange(P, dtype=np.int32), c)
+        if c == 0:
+            return np.zeros((0, 6)), parent, count
+        return _expand_uniform(QT, k_lo, nj), parent, count
+    n = nf.astype(np.int64)  # (6, P) options per joint
+    count = n[0] * n[1] * n[2] * n[3] * n[4] * n[5]  # (P,) int64
     parent = np.repeat(np.arange(P, dtype=np.int32), count)
     M = parent.shape[0]
     if M == 0:
         return np.zeros((0, 6)), parent, count
-    nmax = int(n.max())
-    # joint-pair table: entry (pair m, a, b) holds (Q_2m + (k_lo + a) 2pi, Q_2m+1 + (k_lo + b) 2pi); read
-    # as complex128 so the gather below moves 16-byte items (1.4x faster than 8-byte ones)
-    vals = [QT + (k_lo + i) * TWO_PI for i in range(nmax)]  # nmax x (6, P), ascending in k
-    pairs_t = np.empty((3, nmax, nmax, P, 2))  # built joint-major (long inner loops), transposed once
-    for a in range(nmax):
-        for b in range(nmax):
-            pairs_t[:, a, b, :, 0] = vals[a][0::2]
-            pairs_t[:, a, b, :, 1] = vals[b][1::2]
-    pairs = pairs_t.reshape(3 * nmax * nmax, 2 * P).view(np.complex128)
-    pairs = np.ascontiguousarray(pairs.T)  # (P, 3 nmax^2)
-    n = n64.T  # (P, 6)
+    if M <= 8 * P:  # few rows per solution: decode the shift digits row by row
+        return _expand_rows(QT, k_lo, n, n_hi, parent, count), parent, count
+    return _expand_groups(QT, k_lo, n, n_hi, count), parent, count
 
+
+def _expand_rows(
+    QT: np.ndarray, k_lo: np.ndarray, n: np.ndarray, n_hi: np.ndarray, parent: np.ndarray, count: np.ndarray
+) -> np.ndarray:
+    """Rows (M, 6) of :func:`_expand` from per-row mixed-radix digits (cheap when M is a few times P).
+
+    Row ``r`` of parent ``p`` has the local index ``l = r - offset_p``; its digit for joint ``j`` (joint 6
+    fastest) is ``a_j``, and its value ``Q[p, j] + (k_lo[j, p] + a_j) 2pi``, the same float operations as
+    the joint-pair table of the other paths. Every row starts as its parent's digit-0 row; only the
+    entries with a digit > 0 are then computed.
+    """
+    M = parent.shape[0]
+    V0 = k_lo + 0  # as k_lo + 0 in the table: -0.0 becomes +0.0
+    V0 *= TWO_PI
+    V0 += QT
+    Qx = np.ascontiguousarray(V0.T).take(parent, axis=0)  # (M, 6)
+    vary = [j for j in range(5, -1, -1) if n_hi[j] > 1.0]  # joint 6 fastest
+    if vary:
+        offsets = np.cumsum(count) - count
+        local = np.arange(M, dtype=np.int64) - np.repeat(offsets, count)
+        for j in vary:
+            nj = n[j].take(parent)
+            digit = local % nj
+            local //= nj
+            rows = np.flatnonzero(digit)
+            pr = parent[rows]
+            kk = k_lo[j].take(pr) + digit[rows]
+            kk *= TWO_PI
+            Qx[rows, j] = QT[j].take(pr) + kk
+    return Qx
+
+
+def _expand_groups(
+    QT: np.ndarray, k_lo: np.ndarray, n: np.ndarray, n_hi: np.ndarray, count: np.ndarray
+) -> np.ndarray:
+    """Rows (M, 6) of :func:`_expand`, one gather per group of solutions with the same shift counts."""
+    M = int(count.sum())
+    nmax = int(n_hi.max())
+    pairs = _pair_table(QT, k_lo, (nmax,) * 6)  # (P, 3 nmax^2) complex128
+    n = n.T  # (P, 6)
     has = count > 0
     base = nmax + 1
     code = n[:, 0] + base * (
         n[:, 1] + base * (n[:, 2] + base * (n[:, 3] + base * (n[:, 4] + base * n[:, 5])))
     )
-    all_has = bool(has.all())
-    code_h = code if all_has else code[has]
-    if (code_h == code_h[0]).all():
-        groups = [None] if all_has else [np.flatnonzero(has)]
-    else:
-        groups = [np.flatnonzero(code == u) for u in np.unique(code_h)]
-
-    Qx = None
+    groups = [np.flatnonzero(code == u) for u in np.unique(code[has])]
+    Qx = np.empty((M, 6))
     offsets = np.cumsum(count) - count
     for idx in groups:
-        nj = n[int(np.argmax(has))] if idx is None else n[idx[0]]
-        # lexicographic digits (joint 6 fastest) -> column of the joint-pair table
-        digits = np.indices(tuple(int(x) for x in nj)).reshape(6, -1).T  # (c, 6)
-        take_cols = (np.arange(3) * nmax * nmax + digits[:, 0::2] * nmax + digits[:, 1::2]).ravel()
-        src = pairs if idx is None else pairs[idx]
-        block = np.take(src, take_cols, axis=1).view(np.float64).reshape(-1, 6)  # (G * c, 6)
-        if len(groups) == 1:
-            Qx = block
-        else:
-            if Qx is None:
-                Qx = np.empty((M, 6))
-            dest = (offsets[idx][:, None] + np.arange(digits.shape[0])).ravel()
-            Qx[dest] = block
-    return Qx, parent, count
+        nj = tuple(int(x) for x in n[idx[0]])
+        take_cols = _pair_columns(nj, (nmax,) * 6)
+        block = np.take(pairs[idx], take_cols, axis=1).view(np.float64).reshape(-1, 6)  # (G * c, 6)
+        dest = (offsets[idx][:, None] + np.arange(len(take_cols) // 3)).ravel()
+        Qx[dest] = block
+    return Qx
+
+
+def _pair_table(QT: np.ndarray, k_lo: np.ndarray, size: tuple[int, ...]) -> np.ndarray:
+    """Joint-pair table (P, L) complex128 of shifted values, L = sum over pairs m of size[2m] size[2m+1].
+
+    Pair ``m`` (joints ``2m``, ``2m+1``) occupies the columns from ``sum_{m' < m} size[2m'] size[2m'+1]``
+    on; its entry ``(a, b)`` (column offset ``a * size[2m+1] + b``) holds the two floats
+    ``(Q_2m + (k_lo + a) 2pi, Q_2m+1 + (k_lo + b) 2pi)``. Read as complex128 the gather in the caller
+    moves 16-byte items (1.4x faster than 8-byte ones).
+    """
+    P = QT.shape[1]
+    vals = [QT + (k_lo + i) * TWO_PI for i in range(max(size))]  # (6, P) each, ascending in k
+    L = sum(size[2 * m] * size[2 * m + 1] for m in range(3))
+    table = np.empty((L, P, 2))  # built joint-major (long inner loops), transposed once
+    col = 0
+    for m in range(3):
+        for a in range(size[2 * m]):
+            for b in range(size[2 * m + 1]):
+                table[col, :, 0] = vals[a][2 * m]
+                table[col, :, 1] = vals[b][2 * m + 1]
+                col += 1
+    return np.ascontiguousarray(table.view(np.complex128)[..., 0].T)
+
+
+def _pair_columns(nj: tuple[int, ...], size: tuple[int, ...]) -> np.ndarray:
+    """Columns of a :func:`_pair_table` (laid out for ``size``) giving the shifts ``nj`` per joint.
+
+    Returns ``(c * 3,)`` intp, ``c = prod(nj)``: for each shift combination in lexicographic order
+    (joint 6 fastest) the columns of pairs 0, 1, 2.
+    """
+    digits = np.indices(nj).reshape(6, -1).T  # (c, 6)
+    width = np.array([size[2 * m] * size[2 * m + 1] for m in range(3)])
+    start = np.cumsum(width) - width
+    cols = start + digits[:, 0::2] * np.array(size[1::2]) + digits[:, 1::2]
+    return cols.ravel()
+
+
+def _expand_uniform(QT: np.ndarray, k_lo: np.ndarray, nj: tuple[int, ...]) -> np.ndarray:
+    """Rows (P * c, 6) of :func:`_expand` when every solution has ``nj`` shifts per joint (c > 0).
+
+    Blocks of ``_BLOCK`` solutions: each block's joint-pair table stays in cache and is gathered
+    straight into its (contiguous) slice of the output, so only the output itself is fresh memory.
+    """
+    P = QT.shape[1]
+    cols = _pair_columns(nj, nj)
+    out = np.empty((P, len(cols)), dtype=np.complex128)  # (P, 3c): row p holds the c rows of parent p
+    for b0 in range(0, P, _BLOCK):
+        b1 = min(P, b0 + _BLOCK)
+        pairs = _pair_table(QT[:, b0:b1], k_lo[:, b0:b1], nj)
+        # mode="clip" (the columns are in range) lets take write into out without a buffer
+        np.take(pairs, cols, axis=1, out=out[b0:b1], mode="clip")
+    return out.view(np.float64).reshape(-1, 6)
 
 
 @dataclass(frozen=True)
@@ -603,10 +728,11 @@ def solve_ik(
     T, _ = _check_Ts(Ts_base_tool0, "Ts_base_tool0")
     QT, validT = _ik_planes(dh, T, wrist_tol, reach_tol, q6_ref)  # (6, 8, N), (8, N)
     pose_phys, branch_phys = np.nonzero(validT.T)  # pose-major, then branch
-    q_phys = np.ascontiguousarray(QT[:, branch_phys, pose_phys].T)  # (P, 6)
+    q_t = QT[:, branch_phys, pose_phys]  # (6, P), joint-major as the expansion wants it
+    q_phys = np.ascontiguousarray(q_t.T)  # (P, 6)
     pose_phys = pose_phys.astype(np.int32)
     branch_phys = branch_phys.astype(np.int32)
-    Qx, parent, count = _expand(q_phys, lo, hi)
+    Qx, parent, count = _expand_t(q_t, lo, hi)
     return IkSolutions(
         q=Qx,
         pose=np.repeat(pose_phys, count),
