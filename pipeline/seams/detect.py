@@ -55,6 +55,7 @@ import numpy as np
 
 from pipeline.errors import SpecError
 from pipeline.geometry.arrays import readonly
+from pipeline.geometry.edges import paired_edges
 
 SeamKind = Literal["fillet", "saddle", "butt", "groove"]
 SeamSource = Literal["contact", "intersection", "crease"]
@@ -209,17 +210,7 @@ def unite_bodies(bodies, snap: float | None = 1e-6) -> UnionMesh:
 
 def _edges(um: UnionMesh) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Undirected edges as half-edges u -> v of triangle tA (E, 2), tA (E,), and the other triangle (E,)."""
-    F = um.faces
-    he = np.stack([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]], 1).reshape(-1, 2)
-    tri = np.repeat(np.arange(len(F)), 3)
-    lo, hi = he.min(1), he.max(1)
-    key = lo * (len(um.vertices) + 1) + hi
-    order = np.argsort(key, kind="stable")
-    ks = key[order]
-    if len(ks) % 2 or np.any(ks[0::2] != ks[1::2]):
-        raise SpecError("detect_joints: the union is not a closed 2-manifold (edges not paired)")
-    first, second = order[0::2], order[1::2]
-    return he[first], tri[first], tri[second]
+    return paired_edges(um.faces, len(um.vertices), "detect_joints: the union")
 
 
 def _angle(u: np.ndarray, v: np.ndarray) -> np.ndarray:

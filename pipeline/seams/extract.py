@@ -52,6 +52,7 @@ from pipeline.cell.model import Cell, SeamSpec, Solid
 from pipeline.cell.workpiece import Workpiece
 from pipeline.errors import SpecError
 from pipeline.geometry.arrays import readonly
+from pipeline.geometry.edges import paired_edges
 from pipeline.geometry.spline import CubicSpline, PchipInterpolator, Slerp, linear_spline
 from pipeline.geometry.transforms import rot_x, rot_y
 
@@ -586,17 +587,8 @@ class _PathCurve:
 
 def _edge_pairs(wp: Workpiece) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Undirected edges (E, 2) of the mesh and their two triangles (E,), (E,)."""
-    F = wp.faces
-    he = np.stack([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]], 1).reshape(-1, 2)
-    tri = np.repeat(np.arange(len(F)), 3)
-    lo, hi = he.min(1), he.max(1)
-    key = lo * (len(wp.vertices) + 1) + hi
-    order = np.argsort(key, kind="stable")
-    ks = key[order]
-    if len(ks) % 2 or np.any(ks[0::2] != ks[1::2]):
-        raise SpecError("workpiece mesh is not a closed 2-manifold (edges not paired)")
-    first, second = order[0::2], order[1::2]
-    return np.stack([lo[first], hi[first]], 1), tri[first], tri[second]
+    he, ta, tb = paired_edges(wp.faces, len(wp.vertices), "workpiece mesh")
+    return np.sort(he, axis=1), ta, tb
 
 
 def _face_normals(wp: Workpiece, tris: np.ndarray) -> np.ndarray:
