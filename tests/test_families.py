@@ -266,3 +266,20 @@ def test_urscript_export_refuses_an_industrial_arm(tmp_path, capsys):
     res = run_main(["export", tmp_path / "p.mcap", "--urscript", tmp_path / "p.script"], capsys)
     assert_one_line_error(res, 2, "opw kinematics", "--urscript is for Universal Robots arms")
     assert not (tmp_path / "p.script").exists()
+
+
+def test_seamplan_robots_lists_every_family(capsys, monkeypatch):
+    monkeypatch.setenv("COLUMNS", "200")  # rich shortens cells to the terminal width
+    code, out, err = run_main(["robots"], capsys)
+    assert code == 0, err
+    for name in (
+        "kuka_kr6_r700",
+        "kuka_kr10_r1420",
+        "abb_irb2400",
+        "fanuc_m10ia",
+        "yaskawa_mh12",
+        "ur5_numeric",
+    ):
+        assert name in out, name
+    for family in ("ur", "opw", "numeric"):
+        assert f" {family} " in out
