@@ -105,3 +105,72 @@ def test_bad_workpiece_file_is_one_line(tmp_path, capsys, workpiece, needles):
     res = run_main(["plan", spec, "-o", tmp_path / "out" / "x.mcap", "--quiet"], capsys)
     assert_one_line_error(res, 2, "spec.yaml", *needles)
     assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
+
+
+# ---- seams: [{name, auto: {...}}]: the detected joints planned -------------------------------------
+
+
+def _auto_spec(tmp_path, part: str, auto: str, name: str = "auto_part"):
+    (tmp_path / part).write_bytes((CAD / part).read_bytes())
+    text = TEE.read_text().replace("name: tee", f"name: {name}")
+    a, c = text.index("workpiece:"), text.index("process:")
+    text = (
+        text[:a]
+        + f"workpiece:\n  file: {part}\n  pose: {{xyz: [460, 0, 20], rpy: [0, 0, 0]}}\n"
+        + f"seams:\n  - {{name: fillet, auto: {auto}}}\n"
+        + text[c:]
+    )
+    return write(tmp_path, text, f"{name}.yaml")
+
+
+def test_auto_seams_of_a_tube_on_a_plate_weld_the_outside_and_report_the_bore(tmp_path, capsys):
+    job = run_plan(_auto_spec(tmp_path, "tube_plate.step", "{sources: [contact]}"), tmp_path / "t.mcap")
+    lengths = sorted(sp.seam.length for sp in job.seam_plans)
+    # the library's tube: outer radius 30 mm, bore 26 mm (2 pi r, the tessellation within 0.02 %)
+    assert lengths == pytest.approx([2 * np.pi * 0.026, 2 * np.pi * 0.030], rel=2e-4)
+    assert all(sp.seam.solids == ("plate", "tube") for sp in job.seam_plans)
+    outer = max(job.seam_plans, key=lambda sp: sp.seam.length)
+    assert job.summary["welded_length"] == pytest.approx(
+        outer.seam.length, abs=1e-9
+    )  # the torch cannot enter the bore
+    code, out, err = run_main(["verify", tmp_path / "t.mcap"], capsys)
+    assert code == 0, out + err
+
+
+def test_auto_seam_with_sharp_corners_is_refused_then_split(tmp_path, capsys):
+    spec = _auto_spec(tmp_path, "cube_plate.step", "{sources: [contact]}")
+    res = run_main(["plan", spec, "-o", tmp_path / "out" / "x.mcap", "--quiet"], capsys)
+    assert_one_line_error(res, 2, "seams[0].auto", "4 sharp corner(s)", "auto.corner_angle above it")
+    assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
+    # split at the corners: the cube's square footprint as four straight 60 mm fillets
+    spec = _auto_spec(tmp_path, "cube_plate.step", "{sources: [contact], corner_angle: 135}", "cube135")
+    job = run_plan(spec, tmp_path / "c.mcap")
+    assert [round(sp.seam.length, 6) for sp in job.seam_plans] == [0.06] * 4
+    assert [sp.seam.name for sp in job.seam_plans] == [f"fillet#{k}" for k in (1, 2, 3, 4)]
+    assert job.summary["welded_length"] == pytest.approx(0.24, abs=1e-9)
+    code, out, err = run_main(["verify", tmp_path / "c.mcap"], capsys)
+    assert code == 0, out + err
+
+
+def test_auto_seam_bad_input_is_one_line(tmp_path, capsys):
+    for auto, needles in (
+        ("{between: [plate, cub]}", ["seams[0].auto.between[1]: unknown solid 'cub'; did you mean 'cube'?"]),
+        ("{kinds: [weld]}", ["seams[0].auto.kinds[0]", "'fillet', 'saddle', 'butt' or 'groove'"]),
+        ("{sources: [crease]}", ["seams[0].auto: no weld joint found", "seamplan seams"]),
+    ):
+        spec = _auto_spec(tmp_path, "cube_plate.step", auto)
+        res = run_main(["plan", spec, "-o", tmp_path / "out" / "x.mcap", "--quiet"], capsys)
+        assert_one_line_error(res, 2, *needles)
+
+
+def test_place_writes_a_best_spec_that_finds_its_cad_file(tmp_path, capsys):
+    spec = _auto_spec(tmp_path, "tube_plate.step", "{sources: [contact], between: [plate, tube]}")
+    out = tmp_path / "place"
+    code, _, err = run_main(["place", spec, "--x", "-10:10:2", "--y", "0:0:1", "-o", out, "--quiet"], capsys)
+    assert code == 0, err
+    best = out / "auto_part.best.yaml"
+    assert str((tmp_path / "tube_plate.step").resolve()) in best.read_text()
+    (tmp_path / "elsewhere").mkdir()
+    moved = best.rename(tmp_path / "elsewhere" / best.name)  # the CAD file is named absolutely
+    job = run_plan(moved, tmp_path / "b.mcap")
+    assert job.summary["welded_length"] > 0.18

@@ -373,7 +373,11 @@ def best_spec_text(cell: Cell, raw: dict, offset, fixed: frozenset[str], spec_na
         rpy = [float(v) for v in pose.get("rpy", [0.0, 0.0, 0.0])]
         pose["xyz"] = [xyz[0] + dx, xyz[1] + dy, xyz[2] + dz]
         pose["rpy"] = [rpy[0], rpy[1], rpy[2] + dyaw]
-        for s, solid in zip(wp["solids"], cell.solids, strict=True):
+        listed = wp.get("solids") or []
+        if isinstance(wp.get("file"), str):  # a CAD part: its bodies come first in cell.solids
+            f = Path(wp["file"]).expanduser()
+            wp["file"] = str((f if f.is_absolute() else cell.source.parent / f).resolve())
+        for s, solid in zip(listed, cell.solids[len(cell.solids) - len(listed) :], strict=True):
             if isinstance(s, dict) and s.get("mesh") and solid.file is not None:
                 s["mesh"]["file"] = str(solid.file)
     A = ANGLE_UNITS[cell.units["angle"]]

@@ -208,6 +208,8 @@ def _solid_meshes(cell: Cell) -> tuple[Shape, ...]:
 
 def _seam_solids(cell: Cell, sp: SeamPlan) -> tuple[str, ...]:
     """The solids seam ``sp`` joins (intersection) or lies on (surface); () for a waypoint path."""
+    if sp.seam.solids:  # an auto seam's piece: the bodies it joins
+        return tuple(sp.seam.solids)
     for spec in cell.seams:
         if spec.name == sp.seam.spec_name:
             return tuple(spec.solids)

@@ -32,6 +32,7 @@ from pipeline.cell.model import (
     MIN_PART_SIZE,
     PLAUSIBLE,
     TOOL_FLANGE,
+    AutoJoints,
     Cell,
     Output,
     Planner,
@@ -347,7 +348,29 @@ def _convert(m: SpecM, source: Path, rep: Reporter) -> Cell:
                 (part_point(c.point), R_wp @ _unit_vec(c.normal, rep, (*loc, "clip", j, "normal")))
                 for j, c in enumerate(sm.clip)
             )
-        if sm.intersection is not None or sm.on_surface is not None:
+        if sm.auto is not None:
+            au = sm.auto
+            if wp is None:
+                raise rep.error(
+                    loc, "an auto seam needs a workpiece", "add workpiece.file or workpiece.solids"
+                )
+            for j, ref in enumerate(au.between or []):
+                if ref not in names:
+                    close = difflib.get_close_matches(ref, names, n=1, cutoff=0.5)
+                    hint = f"; did you mean '{close[0]}'?" if close else ""
+                    raise rep.error(
+                        (*loc, "auto", "between", j), f"unknown solid '{ref}'{hint}", ", ".join(names)
+                    )
+            opts = AutoJoints(
+                kinds=None if au.kinds is None else tuple(au.kinds),
+                sources=None if au.sources is None else tuple(au.sources),
+                min_length=au.min_length * L if au.min_length is not None else AutoJoints().min_length,
+                corner_angle=au.corner_angle * A
+                if au.corner_angle is not None
+                else AutoJoints().corner_angle,
+            )
+            seams.append(SeamSpec(sm.name, "auto", tuple(au.between or ()), auto=opts, **common))
+        elif sm.intersection is not None or sm.on_surface is not None:
             if wp is None:
                 raise rep.error(loc, "this seam needs a workpiece with solids", "add workpiece.solids")
             refs = sm.intersection if sm.intersection is not None else [sm.on_surface]

@@ -79,6 +79,23 @@ class Solid:
 
 
 @dataclass(frozen=True)
+class AutoJoints:
+    """Options of an ``auto`` seam (pipeline.seams.detect.detect_joints), SI.
+
+    Attributes:
+        kinds: joint kinds to keep (None: all), e.g. ``("fillet", "saddle")``.
+        sources: ``contact``, ``intersection``, ``crease`` (None: all).
+        min_length: shorter seams are dropped [m].
+        corner_angle: a seam is split where its interior angle is below this [rad].
+    """
+
+    kinds: tuple[str, ...] | None = None
+    sources: tuple[str, ...] | None = None
+    min_length: float = 0.010
+    corner_angle: float = math.radians(45.0)
+
+
+@dataclass(frozen=True)
 class SeamSpec:
     """One seam as declared in the spec (geometry still to be extracted), SI, world frame.
 
@@ -97,10 +114,12 @@ class SeamSpec:
         clip: half-spaces ((point (3,) [m], unit normal (3,)), ...) world; the seam keeps the part with
             (p - point) . normal >= 0 in all of them.
         key: key path in the spec, e.g. ``seams[0]``.
+        auto: the detection options of an ``auto`` seam (kind ``auto``: the joints found automatically;
+            ``solids`` then holds the ``between`` pair or is empty).
     """
 
     name: str
-    kind: Literal["intersection", "surface", "waypoints"]
+    kind: Literal["intersection", "surface", "waypoints", "auto"]
     solids: tuple[str, ...] = ()
     plane_point: np.ndarray | None = None
     plane_normal: np.ndarray | None = None
@@ -111,6 +130,7 @@ class SeamSpec:
     direction: np.ndarray | None = None
     clip: tuple[tuple[np.ndarray, np.ndarray], ...] = ()
     key: str = ""
+    auto: AutoJoints | None = None
 
     def __post_init__(self) -> None:
         for k in ("plane_point", "plane_normal", "Ts_world_waypoint", "start", "direction"):

@@ -109,7 +109,17 @@ class WaypointM(_M):
     rpy: Vec3 = [0.0, 0.0, 0.0]
 
 
-_SEAM_KINDS = ("intersection", "on_surface", "waypoints")
+_SEAM_KINDS = ("intersection", "on_surface", "waypoints", "auto")
+
+
+class AutoM(_M):
+    """``auto:`` seams: the weld joints found automatically (pipeline/seams/detect.py)."""
+
+    between: Annotated[list[Name], Field(min_length=2, max_length=2)] | None = None
+    kinds: list[Literal["fillet", "saddle", "butt", "groove"]] | None = None
+    sources: list[Literal["contact", "intersection", "crease"]] | None = None
+    min_length: Pos | None = None
+    corner_angle: Pos | None = None
 
 
 class SeamM(_M):
@@ -118,6 +128,7 @@ class SeamM(_M):
     on_surface: Name | None = None
     plane: PlaneM | None = None
     waypoints: Annotated[list[WaypointM], Field(min_length=2)] | None = None
+    auto: AutoM | None = None
     interpolate: Literal["cubic", "linear"] | None = None
     samples: Annotated[int, Field(strict=True, ge=2, le=1_000_000)] | None = None
     frame: Literal["world", "part"] | None = None
@@ -144,7 +155,7 @@ class SeamM(_M):
         else:
             for k in ("start", "direction", "clip"):
                 if getattr(self, k) is not None:
-                    raise ValueError(f"{k} is only used with intersection/on_surface seams")
+                    raise ValueError(f"{k} is only used with intersection/on_surface/auto seams")
         return self
 
 

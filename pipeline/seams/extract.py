@@ -49,12 +49,13 @@ from typing import Literal
 import numpy as np
 
 from pipeline.cell.model import Cell, SeamSpec, Solid
-from pipeline.cell.workpiece import Workpiece
+from pipeline.cell.workpiece import Workpiece, solid_manifold
 from pipeline.errors import SpecError
 from pipeline.geometry.arrays import readonly
 from pipeline.geometry.edges import paired_edges
 from pipeline.geometry.spline import CubicSpline, PchipInterpolator, Slerp, linear_spline
 from pipeline.geometry.transforms import rot_x, rot_y
+from pipeline.seams.detect import SOURCES, detect_joints
 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(3)
 _SUB = 8  # arc-length table: sub-intervals per polyline interval
@@ -78,8 +79,10 @@ class Seam:
         normals: outward surface normals at the points: (N, 2, 3) for an intersection (one per solid,
             in spec order), (N, 3) for a surface seam; for a waypoint seam -z_tcp (N, 3).
         closed: True for a loop (the last sample repeats the first, at s = length).
-        kind: ``intersection``, ``surface`` or ``waypoints``.
+        kind: ``intersection``, ``surface`` or ``waypoints`` (an ``auto`` seam's pieces are
+            ``intersection`` seams of the bodies they join).
         spec_name: the name of the seam in the spec (without ``#k``).
+        solids: the solids this piece joins when they are not the spec seam's (``auto`` seams), else ().
     """
 
     name: str
@@ -91,6 +94,7 @@ class Seam:
     kind: Literal["intersection", "surface", "waypoints"] = "intersection"
     spec_name: str = ""
     _curve: _Curve | _PathCurve | None = field(default=None, compare=False, repr=False)
+    solids: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         n = len(self.s)
@@ -700,19 +704,83 @@ def _geometric_seams(cell: Cell, wp: Workpiece, spec: SeamSpec) -> list[Seam]:
     return _seams_of_curves(cell, spec, curves)
 
 
-def _seams_of_curves(cell: Cell, spec: SeamSpec, curves: list[_Curve]) -> list[Seam]:
-    """Order the oriented curves of one spec seam by their start points, name and sample them."""
+def _seams_of_curves(
+    cell: Cell, spec: SeamSpec, curves: list[_Curve], solids: list[tuple[str, ...]] | None = None
+) -> list[Seam]:
+    """Order the oriented curves of one spec seam by their start points, name and sample them.
+
+    ``solids``: per curve, the solids it joins (``auto`` seams; their pieces are ``intersection`` seams).
+    """
     spacing = cell.process.spacing
-    keyed = sorted(curves, key=lambda c: tuple(-np.round(c.start_point(), 7)))
+    joins = solids if solids is not None else [()] * len(curves)
+    order = sorted(range(len(curves)), key=lambda i: tuple(-np.round(curves[i].start_point(), 7)))
+    kind = "intersection" if spec.kind == "auto" else spec.kind
     seams = []
-    for k, cv in enumerate(keyed):
+    for k, i in enumerate(order):
+        cv = curves[i]
         n = max(1, math.ceil(cv.L / spacing - 1e-9))
         _check_count(cell.source, "process.spacing", n + 1, cv.L, spacing)
         s = np.linspace(0.0, cv.L, n + 1)
         T, P, N = cv.evaluate(s)
-        name = spec.name if len(keyed) == 1 else f"{spec.name}#{k + 1}"
-        seams.append(Seam(name, s, T, P, N, cv.closed, spec.kind, spec.name, cv))
+        name = spec.name if len(order) == 1 else f"{spec.name}#{k + 1}"
+        seams.append(Seam(name, s, T, P, N, cv.closed, kind, spec.name, cv, joins[i]))
     return seams
+
+
+@dataclass(frozen=True)
+class _Body:
+    """A solid as a closed mesh in the world frame, for :func:`pipeline.seams.detect.detect_joints`."""
+
+    name: str
+    vertices: np.ndarray
+    faces: np.ndarray
+
+
+def _auto_seams(cell: Cell, spec: SeamSpec) -> list[Seam]:
+    """The weld joints found automatically (``auto:``): every detected seam without a sharp corner."""
+    opts = spec.auto
+    assert opts is not None
+    bodies = []
+    for solid in cell.solids:
+        mesh = solid_manifold(solid, cell.source).to_mesh64()
+        bodies.append(_Body(solid.name, np.asarray(mesh.vert_properties)[:, :3], np.asarray(mesh.tri_verts)))
+    found = detect_joints(
+        bodies,
+        min_length=opts.min_length,
+        corner_angle=opts.corner_angle,
+        sources=opts.sources or SOURCES,
+        between=tuple(spec.solids) if spec.solids else None,
+        kinds=opts.kinds,
+    )
+    where = f"{cell.source}: {spec.key}.auto"
+    if not found:
+        raise SpecError(
+            f"{where}: no weld joint found (valid: bodies that touch or overlap at an inside corner; "
+            "`seamplan seams` lists what is found)"
+        )
+    for d in found:
+        if len(d.corner_angles):
+            worst = float(np.degrees(np.min(d.corner_angles)))
+            raise SpecError(
+                f"{where}: joint '{d.name}' has {len(d.corner_angles)} sharp corner(s) (interior angle "
+                f"down to {worst:.0f} deg): the torch cannot pivot about a corner yet (valid: "
+                f"auto.corner_angle above it, e.g. {math.ceil(worst) + 10} deg, splits the joint into "
+                "pieces between its corners)"
+            )
+    curves, joins = [], []
+    for d in found:
+        pc = _Piece(np.array(d.points), np.stack([d.normals_a, d.normals_b], 1), bool(d.closed))
+        for piece in _clip([pc], spec.clip, []) if spec.clip else [pc]:
+            piece = _dedupe(piece)
+            if len(piece.P) < (3 if piece.closed else 2):
+                continue
+            cv = _Curve(piece, [None, None], cell.process, spec)
+            if cv.L >= cell.process.spacing:
+                curves.append(cv)
+                joins.append(tuple(d.bodies) if d.bodies[0] != d.bodies[1] else (d.bodies[0],))
+    if not curves:
+        raise SpecError(f"{where}: no seam left (all pieces shorter than process.spacing or clipped away)")
+    return _seams_of_curves(cell, spec, curves, joins)
 
 
 MAX_WAYPOINTS = 100_000
@@ -747,7 +815,9 @@ def extract_seams(cell: Cell, workpiece: Workpiece) -> list[Seam]:
     """
     out: list[Seam] = []
     for spec in cell.seams:
-        if spec.kind == "waypoints":
+        if spec.kind == "auto":
+            out.extend(_auto_seams(cell, spec))
+        elif spec.kind == "waypoints":
             cv = _PathCurve(spec)
             s = cv.sample_s(cell.process.spacing, cell.source)
             T, P, N = cv.evaluate(s)
@@ -801,7 +871,8 @@ def move_seams(
                 Tm, P, N = cv.evaluate(sm.s)
                 out.append(Seam(sm.name, sm.s, Tm, P, N, False, "waypoints", sm.spec_name, cv))
             continue
-        out.extend(_seams_of_curves(cell, spec, [sm._curve.moved(T, spec) for sm in group]))
+        curves = [sm._curve.moved(T, spec) for sm in group]
+        out.extend(_seams_of_curves(cell, spec, curves, [sm.solids for sm in group]))
     return out
 
 
