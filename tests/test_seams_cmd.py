@@ -174,3 +174,58 @@ def test_place_writes_a_best_spec_that_finds_its_cad_file(tmp_path, capsys):
     moved = best.rename(tmp_path / "elsewhere" / best.name)  # the CAD file is named absolutely
     job = run_plan(moved, tmp_path / "b.mcap")
     assert job.summary["welded_length"] > 0.18
+
+
+# ---- seamplan plan PART.step: a CAD part in the default cell, --at, --cell -------------------------
+
+
+def test_plan_a_cad_part_in_the_default_cell(tmp_path, capsys):
+    out = tmp_path / "o" / "tube.mcap"
+    (tmp_path / "o").mkdir()
+    code, _, err = run_main(["plan", CAD / "tube_plate.step", "-o", out, "--quiet"], capsys)
+    assert code == 0, err
+    plan = json.loads(out.with_suffix(".plan.json").read_text())
+    # documented placement: footprint centre 450 mm in front of the robot, lowest point on the table
+    T = np.array(plan["T_world_part"])
+    lo = np.array([-0.1, -0.1, 0.0])  # the library's plate: 200 x 200 mm, bottom at z = 0 in the file
+    assert np.allclose(T[:3, :3], np.eye(3)) and np.allclose(T[:3, 3] + lo, [0.45 - 0.1, -0.1, 0.0])
+    assert plan["welded_length"] == pytest.approx(2 * np.pi * 0.030, rel=2e-4)  # the outer fillet
+    spec = out.with_suffix(".spec.yaml")
+    assert "auto: {}" in spec.read_text() and str(CAD / "tube_plate.step") in spec.read_text()
+    code, o, e = run_main(["verify", out], capsys)
+    assert code == 0, o + e
+
+
+def test_plan_a_cad_part_at_a_pose_and_in_a_cell(tmp_path, capsys):
+    cell = write(
+        tmp_path,
+        "units: {length: mm, angle: deg}\nrobot: ur5\ntool: torch22\n"
+        "process: {travel_speed: 6, spacing: 2}\nobstacles:\n  - {name: table, floor: {z: 0}}\n",
+        "cell.yaml",
+    )
+    out = tmp_path / "t.mcap"
+    args = ["plan", CAD / "tube_plate.step", "--cell", cell, "--at", "420,50,0,90", "-o", out, "--quiet"]
+    code, _, err = run_main(args, capsys)
+    assert code == 0, err
+    plan = json.loads(out.with_suffix(".plan.json").read_text())
+    T = np.array(plan["T_world_part"])
+    assert np.allclose(T[:3, :3], [[0, -1, 0], [1, 0, 0], [0, 0, 1]], atol=1e-12)
+    assert np.allclose(T[:3, 3], [0.42, 0.05, 0.0], atol=1e-9)  # the footprint centre is the part origin
+    assert plan["waypoints"] < 0.75 * plan["seam_length"] / 0.001  # spacing 2 mm from the cell (+ inserted)
+
+
+@pytest.mark.parametrize(
+    "args, needles",
+    [
+        (["--at", "1,2"], ["--at '1,2'", "x,y,z[,yaw]"]),
+        (["--cell", "WP"], ["cell.yaml: workpiece", "the part is the CAD file"]),
+    ],
+)
+def test_plan_a_cad_part_bad_options(tmp_path, capsys, args, needles):
+    cell = write(tmp_path, "robot: ur5\nworkpiece: {file: x.step}\n", "cell.yaml")
+    args = [str(cell) if a == "WP" else a for a in args]
+    res = run_main(["plan", CAD / "tube_plate.step", *args, "-o", tmp_path / "o" / "x.mcap"], capsys)
+    assert_one_line_error(res, 2, *needles)
+    assert not (tmp_path / "o").exists()
+    res = run_main(["plan", TEE, "--at", "1,2,3", "-o", tmp_path / "o" / "x.mcap"], capsys)
+    assert_one_line_error(res, 2, "--cell and --at are for a CAD part")

@@ -314,6 +314,7 @@ def build_summary(ctx: Context, seam_plans: list[SeamPlan], traj: Trajectory, ti
     return {
         "name": ctx.cell.name,
         "spec": str(ctx.cell.source),
+        "T_world_part": np.asarray(ctx.cell.T_world_part).tolist(),
         "robot": ctx.robot.name,
         "kinematics": ctx.robot.family,
         "tool": ctx.tool.name,

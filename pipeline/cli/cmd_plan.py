@@ -60,17 +60,50 @@ def plan_cmd(
     ] = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print the plan.json summary on stdout.")] = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress display.")] = False,
+    cell: Annotated[
+        Path | None,
+        typer.Option(
+            "--cell", help="With a CAD part: the cell (a spec without a workpiece file) to plan it in."
+        ),
+    ] = None,
+    at: Annotated[
+        str | None,
+        typer.Option(
+            "--at", help="With a CAD part: x,y,z[,yaw] [mm, deg] of its footprint centre's lowest point."
+        ),
+    ] = None,
 ) -> None:
-    """Plan SPEC: fewest reconfigurations, then shortest cycle time; write OUT.mcap and OUT.plan.json."""
+    """Plan SPEC or a CAD part: fewest reconfigurations, then shortest cycle time; OUT.mcap + OUT.plan.json.
+
+    SPEC may be a CAD file (STEP/STP, GLB/glTF, 3MF): it is planned with every weld joint found
+    automatically, in the default cell (UR5 + torch22, a table at z = 0, the part on it 450 mm in front
+    of the robot) or in --cell's, placed by --at; the generated spec is written as OUT.spec.yaml.
+    """
+    from pipeline.app.cadcell import is_cad_file, part_spec_text, write_part_spec
     from pipeline.app.job import NOTHING_REACHABLE_EXIT, run_plan
+    from pipeline.errors import SpecError
 
     spec = spec or default_spec()
+    part_text = None
+    if is_cad_file(spec):
+        part_text = part_spec_text(spec, cell=cell, at=at)
+        spec = write_part_spec(part_text, spec.stem)
+        if out is None:
+            out = Path("outputs") / f"{spec.name.removesuffix('.spec.yaml')}.mcap"
+    elif cell is not None or at is not None:
+        raise SpecError(
+            f"{spec}: --cell and --at are for a CAD part (valid: a .step/.stp/.glb/.gltf/.3mf file)"
+        )
     err = Console(stderr=True)
     if quiet or as_json:
         result = run_plan(spec, out, candidates=candidates)
     else:
         with err.status("planning ...") as status:
             result = run_plan(spec, out, candidates=candidates, progress=lambda m: status.update(f"{m} ..."))
+    if part_text is not None:
+        from pipeline.io.atomic import write_atomic
+
+        write_atomic(result.mcap.with_suffix(".spec.yaml"), lambda fh: fh.write(part_text.encode("utf-8")))
     if as_json:
         typer.echo(json.dumps(result.summary, indent=2))
     elif not quiet:
