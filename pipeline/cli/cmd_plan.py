@@ -95,11 +95,19 @@ def plan_cmd(
             f"{spec}: --cell and --at are for a CAD part (valid: a .step/.stp/.glb/.gltf/.3mf file)"
         )
     err = Console(stderr=True)
-    if quiet or as_json:
-        result = run_plan(spec, out, candidates=candidates)
-    else:
-        with err.status("planning ...") as status:
-            result = run_plan(spec, out, candidates=candidates, progress=lambda m: status.update(f"{m} ..."))
+    try:
+        if quiet or as_json:
+            result = run_plan(spec, out, candidates=candidates)
+        else:
+            with err.status("planning ...") as status:
+                result = run_plan(
+                    spec, out, candidates=candidates, progress=lambda m: status.update(f"{m} ...")
+                )
+    finally:
+        if part_text is not None:  # the generated spec's temporary folder
+            import shutil
+
+            shutil.rmtree(spec.parent, ignore_errors=True)
     if part_text is not None:
         from pipeline.io.atomic import write_atomic
 
