@@ -229,3 +229,11 @@ def test_plan_a_cad_part_bad_options(tmp_path, capsys, args, needles):
     assert not (tmp_path / "o").exists()
     res = run_main(["plan", TEE, "--at", "1,2,3", "-o", tmp_path / "o" / "x.mcap"], capsys)
     assert_one_line_error(res, 2, "--cell and --at are for a CAD part")
+
+
+def test_plan_a_cad_part_that_fails_leaves_nothing(tmp_path, capsys):
+    cell = write(tmp_path, "robot: ur6\n", "cell.yaml")
+    (tmp_path / "o").mkdir()
+    res = run_main(["plan", CAD / "tube_plate.step", "--cell", cell, "-o", tmp_path / "o" / "x.mcap"], capsys)
+    assert_one_line_error(res, 2, "x.spec.yaml", "robot", "ur5")
+    assert list((tmp_path / "o").iterdir()) == []

@@ -11,21 +11,23 @@ Default placement: the part's lowest point on the table (z = 0) and the centre o
 xy bounding box) :data:`DEFAULT_DISTANCE` in front of the robot (+x of ``base_link``), unrotated.
 ``--at x,y,z[,yaw]`` (mm, deg) puts the footprint centre's lowest point at (x, y, z) instead, the part
 turned by yaw about the vertical through it. The generated spec is in mm and deg; it is written beside
-the outputs as ``<name>.spec.yaml`` once the plan succeeded, so it can be edited and planned again.
+the outputs as ``OUT.spec.yaml`` (and removed again if the plan fails), so it can be edited and
+planned again; plan.json's ``spec`` names it.
 """
 
 from __future__ import annotations
 
 import math
-import tempfile
 from pathlib import Path
 
 import numpy as np
 import yaml
 
+from pipeline.app.job import check_mcap_suffix
 from pipeline.cell.cad import CAD_SUFFIXES, load_cad
 from pipeline.errors import SpecError
 from pipeline.geometry.transforms import rot_z
+from pipeline.io.atomic import check_writable, write_atomic
 from pipeline.validation import read_yaml
 
 DEFAULT_DISTANCE = 0.45
@@ -138,12 +140,21 @@ def part_spec_text(part: str | Path, *, cell: str | Path | None = None, at: str 
     return head + "\n" + text
 
 
-def write_part_spec(text: str, name: str) -> Path:
-    """The generated spec in a fresh temporary folder (the planner reads a file); returns its path."""
-    folder = Path(tempfile.mkdtemp(prefix="seamplan-part-"))
-    path = folder / f"{name}.spec.yaml"
-    path.write_text(text, encoding="utf-8")
-    return path
+def write_part_spec(text: str, mcap: str | Path) -> Path:
+    """The generated spec as ``OUT.spec.yaml`` beside the MCAP ``mcap``, written atomically.
+
+    The default ``outputs/`` folder is created as the planner does. Returns the file's path.
+
+    Raises:
+        OutputPathError: ``mcap`` does not end in ``.mcap``.
+        ExportError: the folder is missing or not writable (one line).
+    """
+    mcap = Path(mcap)
+    check_mcap_suffix(mcap)
+    if mcap.parent == Path("outputs"):
+        mcap.parent.mkdir(exist_ok=True)
+    path = check_writable(mcap.with_suffix(".spec.yaml"))
+    return write_atomic(path, lambda fh: fh.write(text.encode("utf-8")))
 
 
 __all__ = ["DEFAULT_DISTANCE", "is_cad_file", "parse_at", "part_spec_text", "write_part_spec"]

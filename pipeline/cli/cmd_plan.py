@@ -84,12 +84,12 @@ def plan_cmd(
     from pipeline.errors import SpecError
 
     spec = spec or default_spec()
-    part_text = None
+    part_spec = None
     if is_cad_file(spec):
-        part_text = part_spec_text(spec, cell=cell, at=at)
-        spec = write_part_spec(part_text, spec.stem)
-        if out is None:
-            out = Path("outputs") / f"{spec.name.removesuffix('.spec.yaml')}.mcap"
+        text = part_spec_text(spec, cell=cell, at=at)
+        out = out or Path("outputs") / f"{spec.stem}.mcap"
+        part_spec = write_part_spec(text, out)  # OUT.spec.yaml: what plan.json's "spec" names
+        spec = part_spec
     elif cell is not None or at is not None:
         raise SpecError(
             f"{spec}: --cell and --at are for a CAD part (valid: a .step/.stp/.glb/.gltf/.3mf file)"
@@ -103,15 +103,10 @@ def plan_cmd(
                 result = run_plan(
                     spec, out, candidates=candidates, progress=lambda m: status.update(f"{m} ...")
                 )
-    finally:
-        if part_text is not None:  # the generated spec's temporary folder
-            import shutil
-
-            shutil.rmtree(spec.parent, ignore_errors=True)
-    if part_text is not None:
-        from pipeline.io.atomic import write_atomic
-
-        write_atomic(result.mcap.with_suffix(".spec.yaml"), lambda fh: fh.write(part_text.encode("utf-8")))
+    except BaseException:
+        if part_spec is not None:  # nothing partial left: the generated spec goes with the failed run
+            part_spec.unlink(missing_ok=True)
+        raise
     if as_json:
         typer.echo(json.dumps(result.summary, indent=2))
     elif not quiet:
