@@ -237,3 +237,14 @@ def test_plan_a_cad_part_that_fails_leaves_nothing(tmp_path, capsys):
     res = run_main(["plan", CAD / "tube_plate.step", "--cell", cell, "-o", tmp_path / "o" / "x.mcap"], capsys)
     assert_one_line_error(res, 2, "x.spec.yaml", "robot", "ur5")
     assert list((tmp_path / "o").iterdir()) == []
+
+
+def test_seams_auto_as_a_bare_word(tmp_path, capsys):
+    spec = _auto_spec(tmp_path, "tube_plate.step", "{}")
+    text = spec.read_text().replace("seams:\n  - {name: fillet, auto: {}}\n", "seams: auto\n")
+    assert "seams: auto\n" in text
+    job = run_plan(write(tmp_path, text, "bare.yaml"), tmp_path / "b.mcap")
+    assert [sp.seam.name for sp in job.seam_plans] == ["joint#1", "joint#2"]
+    bad = write(tmp_path, text.replace("seams: auto", "seams: everything"), "bad.yaml")
+    res = run_main(["plan", bad, "-o", tmp_path / "o" / "x.mcap", "--quiet"], capsys)
+    assert_one_line_error(res, 2, "bad.yaml: seams: must be a list of seams or 'auto'", "[line ")

@@ -253,5 +253,15 @@ class SpecM(_M):
     planner: PlannerM = PlannerM()
     output: OutputM = OutputM()
 
+    @field_validator("seams", mode="before")
+    @classmethod
+    def _auto_seams(cls, v: Any) -> Any:
+        """``seams: auto`` = ``[{name: joint, auto: {}}]`` (every weld joint found automatically)."""
+        if v == "auto":
+            return [{"name": "joint", "auto": {}}]
+        if isinstance(v, str):
+            raise ValueError(f"must be a list of seams or 'auto', got {v!r}")
+        return v
+
 
 __all__ = ["OBSTACLE_KINDS", "PoseM", "SpecM"]
