@@ -1,6 +1,9 @@
-"""Edges of a closed triangle mesh, each with its two triangles (vectorised)."""
+"""Edges of a closed triangle mesh, each with its two triangles (vectorised); segments chained into paths."""
 
 from __future__ import annotations
+
+from collections import defaultdict
+from collections.abc import Collection
 
 import numpy as np
 
@@ -34,4 +37,48 @@ def paired_edges(faces: np.ndarray, n_vertices: int, where: str) -> tuple[np.nda
     return he[first], tri[first], tri[second]
 
 
-__all__ = ["paired_edges"]
+def chain_segments(seg: np.ndarray, stops: Collection[int] = ()) -> list[tuple[list[int], list[int], bool]]:
+    """Order segments (M, 2) of node ids into paths: ``(nodes, segment indices, closed)``.
+
+    A path runs through nodes of degree 2 and stops at nodes of any other degree and at ``stops``;
+    open paths start at those nodes (in node-id order), loops at their lowest unused segment (a loop's
+    nodes do not repeat its first node). Deterministic.
+    """
+    adj: dict[int, list[int]] = defaultdict(list)
+    for i, (a, b) in enumerate(seg.tolist()):
+        adj[a].append(i)
+        adj[b].append(i)
+    used = np.zeros(len(seg), dtype=bool)
+    is_stop = {n for n, e in adj.items() if len(e) != 2 or n in stops}
+    out: list[tuple[list[int], list[int], bool]] = []
+
+    def walk(n0: int, i0: int) -> tuple[list[int], list[int]]:
+        nodes, segs, n, i = [n0], [], n0, i0
+        while True:
+            used[i] = True
+            segs.append(i)
+            a, b = int(seg[i, 0]), int(seg[i, 1])
+            n = b if a == n else a
+            nodes.append(n)
+            if n in is_stop:
+                break
+            nxt = [j for j in adj[n] if not used[j]]
+            if not nxt:
+                break
+            i = nxt[0]
+        return nodes, segs
+
+    for n in sorted(is_stop):
+        for i in adj[n]:
+            if not used[i]:
+                nodes, segs = walk(n, i)
+                out.append((nodes, segs, False))
+    for i in range(len(seg)):
+        if not used[i]:
+            nodes, segs = walk(int(seg[i, 0]), i)
+            closed = nodes[0] == nodes[-1]
+            out.append((nodes[:-1] if closed else nodes, segs, closed))
+    return out
+
+
+__all__ = ["chain_segments", "paired_edges"]

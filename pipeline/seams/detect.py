@@ -55,7 +55,7 @@ import numpy as np
 
 from pipeline.errors import SpecError
 from pipeline.geometry.arrays import readonly
-from pipeline.geometry.edges import paired_edges
+from pipeline.geometry.edges import chain_segments, paired_edges
 
 SeamKind = Literal["fillet", "saddle", "butt", "groove"]
 SeamSource = Literal["contact", "intersection", "crease"]
@@ -231,41 +231,7 @@ class _Run:
 
 def _chain(seg: np.ndarray, stops: set[int], group: tuple) -> list[_Run]:
     """Order segments (M, 2) of node ids into runs that stop at ``stops`` and at nodes of degree != 2."""
-    adj: dict[int, list[int]] = defaultdict(list)
-    for i, (a, b) in enumerate(seg.tolist()):
-        adj[a].append(i)
-        adj[b].append(i)
-    used = np.zeros(len(seg), dtype=bool)
-    is_stop = {n for n, e in adj.items() if len(e) != 2 or n in stops}
-    out: list[_Run] = []
-
-    def walk(n0: int, i0: int) -> tuple[list[int], list[int]]:
-        nodes, segs, n, i = [n0], [], n0, i0
-        while True:
-            used[i] = True
-            segs.append(i)
-            a, b = int(seg[i, 0]), int(seg[i, 1])
-            n = b if a == n else a
-            nodes.append(n)
-            if n in is_stop:
-                break
-            nxt = [j for j in adj[n] if not used[j]]
-            if not nxt:
-                break
-            i = nxt[0]
-        return nodes, segs
-
-    for n in sorted(is_stop):
-        for i in adj[n]:
-            if not used[i]:
-                nodes, segs = walk(n, i)
-                out.append(_Run(nodes, segs, False, group))
-    for i in range(len(seg)):
-        if not used[i]:
-            nodes, segs = walk(int(seg[i, 0]), i)
-            closed = nodes[0] == nodes[-1]
-            out.append(_Run(nodes[:-1] if closed else nodes, segs, closed, group))
-    return out
+    return [_Run(nodes, segs, closed, group) for nodes, segs, closed in chain_segments(seg, stops)]
 
 
 def _unit(v: np.ndarray) -> np.ndarray:

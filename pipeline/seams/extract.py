@@ -52,7 +52,7 @@ from pipeline.cell.model import Cell, SeamSpec, Solid
 from pipeline.cell.workpiece import Workpiece, solid_manifold
 from pipeline.errors import SpecError
 from pipeline.geometry.arrays import readonly
-from pipeline.geometry.edges import paired_edges
+from pipeline.geometry.edges import chain_segments, paired_edges
 from pipeline.geometry.spline import CubicSpline, PchipInterpolator, Slerp, linear_spline
 from pipeline.geometry.transforms import rot_x, rot_y
 from pipeline.seams.detect import SOURCES, detect_joints
@@ -233,45 +233,6 @@ def _snap(P: np.ndarray, cons: list[_Implicit], iters: int = 6) -> np.ndarray:
 # ----------------------------------------------------------------------------------------------
 # polylines
 # ----------------------------------------------------------------------------------------------
-
-
-def _chain(seg: np.ndarray) -> list[tuple[list[int], list[int], bool]]:
-    """Order segments (M, 2) of node ids into paths: (nodes, segment indices, closed)."""
-    adj: dict[int, list[int]] = defaultdict(list)
-    for i, (a, b) in enumerate(seg.tolist()):
-        adj[a].append(i)
-        adj[b].append(i)
-    used = np.zeros(len(seg), dtype=bool)
-    out = []
-
-    def walk(n0: int, i0: int) -> tuple[list[int], list[int]]:
-        nodes, segs, n, i = [n0], [], n0, i0
-        while True:
-            used[i] = True
-            segs.append(i)
-            a, b = int(seg[i, 0]), int(seg[i, 1])
-            n = b if a == n else a
-            nodes.append(n)
-            if len(adj[n]) != 2:
-                break
-            nxt = [j for j in adj[n] if not used[j]]
-            if not nxt:
-                break
-            i = nxt[0]
-        return nodes, segs
-
-    for n in sorted(adj):
-        if len(adj[n]) != 2:
-            for i in adj[n]:
-                if not used[i]:
-                    nodes, segs = walk(n, i)
-                    out.append((nodes, segs, False))
-    for i in range(len(seg)):
-        if not used[i]:
-            nodes, segs = walk(int(seg[i, 0]), i)
-            closed = nodes[0] == nodes[-1]
-            out.append((nodes[:-1] if closed else nodes, segs, closed))
-    return out
 
 
 @dataclass
@@ -617,7 +578,7 @@ def _intersection_pieces(cell: Cell, wp: Workpiece, spec: SeamSpec) -> list[_Pie
     tb = np.where(s1[mask] == ia, t2[mask], t1[mask])
     seg_n = np.stack([_face_normals(wp, ta), _face_normals(wp, tb)], 1)  # (M, 2, 3)
     pieces = []
-    for nodes, segs, closed in _chain(edges):
+    for nodes, segs, closed in chain_segments(edges):
         P = wp.vertices[nodes]
         sn = seg_n[segs]
         pieces.append(_Piece(P, _node_normals(sn, closed), closed))
@@ -662,7 +623,7 @@ def _surface_pieces(cell: Cell, wp: Workpiece, spec: SeamSpec) -> list[_Piece]:
         return k[0] if k and k[0] >= 0 else None
 
     pieces = []
-    for nodes, segs, closed in _chain(seg):
+    for nodes, segs, closed in chain_segments(seg):
         pc = _Piece(X[nodes], _node_normals(seg_n[segs], closed), closed)
         if not closed:
             pc.end_solids = (other_solid(nodes[0]), other_solid(nodes[-1]))
