@@ -67,6 +67,12 @@ ENV0 = 2
 """``classify`` code ``ENV0 + k``: collides with environment shape ``k`` (``world.env_names[k]``)."""
 
 
+def _placed(gm: Any, gd: Any, gid: int) -> tuple[Any, Any]:
+    """Geometry ``gid`` of a pinocchio GeometryModel and its placement in ``gd``, as coal arguments."""
+    M = gd.oMg[gid]
+    return gm.geometryObjects[gid].geometry, coal.Transform3s(M.rotation, M.translation)
+
+
 def _link_geometry(s: LinkShape) -> tuple[Any, float]:
     """Coal geometry of a link primitive and its bounding radius about its own frame origin [m]."""
     if s.kind == "capsule":
@@ -266,7 +272,10 @@ class CollisionWorld:
         # the flange link: its distance to that link is the same for every q, so the pair is dropped;
         # touching there means the tool is mounted against it (an industrial arm's A5 housing behind
         # the flange), listed in `mounted_contacts`
-        mounted = self._constant_tool_pairs(robot, tool, model, gm, link_order, shapes_of_link)
+        # the placements at q = 0: for the q-independent checks (this one, the static contacts below)
+        gd0 = pin.GeometryData(gm)
+        pin.updateGeometryPlacements(model, self._data, gm, gd0, np.zeros(model.nq))
+        mounted = self._constant_tool_pairs(robot, tool, gm, gd0, link_order, shapes_of_link)
         self_pairs = [p for p in self_pairs if p not in mounted]
         self.mounted_contacts: tuple[tuple[str, str], ...] = tuple(
             (gm.geometryObjects[a].name, gm.geometryObjects[b].name) for (a, b), hit in mounted.items() if hit
@@ -274,23 +283,12 @@ class CollisionWorld:
         """Tool/link primitive pairs in contact at every configuration (the tool's mount), never checked."""
         # the fixed base and, against horizontal planes, the shoulder (it only spins about base z) are
         # q-independent: checked once here, at q = 0, and reported as static contacts
-        gd0 = pin.GeometryData(gm)
-        pin.updateGeometryPlacements(model, self._data, gm, gd0, np.zeros(model.nq))
         req = coal.CollisionRequest()
         req.security_margin = self.margin
 
         def touches(ga: int, gb: int) -> bool:
-            oa, ob = gm.geometryObjects[ga], gm.geometryObjects[gb]
-            Ta, Tb = gd0.oMg[ga], gd0.oMg[gb]
             return bool(
-                coal.collide(
-                    oa.geometry,
-                    coal.Transform3s(Ta.rotation, Ta.translation),
-                    ob.geometry,
-                    coal.Transform3s(Tb.rotation, Tb.translation),
-                    req,
-                    coal.CollisionResult(),
-                )
+                coal.collide(*_placed(gm, gd0, ga), *_placed(gm, gd0, gb), req, coal.CollisionResult())
             )
 
         # joint 1 turns about the world z axis (every bundled arm; not necessarily a numeric one's URDF)
@@ -400,11 +398,12 @@ class CollisionWorld:
         self.tip_names: tuple[str, ...] = tuple(f"tip/{s.name}" for s in tool.tip)
         """Geometry names of the tool's tip primitives (checked by the air checks only)."""
 
-    def _constant_tool_pairs(self, robot, tool, model, gm, link_order, shapes_of_link) -> dict:
+    def _constant_tool_pairs(self, robot, tool, gm, gd0, link_order, shapes_of_link) -> dict:
         """Pairs (tool geometry, geometry of the link before the flange link) whose distance is constant.
 
         Returns ``{(ga, gb): touching}`` for tool primitives whose segment lies on the joint-6 axis
-        (their relative motion is a rotation about their own axis), ``touching`` at ``self_margin``.
+        (their relative motion is a rotation about their own axis), ``touching`` at ``self_margin``,
+        measured at the placements ``gd0`` (any q gives the same).
         """
         out: dict[tuple[int, int], bool] = {}
         before = link_order[2] if len(link_order) > 2 else None
@@ -417,25 +416,13 @@ class CollisionWorld:
             r = p - c
             return bool(np.linalg.norm(r - (r @ d) * d) < 1e-9)
 
-        data = model.createData()
-        gd = pin.GeometryData(gm)
-        pin.updateGeometryPlacements(model, data, gm, gd, np.zeros(model.nq))
         req = coal.DistanceRequest()
         for s in tool.shapes:
             if not (on_axis(s.p0) and on_axis(s.p1)):
                 continue
-            ga = next(i for i, g in enumerate(gm.geometryObjects) if g.name == f"tool/{s.name}")
+            ga = gm.getGeometryId(f"tool/{s.name}")
             for gb in shapes_of_link[before]:
-                oa, ob = gm.geometryObjects[ga], gm.geometryObjects[gb]
-                Ta, Tb = gd.oMg[ga], gd.oMg[gb]
-                dist = coal.distance(
-                    oa.geometry,
-                    coal.Transform3s(Ta.rotation, Ta.translation),
-                    ob.geometry,
-                    coal.Transform3s(Tb.rotation, Tb.translation),
-                    req,
-                    coal.DistanceResult(),
-                )
+                dist = coal.distance(*_placed(gm, gd0, ga), *_placed(gm, gd0, gb), req, coal.DistanceResult())
                 out[(ga, gb)] = bool(dist <= self.self_margin)
         return out
 
