@@ -660,17 +660,7 @@ def _family(
         if links is None:
             raise rep.error(("links",), "missing required key 'links' (the 7 link names, base_link first)")
         try:
-            opw = OpwParameters(
-                a1=kin.a1,
-                a2=kin.a2,
-                b=kin.b,
-                c1=kin.c1,
-                c2=kin.c2,
-                c3=kin.c3,
-                c4=kin.c4,
-                offsets=tuple(kin.offsets),
-                sign_corrections=tuple(kin.sign_corrections),
-            )
+            opw = OpwParameters(**kin.model_dump(exclude={"type"}))  # lists become float tuples
         except ValueError as err:
             raise rep.error(("kinematics",), str(err)) from None
         for k in ("c2", "c3"):
