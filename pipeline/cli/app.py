@@ -16,6 +16,16 @@ app = typer.Typer(
 )
 
 
+SchedulerOption = Annotated[
+    str | None,
+    typer.Option(
+        "--scheduler",
+        help="Run on Dask distributed: tcp://HOST:PORT of a running scheduler, or 'local-cluster'.",
+    ),
+]
+"""The ``--scheduler`` option of ``batch`` and ``place`` (None: a local process pool)."""
+
+
 def shown(path) -> str:
     """A path as the user should read it: relative to the current folder when inside it, else absolute."""
     import os

@@ -17,7 +17,7 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
-from pipeline.cli.app import app, progress_bar
+from pipeline.cli.app import SchedulerOption, app, progress_bar
 
 _HELP = "\n\n".join(
     [
@@ -73,13 +73,7 @@ def batch_cmd(
             "--jobs", "-j", min=1, help="Worker processes (pool / local cluster). Default: CPU count."
         ),
     ] = None,
-    scheduler: Annotated[
-        str | None,
-        typer.Option(
-            "--scheduler",
-            help="Run on Dask distributed: tcp://HOST:PORT of a running scheduler, or 'local-cluster'.",
-        ),
-    ] = None,
+    scheduler: SchedulerOption = None,
     recursive: Annotated[bool, typer.Option("--recursive", "-r", help="Also search sub-folders.")] = False,
     force: Annotated[bool, typer.Option("--force", help="Re-plan parts even if up to date.")] = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="Print nothing but errors.")] = False,

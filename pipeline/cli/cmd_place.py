@@ -14,7 +14,7 @@ from typing import Annotated
 import typer
 from rich.console import Console
 
-from pipeline.cli.app import app, progress_bar, shown
+from pipeline.cli.app import SchedulerOption, app, progress_bar, shown
 
 _HELP = "\n\n".join(
     [
@@ -66,13 +66,7 @@ def place_cmd(
         int | None,
         typer.Option("--jobs", "-j", help="Worker processes (1: in this process). Default: CPU count."),
     ] = None,
-    scheduler: Annotated[
-        str | None,
-        typer.Option(
-            "--scheduler",
-            help="Run on Dask distributed: tcp://HOST:PORT of a running scheduler, or 'local-cluster'.",
-        ),
-    ] = None,
+    scheduler: SchedulerOption = None,
     refine: Annotated[
         int,
         typer.Option(
