@@ -21,21 +21,11 @@ import numpy as np
 
 from pipeline.cell.cad import load_cad
 from pipeline.cell.load import load_spec
-from pipeline.cell.workpiece import solid_manifold
 from pipeline.errors import SpecError
 from pipeline.io.atomic import write_atomic
-from pipeline.seams.detect import DetectedSeam, detect_joints
+from pipeline.seams.detect import DetectedSeam, MeshBody, detect_joints, solid_bodies
 
 SPEC_SUFFIXES = (".yaml", ".yml")
-
-
-@dataclass(frozen=True)
-class _Body:
-    """A closed mesh (world frame [m]) with a name: what :func:`detect_joints` reads."""
-
-    name: str
-    vertices: np.ndarray
-    faces: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -52,7 +42,7 @@ class PartJoints:
     source: Path
     bodies: tuple[str, ...]
     seams: tuple[DetectedSeam, ...]
-    meshes: tuple[_Body, ...]
+    meshes: tuple[MeshBody, ...]
 
     def to_dict(self) -> dict:
         """The ``--json`` document: ``{"file", "bodies", "seams": [{name, kind, bodies, ...}]}``."""
@@ -76,18 +66,12 @@ class PartJoints:
         }
 
 
-def _spec_bodies(path: Path) -> tuple[_Body, ...]:
+def _spec_bodies(path: Path) -> tuple[MeshBody, ...]:
     """The spec's workpiece solids as meshes in the world frame (primitives meshed as the planner does)."""
-    cell = load_spec(path)
-    out = []
-    for solid in cell.solids:
-        mesh = solid_manifold(solid, path).to_mesh()
-        out.append(
-            _Body(solid.name, np.asarray(mesh.vert_properties[:, :3], float), np.asarray(mesh.tri_verts))
-        )
-    if not out:
+    bodies = solid_bodies(load_spec(path).solids, path)
+    if not bodies:
         raise SpecError(f"{path}: workpiece: the spec has no workpiece solids to find joints in")
-    return tuple(out)
+    return bodies
 
 
 def find_joints(
@@ -119,7 +103,7 @@ def find_joints(
         bodies = _spec_bodies(path)
     else:
         part = load_cad(path, units=units, scale=scale)
-        bodies = tuple(_Body(b.name, b.vertices, b.faces) for b in part.bodies)
+        bodies = tuple(MeshBody(b.name, b.vertices, b.faces) for b in part.bodies)
     names = tuple(b.name for b in bodies)
     pair = None
     if between is not None:

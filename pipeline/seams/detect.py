@@ -53,6 +53,8 @@ from typing import Literal
 import manifold3d as m3d
 import numpy as np
 
+from pipeline.cell.model import Solid
+from pipeline.cell.workpiece import solid_manifold
 from pipeline.errors import SpecError
 from pipeline.geometry.arrays import readonly
 from pipeline.geometry.edges import chain_segments, paired_edges
@@ -542,4 +544,35 @@ def detect_joints(
     return tuple(out)
 
 
-__all__ = ["KINDS", "SOURCES", "DetectedSeam", "UnionMesh", "detect_joints", "unite_bodies"]
+@dataclass(frozen=True)
+class MeshBody:
+    """A named closed mesh: vertices (V, 3) [m] in the world frame, faces (F, 3); what detection reads."""
+
+    name: str
+    vertices: np.ndarray
+    faces: np.ndarray
+
+
+def solid_bodies(solids: Sequence[Solid], source=None) -> tuple[MeshBody, ...]:
+    """A cell's solids as closed meshes in the world frame (primitives meshed as the planner meshes them).
+
+    Raises:
+        MeshError: a mesh solid manifold3d does not accept (names ``source``, the spec).
+    """
+    out = []
+    for solid in solids:
+        mesh = solid_manifold(solid, source).to_mesh64()
+        out.append(MeshBody(solid.name, np.asarray(mesh.vert_properties)[:, :3], np.asarray(mesh.tri_verts)))
+    return tuple(out)
+
+
+__all__ = [
+    "KINDS",
+    "SOURCES",
+    "DetectedSeam",
+    "MeshBody",
+    "UnionMesh",
+    "detect_joints",
+    "solid_bodies",
+    "unite_bodies",
+]

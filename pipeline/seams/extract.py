@@ -49,13 +49,13 @@ from typing import Literal
 import numpy as np
 
 from pipeline.cell.model import Cell, SeamSpec, Solid
-from pipeline.cell.workpiece import Workpiece, solid_manifold
+from pipeline.cell.workpiece import Workpiece
 from pipeline.errors import SpecError
 from pipeline.geometry.arrays import readonly
 from pipeline.geometry.edges import chain_segments, paired_edges
 from pipeline.geometry.spline import CubicSpline, PchipInterpolator, Slerp, linear_spline
 from pipeline.geometry.transforms import rot_x, rot_y
-from pipeline.seams.detect import SOURCES, detect_joints
+from pipeline.seams.detect import SOURCES, detect_joints, solid_bodies
 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(3)
 _SUB = 8  # arc-length table: sub-intervals per polyline interval
@@ -688,25 +688,12 @@ def _seams_of_curves(
     return seams
 
 
-@dataclass(frozen=True)
-class _Body:
-    """A solid as a closed mesh in the world frame, for :func:`pipeline.seams.detect.detect_joints`."""
-
-    name: str
-    vertices: np.ndarray
-    faces: np.ndarray
-
-
 def _auto_seams(cell: Cell, spec: SeamSpec) -> list[Seam]:
     """The weld joints found automatically (``auto:``): every detected seam without a sharp corner."""
     opts = spec.auto
     assert opts is not None
-    bodies = []
-    for solid in cell.solids:
-        mesh = solid_manifold(solid, cell.source).to_mesh64()
-        bodies.append(_Body(solid.name, np.asarray(mesh.vert_properties)[:, :3], np.asarray(mesh.tri_verts)))
     found = detect_joints(
-        bodies,
+        solid_bodies(cell.solids, cell.source),
         min_length=opts.min_length,
         corner_angle=opts.corner_angle,
         sources=opts.sources or SOURCES,
