@@ -8,6 +8,7 @@ integrated here from the analytic curve), PNG signature bytes, and the primitive
 from __future__ import annotations
 
 import json
+import math
 
 import numpy as np
 import pytest
@@ -137,16 +138,32 @@ def test_auto_seams_of_a_tube_on_a_plate_weld_the_outside_and_report_the_bore(tm
     assert code == 0, out + err
 
 
-def test_auto_seam_with_sharp_corners_is_refused_then_split(tmp_path, capsys):
+def test_auto_seam_keeps_its_sharp_corners_and_pivots_about_them(tmp_path, capsys):
+    # the cube's square footprint as ONE seam: four straight 60 mm sides (analytic: 4 x 60 = 240 mm)
+    # and four 90 deg pivots, the TCP staying on each corner while the torch turns
     spec = _auto_spec(tmp_path, "cube_plate.step", "{sources: [contact]}")
-    res = run_main(["plan", spec, "-o", tmp_path / "out" / "x.mcap", "--quiet"], capsys)
-    assert_one_line_error(res, 2, "seams[0].auto", "4 sharp corner(s)", "auto.corner_angle above it")
-    assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
-    # split at the corners: the cube's square footprint as four straight 60 mm fillets
+    job = run_plan(spec, tmp_path / "sq.mcap")
+    (sp,) = job.seam_plans
+    assert sp.seam.closed and sp.seam.source == "contact"
+    assert sp.seam.weld_length == pytest.approx(0.24, abs=1e-9)
+    assert [round(math.degrees(th), 6) for _, _, th in sp.seam.pivots] == [90.0] * 4
+    corners = []
+    for a, b, _ in sp.seam.pivots:  # on a pivot the joint point stays on a corner of the cube
+        P = sp.seam.sample(np.linspace(a, b, 7))[1]
+        assert np.ptp(P, axis=0).max() < 1e-12
+        corners.append(P[0])
+    d = sorted(np.linalg.norm(p - q) for i, p in enumerate(corners) for q in corners[i + 1 :])
+    assert d == pytest.approx([0.06] * 4 + [0.06 * math.sqrt(2)] * 2, abs=1e-9)  # a 60 mm square
+    assert job.summary["welded_length"] == pytest.approx(0.24, abs=1e-9)
+    assert job.summary["seam_length"] == pytest.approx(0.24, abs=1e-9)
+    code, out, err = run_main(["verify", tmp_path / "sq.mcap"], capsys)
+    assert code == 0, out + err
+    # corner_angle above 90 deg splits the joint at its corners instead: four straight 60 mm fillets
     spec = _auto_spec(tmp_path, "cube_plate.step", "{sources: [contact], corner_angle: 135}", "cube135")
     job = run_plan(spec, tmp_path / "c.mcap")
     assert [round(sp.seam.length, 6) for sp in job.seam_plans] == [0.06] * 4
     assert [sp.seam.name for sp in job.seam_plans] == [f"fillet#{k}" for k in (1, 2, 3, 4)]
+    assert all(not sp.seam.pivots for sp in job.seam_plans)
     assert job.summary["welded_length"] == pytest.approx(0.24, abs=1e-9)
     code, out, err = run_main(["verify", tmp_path / "c.mcap"], capsys)
     assert code == 0, out + err

@@ -525,7 +525,7 @@ def compare_seam(
     unreachable = tuple((float(st.s[a]), float(st.s[b])) for a, b in st.unreachable)
     common = {
         "seam": sp.seam.name,
-        "length": float(sp.seam.length),
+        "length": float(sp.seam.weld_length),
         "waypoints": int(c.n_waypoints),
         "candidates": int(c.q.shape[0]),
         "states": int(st.n_states),

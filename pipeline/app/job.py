@@ -224,8 +224,9 @@ def _baselines(sp: SeamPlan) -> dict:
 def _weld_coverage(seam_plans: list[SeamPlan], traj: Trajectory, ranges: dict) -> tuple[float, float, list]:
     """(welded [m], overlap [m], holes) of the tracks, per seam within [0, length] of its curve.
 
-    ``welded`` is the length of the union of the track intervals inside [0, length]; ``overlap`` what
-    the tracks weld past ``length`` on a closed seam (``process.overlap``, re-welding the start); a
+    ``welded`` is the joint length of the union of the track intervals inside [0, length] (corner
+    pivots weld no length: :meth:`~pipeline.seams.extract.Seam.weld_measure`); ``overlap`` what the
+    tracks weld past ``length`` on a closed seam (``process.overlap``, re-welding the start); a
     *hole* is a stretch of [0, length] no track welds that is not an unreachable range.
     """
     welded = overlap = 0.0
@@ -243,7 +244,7 @@ def _weld_coverage(seam_plans: list[SeamPlan], traj: Trajectory, ranges: dict) -
                 covered[-1][1] = max(covered[-1][1], s1)
             else:
                 covered.append([s0, s1])
-        welded += sum(s1 - s0 for s0, s1 in covered)
+        welded += sum(sp.seam.weld_measure(s0, s1) for s0, s1 in covered)
         bounds = [0.0] + [x for c in covered for x in c] + [length]
         unreach = [(r["s0"], r["s1"]) for r in ranges[sp.seam.name]]
         for h0, h1 in zip(bounds[::2], bounds[1::2], strict=True):
@@ -270,7 +271,10 @@ def build_summary(ctx: Context, seam_plans: list[SeamPlan], traj: Trajectory, ti
         seams.append(
             {
                 "name": sp.seam.name,
-                "length": float(sp.seam.length),
+                "source": sp.seam.source,
+                "length": float(sp.seam.weld_length),
+                "path_length": float(sp.seam.length),
+                "pivots": [{"s0": a, "s1": b, "angle": th} for a, b, th in sp.seam.pivots],
                 "waypoints": int(st.candidates.n_waypoints),
                 "inserted_waypoints": int(st.inserted),
                 "candidates": int(st.candidates.q.shape[0]),
@@ -299,6 +303,7 @@ def build_summary(ctx: Context, seam_plans: list[SeamPlan], traj: Trajectory, ti
             d["reason"] = info.reason
         segments.append(d)
     welded, overlap, holes = _weld_coverage(seam_plans, traj, ranges)
+    by_name = {sp.seam.name: sp.seam for sp in seam_plans}
     # the second cost's estimate of the chosen plan, same scope as cycle_time (home to home)
     welds = [sp for sp in seam_plans if np.any(sp.chosen >= 0)]
     ends = [sp.states.candidates.q[sp.chosen[sp.chosen >= 0][[0, -1]]] for sp in welds]
@@ -324,13 +329,15 @@ def build_summary(ctx: Context, seam_plans: list[SeamPlan], traj: Trajectory, ti
         "num_optimal": str(num_optimal),
         "num_optimal_physical": str(num_optimal_physical),
         "waypoints": sum(int(sp.states.candidates.n_waypoints) for sp in seam_plans),
-        "seam_length": sum(float(sp.seam.length) for sp in seam_plans),
+        "seam_length": sum(float(sp.seam.weld_length) for sp in seam_plans),
         "welded_length": float(welded),
         "overlap_length": float(overlap),
         "holes": holes,
-        "hole_length": sum(h["s1"] - h["s0"] for h in holes),
+        "hole_length": sum(by_name[h["seam"]].weld_measure(h["s0"], h["s1"]) for h in holes),
         "unreachable": [r for rs in ranges.values() for r in rs],
-        "unreachable_length": sum(r["s1"] - r["s0"] for rs in ranges.values() for r in rs),
+        "unreachable_length": sum(
+            by_name[r["seam"]].weld_measure(r["s0"], r["s1"]) for rs in ranges.values() for r in rs
+        ),
         "cycle_time": float(traj.duration),
         "estimated_cycle_time": float(estimated),
         "air_speed_scale": float(ctx.cell.process.air_speed_scale),

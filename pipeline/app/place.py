@@ -269,7 +269,7 @@ def score_context(ctx: Context) -> dict:
         s, length = sp.states.s, float(sp.seam.length)
         for i0, i1 in sp.states.unreachable:
             if s[i0] < length:  # past the end of a closed seam (process.overlap): the start again
-                unreachable += min(float(s[i1]), length) - float(s[i0])
+                unreachable += sp.seam.weld_measure(float(s[i0]), min(float(s[i1]), length))
     welds = [sp for sp in sps if np.any(sp.chosen >= 0)]
     estimated = 0.0
     if welds:

@@ -585,6 +585,25 @@ def _track(sp: SeamPlan, i0: int, i1: int, head: _Point | None, tail: _Point | N
     )
 
 
+def _tracks(sp: SeamPlan, i0: int, i1: int, head: _Point | None, tail: _Point | None) -> list[TrackSegment]:
+    """The track of run i0..i1 (:func:`_track`), cut at the ends of the seam's corner pivots.
+
+    A pivot (TCP on the corner, the frame turning) meets the sections on either side with a kink in
+    joint space (the joints' rate per unit of ``s`` jumps), which one C2 joint spline could only
+    smooth by leaving the seam; as separate tracks, each starts and ends at rest, so the torch stops
+    on the corner (a fine point), pivots, stops and goes on: exact at every waypoint, no spline
+    overshoot. The pieces share their end waypoints; no bridge between them.
+    """
+    ends, s = np.asarray(sp.seam.breaks), sp.states.s
+    cuts = [k for k in range(i0 + 1, i1) if np.any(np.abs(ends - s[k]) <= 1e-12)]
+    bounds = [i0, *cuts, i1]
+    out = []
+    for j, (a, b) in enumerate(zip(bounds[:-1], bounds[1:], strict=True)):
+        first, last = j == 0, j == len(bounds) - 2
+        out.append(_track(sp, a, b, head if first else None, tail if last else None))
+    return out
+
+
 def _hole_reason(at_a: tuple, at_b: tuple, why: str) -> str:
     """Bridge reason of a reconfiguration that leaves [s_a, s_b] unwelded."""
     (seam, s_a), (_seam, s_b) = at_a, at_b
@@ -734,7 +753,7 @@ def _build_plan(ctx: Context, seam_plans: list[SeamPlan], progress: Progress | N
                     reason = f"transfer from {at_a[0]} to {at_b[0]}"
                 b, note = _robust(bridge, q_a, T_a, q_b, T_b, ctx=ctx, k=k + 1, where=reason)
             bridge_segs = _bridge_segments(b, reason + note, at_a, at_b, ctx)
-        segments.append(_track(sp, i0, i1, head, tail))
+        segments += _tracks(sp, i0, i1, head, tail)
         segments += bridge_segs
         head = next_head
     where = f"return to home from {at_a[0]} s={at_a[1]:.4f} m"

@@ -67,8 +67,15 @@ class SeamView:
         sign = np.cumprod(np.where(np.einsum("ij,ij->i", q[1:], q[:-1]) < 0, -1.0, 1.0))
         q[1:] *= sign[:, None]  # one hemisphere along the seam: a smooth curve of unit quaternions
         Y = np.concatenate([r.Ts_world_tcp[:, :3, 3], q], axis=1)  # (N, 7)
-        f = CubicSpline(r.s, Y) if r.s.shape[0] >= 4 else linear_spline(r.s, Y)
-        y = f(sq)
+        # piecewise between the breaks (corner pivots: continuous, not smooth), each piece its own spline
+        cut = [k for k in range(1, r.s.shape[0] - 1) if np.any(np.abs(np.asarray(r.breaks) - r.s[k]) <= 1e-12)]
+        bounds = [0, *cut, r.s.shape[0] - 1]
+        y = np.zeros((s.shape[0], 7))
+        piece = np.clip(np.searchsorted(r.s[bounds], sq, side="right") - 1, 0, len(bounds) - 2)
+        for j in np.unique(piece):
+            a, b = bounds[j], bounds[j + 1] + 1
+            f = CubicSpline(r.s[a:b], Y[a:b]) if b - a >= 4 else linear_spline(r.s[a:b], Y[a:b])
+            y[piece == j] = f(sq[piece == j])
         out = np.repeat(np.eye(4)[None], s.shape[0], axis=0)
         out[:, :3, :3] = matrix_from_quat(y[:, 3:])  # normalises
         out[:, :3, 3] = y[:, :3]
@@ -246,6 +253,7 @@ def record_of_plan(ctx: Context, seam_plans: list[SeamPlan] | tuple[SeamPlan, ..
                 sp.seam.points,
                 kind=sp.seam.kind,
                 solids=() if sp.seam.kind == "waypoints" else _seam_solids(cell, sp),
+                breaks=sp.seam.breaks,
             )
             for sp in seam_plans
         ),

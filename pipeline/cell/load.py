@@ -454,6 +454,7 @@ def _convert(m: SpecM, source: Path, rep: Reporter) -> Cell:
         angle_tolerance=d("process", "angle_tolerance", pr.angle_tolerance, A),
         overlap=d("process", "overlap", pr.overlap, L),
         air_speed_scale=d("process", "air_speed_scale", pr.air_speed_scale),
+        pivot_speed=d("process", "pivot_speed", pr.pivot_speed, A),
     )
     units = {"length": m.units.length, "angle": m.units.angle}
     for k in ("travel_speed", "spacing", "path_acc", "path_jerk"):

@@ -163,6 +163,8 @@ class Process:
         air_speed_scale: fraction (0, 1] of the robot's joint velocity, acceleration and jerk limits
             that every motion off the seam uses (lift-off, transfer, landing, the approach from home
             and the return); tracks (welding) use the full limits.
+        pivot_speed: angular speed [rad/s] of the torch frame while it turns about a sharp corner of a
+            seam, the TCP staying on the corner (spec: angle units per second).
     """
 
     travel_speed: float = 0.01
@@ -176,6 +178,7 @@ class Process:
     angle_tolerance: float = 0.5 * math.pi / 180
     overlap: float = 0.0
     air_speed_scale: float = 0.5
+    pivot_speed: float = math.radians(60.0)
 
 
 @dataclass(frozen=True)

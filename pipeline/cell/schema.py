@@ -171,6 +171,7 @@ class ProcessM(_M):
     angle_tolerance: Pos | None = None
     overlap: NonNeg | None = None
     air_speed_scale: float | None = None
+    pivot_speed: Pos | None = None
 
     @field_validator("air_speed_scale", mode="before")
     @classmethod

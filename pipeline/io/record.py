@@ -55,6 +55,9 @@ class SeamRecord:
         kind: ``intersection``, ``surface`` or ``waypoints`` (``""``: unknown, a format 1 record).
         solids: names of the solids the seam joins (intersection: both, spec order), or lies on
             (surface: one); ``()`` for a waypoint path (no part) or a format 1 record.
+        breaks: arc lengths [m] where the seam's poses are only continuous, not smooth: the ends of
+            its corner pivots (the reference poses are interpolated piecewise between them);
+            ``()`` for a smooth seam or a record written before pivots existed.
     """
 
     name: str
@@ -63,9 +66,11 @@ class SeamRecord:
     points: np.ndarray
     kind: str = ""
     solids: tuple[str, ...] = ()
+    breaks: tuple[float, ...] = ()
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "solids", tuple(map(str, self.solids)))
+        object.__setattr__(self, "breaks", tuple(map(float, self.breaks)))
         object.__setattr__(self, "s", readonly(self.s, float))
         object.__setattr__(self, "Ts_world_tcp", readonly(self.Ts_world_tcp, float))
         object.__setattr__(self, "points", readonly(self.points, float))
@@ -189,7 +194,7 @@ def encode_record(rec: PlanRecord) -> Iterator[tuple[str, str, bytes]]:
     for k, sr in enumerate(rec.seams):
         for name in ("s", "Ts_world_tcp", "points"):
             arrays[f"seams/{k}/{name}"] = getattr(sr, name)
-        seams.append({"name": sr.name, "kind": sr.kind, "solids": list(sr.solids)})
+        seams.append({"name": sr.name, "kind": sr.kind, "solids": list(sr.solids), "breaks": list(sr.breaks)})
     solids = [_shape_json(sh, arrays, f"solids/{k}") for k, sh in enumerate(rec.solids)]
     charts = [_chart_json(c, arrays, f"charts/{k}") for k, c in enumerate(rec.charts)]
     doc = {
@@ -287,6 +292,7 @@ def decode_record(attachments: Mapping[str, bytes], source: str) -> PlanRecord |
                     arr[f"seams/{k}/points"],
                     kind=str(d["kind"]) if new else "",
                     solids=tuple(map(str, d["solids"])) if new else (),
+                    breaks=tuple(map(float, d.get("breaks", ()))),
                 )
                 for k, d in enumerate(doc["seams"])
             ),

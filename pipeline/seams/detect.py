@@ -47,7 +47,7 @@ from __future__ import annotations
 import math
 from collections import defaultdict
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Literal
 
 import manifold3d as m3d
@@ -87,6 +87,11 @@ class DetectedSeam:
             (turn > 20 deg), in travel order.
         end_angles: for an open seam the interior angle [rad] at the start and end where it was split
             from a neighbour (sharp corner or torch flip), None for a free end or a junction.
+        segment_normals_a: body a's face normal per polyline segment (S, 3), S = P for a loop (segment k
+            joins points k and k + 1 mod P), else P - 1; at a sharp corner the point normals average
+            two faces, the segment normals keep each face (what the planner's corner pivots need).
+            Empty (0, 3) when not given.
+        segment_normals_b: the same for body b.
     """
 
     name: str
@@ -100,6 +105,8 @@ class DetectedSeam:
     length: float
     corner_angles: tuple[float, ...] = ()
     end_angles: tuple[float | None, float | None] = (None, None)
+    segment_normals_a: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    segment_normals_b: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
 
     def __post_init__(self) -> None:
         n = len(self.points)
@@ -107,6 +114,14 @@ class DetectedSeam:
             a = readonly(np.reshape(getattr(self, k), (-1, 3)), float)
             if a.shape != (n, 3):
                 raise ValueError(f"pipeline.seams.detect.DetectedSeam {self.name}: {k} must be ({n}, 3)")
+            object.__setattr__(self, k, a)
+        nseg = n if self.closed else max(n - 1, 0)
+        for k in ("segment_normals_a", "segment_normals_b"):
+            a = readonly(np.reshape(getattr(self, k), (-1, 3)), float)
+            if a.shape not in ((0, 3), (nseg, 3)):
+                raise ValueError(
+                    f"pipeline.seams.detect.DetectedSeam {self.name}: {k} must be ({nseg}, 3) or empty"
+                )
             object.__setattr__(self, k, a)
 
     @property
@@ -318,12 +333,16 @@ def _key(p: np.ndarray) -> tuple:
     return tuple(np.round(p, 7).tolist())
 
 
-def _orient(P, NA, NB, closed, ends, corners):
-    """Apply the start/direction rules: returns the (possibly reversed / rotated) arrays."""
+def _orient(P, NA, NB, SA, SB, closed, ends, corners):
+    """Apply the start/direction rules: the (possibly reversed / rotated) node and segment arrays.
+
+    ``NA``/``NB`` are per node (m, 3), ``SA``/``SB`` per segment (m for a loop, else m - 1, 3).
+    """
     if not closed:
         if _key(P[-1]) > _key(P[0]):
-            return P[::-1], NA[::-1], NB[::-1], (ends[1], ends[0]), tuple(reversed(corners))
-        return P, NA, NB, ends, corners
+            rev = (P[::-1], NA[::-1], NB[::-1], SA[::-1], SB[::-1])
+            return *rev, (ends[1], ends[0]), tuple(reversed(corners))
+        return P, NA, NB, SA, SB, ends, corners
     area = 0.5 * np.cross(P, np.roll(P, -1, axis=0)).sum(0)
     sign = 1.0
     for ax in (2, 0, 1):
@@ -333,10 +352,12 @@ def _orient(P, NA, NB, closed, ends, corners):
     R = np.round(P, 7)
     start = int(np.lexsort((-R[:, 2], -R[:, 1], -R[:, 0]))[0])  # largest (x, y, z)
     order = np.r_[np.arange(start, len(P)), np.arange(0, start)]
+    seg = order  # segment k joins order[k] -> order[k + 1]: segment order[k] going forward
     if sign < 0:
         order = np.r_[order[:1], order[1:][::-1]]
+        seg = np.roll(order, -1)  # going backwards it is segment order[k + 1]
         corners = tuple(reversed(corners))
-    return P[order], NA[order], NB[order], ends, corners
+    return P[order], NA[order], NB[order], SA[seg], SB[seg], ends, corners
 
 
 def _pair_source(ma, mb) -> str:
@@ -514,15 +535,16 @@ def detect_joints(
             kind = "fillet"
         if kinds is not None and kind not in kinds:
             continue
-        P, NA, NB, ends, corners = _orient(P, NA, NB, closed, ends, corners)
+        P, NA, NB, SA, SB, ends, corners = _orient(P, NA, NB, NAs, NBs, closed, ends, corners)
         corners = _corners(P, closed)
         seams.append(
-            (ia, ib, SOURCES.index(source), _key(P[0]), kind, source, P, NA, NB, closed, L, ends, corners)
+            (ia, ib, SOURCES.index(source), _key(P[0]), kind, source, P, NA, NB, closed, L, ends, corners,
+             SA, SB)
         )
     seams.sort(key=lambda s: (s[0], s[1], s[2], tuple(-x for x in s[3])))
     out = []
     count: dict[tuple[int, int], int] = defaultdict(int)
-    for ia, ib, _, _, kind, source, P, NA, NB, closed, L, ends, corners in seams:
+    for ia, ib, _, _, kind, source, P, NA, NB, closed, L, ends, corners, SA, SB in seams:
         count[(ia, ib)] += 1
         a, b = names[ia], names[ib]
         name = f"{a}_crease_{count[(ia, ib)]}" if source == "crease" else f"{a}_{b}_{count[(ia, ib)]}"
@@ -539,6 +561,8 @@ def detect_joints(
                 L,
                 tuple(float(x) for x in corners),
                 tuple(None if x is None else float(x) for x in ends),
+                SA,
+                SB,
             )
         )
     return tuple(out)

@@ -83,6 +83,13 @@ class Seam:
             ``intersection`` seams of the bodies they join).
         spec_name: the name of the seam in the spec (without ``#k``).
         solids: the solids this piece joins when they are not the spec seam's (``auto`` seams), else ().
+        pivots: the corner pivots (s0, s1 [m], angle [rad]) of a seam with sharp corners: on
+            [s0, s1] the TCP stays on the corner while the torch frame turns by the angle (``s``
+            advances by ``angle * travel_speed / pivot_speed``: it is a path parameter, arc length
+            plus pivots; see :attr:`weld_length`). Empty for a seam without corners.
+        source: where the seam comes from: ``intersection``, ``surface``, ``waypoints`` for a seam
+            named in the spec, the detection source (``contact``, ``intersection``, ``crease``) for
+            an ``auto`` seam.
     """
 
     name: str
@@ -93,8 +100,10 @@ class Seam:
     closed: bool
     kind: Literal["intersection", "surface", "waypoints"] = "intersection"
     spec_name: str = ""
-    _curve: _Curve | _PathCurve | None = field(default=None, compare=False, repr=False)
+    _curve: _Curve | _CornerCurve | _PathCurve | None = field(default=None, compare=False, repr=False)
     solids: tuple[str, ...] = ()
+    pivots: tuple[tuple[float, float, float], ...] = ()
+    source: str = ""
 
     def __post_init__(self) -> None:
         n = len(self.s)
@@ -115,8 +124,25 @@ class Seam:
 
     @property
     def length(self) -> float:
-        """Arc length of the seam [m]."""
+        """Length of the seam's path parameter [m]: its arc length plus its pivots (if any)."""
         return float(self.s[-1]) if len(self.s) else 0.0
+
+    @property
+    def weld_length(self) -> float:
+        """Arc length of the joint [m] (:attr:`length` without the corner pivots)."""
+        return self.length - sum(b - a for a, b, _ in self.pivots)
+
+    @property
+    def breaks(self) -> tuple[float, ...]:
+        """Path parameters [m] where the poses are continuous but not smooth: the ends of the pivots,
+        sorted (a loop's also one length later, where ``process.overlap`` welds its start again)."""
+        ends = sorted({x for a, b, _ in self.pivots for x in (a, b)})
+        return tuple(ends + ([x + self.length for x in ends] if self.closed else []))
+
+    def weld_measure(self, s0: float, s1: float) -> float:
+        """Arc length [m] of the joint between path parameters s0 <= s1 [m] (pivots take none)."""
+        inside = sum(max(0.0, min(s1, b) - max(s0, a)) for a, b, _ in self.pivots)
+        return max(0.0, s1 - s0 - inside)
 
     def __len__(self) -> int:
         return len(self.s)
@@ -244,6 +270,7 @@ class _Piece:
     closed: bool
     end_planes: tuple = (None, None)
     end_solids: tuple = (None, None)  # surface seams: the solid met at each open end (index) or None
+    S: np.ndarray | None = None  # per-segment normals (m for a loop, else m - 1, k, 3), None: unknown
 
 
 def _node_normals(seg_normals: np.ndarray, closed: bool) -> np.ndarray:
@@ -266,11 +293,12 @@ def _clip(pieces: list[_Piece], planes, base: list[_Implicit]) -> list[_Piece]:
                 continue
             if not keep.any():
                 continue
-            P, N, ends = pc.P, pc.N, pc.end_planes
+            P, N, ends, S = pc.P, pc.N, pc.end_planes, pc.S
             if pc.closed:
                 r = int(np.argmin(keep))  # a dropped node first
                 P, N, d = (np.roll(a, -r, axis=0) for a in (P, N, d))
                 P, N, d = np.vstack([P, P[:1]]), np.concatenate([N, N[:1]]), np.append(d, d[0])
+                S = None if S is None else np.roll(S, -r, axis=0)  # segment k: node k -> k + 1
                 ends = (None, None)
             keep = d >= 0
             idx = np.flatnonzero(keep)
@@ -278,20 +306,26 @@ def _clip(pieces: list[_Piece], planes, base: list[_Implicit]) -> list[_Piece]:
             for run in runs:
                 i, j = run[0], run[-1]
                 Ps, Ns = [P[i : j + 1]], [N[i : j + 1]]
+                Ss = None if S is None else [S[i:j]]
                 e0, e1 = (ends[0] if i == 0 else None), (ends[1] if j == len(P) - 1 else None)
                 if i > 0:
                     t = d[i - 1] / (d[i - 1] - d[i])
                     x = _snap((P[i - 1] + t * (P[i] - P[i - 1]))[None], [*base, _Implicit.plane(p0, nrm)])
                     Ps.insert(0, x)
                     Ns.insert(0, (N[i - 1] + t * (N[i] - N[i - 1]))[None])
+                    if Ss is not None:
+                        Ss.insert(0, S[i - 1 : i])
                     e0 = (p0, nrm)
                 if j < len(P) - 1:
                     t = d[j] / (d[j] - d[j + 1])
                     x = _snap((P[j] + t * (P[j + 1] - P[j]))[None], [*base, _Implicit.plane(p0, nrm)])
                     Ps.append(x)
                     Ns.append((N[j] + t * (N[j + 1] - N[j]))[None])
+                    if Ss is not None:
+                        Ss.append(S[j : j + 1])
                     e1 = (p0, nrm)
-                out.append(_Piece(np.vstack(Ps), np.concatenate(Ns), False, (e0, e1)))
+                Sp = None if Ss is None else np.concatenate(Ss)
+                out.append(_Piece(np.vstack(Ps), np.concatenate(Ns), False, (e0, e1), S=Sp))
         pieces = out
     return pieces
 
@@ -308,7 +342,11 @@ def _dedupe(pc: _Piece, tol: float = 1e-7) -> _Piece:
             keep[prev] = False
     if pc.closed and np.linalg.norm(P[-1] - P[0]) <= tol and keep.sum() > 1:
         keep[np.flatnonzero(keep)[-1]] = False
-    return _Piece(P[keep], pc.N[keep], pc.closed, pc.end_planes)
+    S = None
+    if pc.S is not None:  # a kept node's incoming segment continues the one before the dropped nodes
+        kept = np.flatnonzero(keep)
+        S = pc.S[(np.roll(kept, -1) - 1) % len(P)] if pc.closed else pc.S[kept[1:] - 1]
+    return _Piece(P[keep], pc.N[keep], pc.closed, pc.end_planes, pc.end_solids, S)
 
 
 def _smooth_normals(P: np.ndarray, N: np.ndarray, closed: bool) -> np.ndarray:
@@ -383,9 +421,22 @@ class _RigidRotations:
 class _Curve:
     """Spline through snapped seam points with analytic or smoothed mesh normals, oriented."""
 
-    def __init__(self, pc: _Piece, surfaces: list[_Implicit | None], process, spec: SeamSpec) -> None:
+    def __init__(
+        self,
+        pc: _Piece,
+        surfaces: list[_Implicit | None],
+        process,
+        spec: SeamSpec,
+        *,
+        orient: bool = True,
+        inset: float = 0.0,
+    ) -> None:
+        """``orient`` False: keep the piece's own start and direction (a section of a cornered seam);
+        ``inset`` [m]: analytic normals are taken that far inside the ends (a section ending on a
+        solid's edge, where the surface normal jumps)."""
         P, closed = pc.P, pc.closed
         self.closed = closed
+        self.inset = inset
         self.surfaces = surfaces
         self.process = process
         Pc = np.vstack([P, P[:1]]) if closed else P
@@ -411,7 +462,10 @@ class _Curve:
         self.U = PchipInterpolator(sd, ud)
         self.s_dense = sd
         self.P_dense = self.spl(ud)
-        self._orient(spec)
+        if orient:
+            self._orient(spec)
+        else:
+            self.sign, self.s0 = 1.0, 0.0
 
     def _orient(self, spec: SeamSpec) -> None:
         Pd, L = self.P_dense, self.L
@@ -455,16 +509,18 @@ class _Curve:
         return np.clip(self.s0 + self.sign * s, 0.0, self.L)
 
     def evaluate(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        u = self.U(self.raw(s))
+        raw = self.raw(s)
+        u = self.U(raw)
         P = self.spl(u)
         dP = self.spl(u, 1) * self.sign
+        P_n = P if not self.inset else self.spl(self.U(np.clip(raw, self.inset, self.L - self.inset)))
         normals = []
         for surf, nspl in zip(self.surfaces, self.nspl, strict=True):
             if surf is None:
                 n = nspl(u)
                 normals.append(n / np.linalg.norm(n, axis=1, keepdims=True))
             else:
-                normals.append(surf(P)[1])
+                normals.append(surf(P_n)[1])
         Nst = np.stack(normals, 1)  # (K, k, 3)
         pr = self.process
         T = _frames(P, dP, Nst.sum(1), pr.work_angle, pr.travel_angle, pr.standoff)
@@ -472,6 +528,13 @@ class _Curve:
 
     def start_point(self) -> np.ndarray:
         return self.spl(float(self.U(self.raw(np.zeros(1))[0])))
+
+    def sample_s(self, spacing: float) -> np.ndarray:
+        """Waypoint arc lengths (n + 1,) [m]: uniform, at most ``spacing`` apart."""
+        n = max(1, math.ceil(self.L / spacing - 1e-9))
+        return np.linspace(0.0, self.L, n + 1)
+
+    pivots: tuple[tuple[float, float, float], ...] = ()
 
     def moved(self, T: np.ndarray, spec: SeamSpec) -> _Curve:
         """The same curve moved rigidly by T (4, 4), re-oriented by the start/direction rules.
@@ -488,6 +551,227 @@ class _Curve:
         cv.P_dense = self.P_dense @ R.T + t
         cv._orient(spec)
         return cv
+
+
+CORNER_TURN = math.radians(30.0)
+"""A seam polyline vertex whose travel direction turns by more than this is a sharp corner: the seam
+keeps it (no spline through it) and the torch pivots about it (:class:`_CornerCurve`). Above the
+22.5 deg of the coarsest tessellated circle (16 segments)."""
+PIVOT_STEP = math.radians(2.0)
+"""Largest rotation of the torch frame between two waypoints of a corner pivot [rad]."""
+
+
+def _corner_nodes(P: np.ndarray, closed: bool) -> np.ndarray:
+    """Indices of the vertices of a polyline (m, 3) turning by more than :data:`CORNER_TURN`."""
+    m = len(P)
+    D = np.diff(np.vstack([P, P[:1]]) if closed else P, axis=0)
+    if closed:
+        prev, nxt, idx = np.roll(D, 1, axis=0), D, np.arange(m)
+    else:
+        prev, nxt, idx = D[:-1], D[1:], np.arange(1, m - 1)
+    if not len(idx):
+        return idx
+    c = np.einsum("ij,ij->i", prev, nxt) / np.maximum(
+        np.linalg.norm(prev, axis=1) * np.linalg.norm(nxt, axis=1), 1e-300
+    )
+    return idx[np.arccos(np.clip(c, -1.0, 1.0)) > CORNER_TURN]
+
+
+def _rule_order(P: np.ndarray, closed: bool, spec: SeamSpec) -> tuple[np.ndarray, np.ndarray]:
+    """Node and segment order (m,), (m or m - 1,) of a polyline after the start/direction rules.
+
+    The rules of :meth:`_Curve._orient` applied to the polyline's nodes: a loop runs counter-clockwise
+    about the first of +z, +x, +y carrying >= 10 % of its area vector (or along ``spec.direction``)
+    and starts at the node nearest ``spec.start`` or at its largest (x, y, z); an open polyline starts
+    at the end nearest ``spec.start``, or along ``spec.direction``, or at its end of larger (x, y, z).
+    Segment k of the result joins result nodes k and k + 1.
+    """
+    m = len(P)
+    if not closed:
+        a, b = P[0], P[-1]
+        if spec.start is not None:
+            forward = np.linalg.norm(a - spec.start) <= np.linalg.norm(b - spec.start)
+        elif spec.direction is not None:
+            forward = float((b - a) @ spec.direction) >= 0
+        else:
+            forward = tuple(np.round(a, 7)) >= tuple(np.round(b, 7))
+        nodes = np.arange(m) if forward else np.arange(m)[::-1]
+        return nodes, (np.arange(m - 1) if forward else np.arange(m - 1)[::-1])
+    c = P.mean(0)
+    A = 0.5 * np.sum(np.cross(P - c, np.roll(P, -1, axis=0) - c), axis=0)
+    sign = 1
+    for e in (2, 0, 1):
+        if abs(A[e]) >= 0.1 * np.linalg.norm(A):
+            sign = 1 if A[e] > 0 else -1
+            break
+    if spec.start is not None:
+        i = int(np.argmin(np.linalg.norm(P - spec.start, axis=1)))
+    else:
+        r = np.round(P, 7)
+        i = int(np.lexsort((r[:, 2], r[:, 1], r[:, 0]))[-1])
+    if spec.direction is not None:
+        t = P[(i + 1) % m] - P[i] if sign > 0 else P[i - 1] - P[i]
+        if float(t @ spec.direction) < 0:
+            sign = -sign
+    nodes = (i + sign * np.arange(m)) % m
+    return nodes, (nodes if sign > 0 else np.roll(nodes, -1))
+
+
+def _rotation_angle(Ra: np.ndarray, Rb: np.ndarray) -> float:
+    """Angle [rad] of the rotation Ra^T Rb (3, 3)."""
+    return float(np.arccos(np.clip((np.trace(Ra.T @ Rb) - 1.0) / 2.0, -1.0, 1.0)))
+
+
+class _CornerCurve:
+    """A seam with sharp corners: smooth sections (each a :class:`_Curve`) joined by corner pivots.
+
+    The polyline is oriented by the start/direction rules (:func:`_rule_order`) and cut at every
+    vertex turning by more than :data:`CORNER_TURN`. Each section has its own spline and normals (the
+    faces of its side: no smoothing across a corner), so it meets the corner with its own torch frame;
+    at the corner the TCP stays on the corner point while the frame turns (slerp) from the arriving
+    section's frame to the leaving one's: a *pivot*, welded (the arc stays on the joint).
+
+    The path parameter ``s`` [m] is the arc length along the sections plus, per pivot of angle theta,
+    ``theta * travel_speed / pivot_speed``: the planner advances ``s`` at the travel speed, so the torch
+    turns about the corner at ``process.pivot_speed`` (timing slows down where the joints need it).
+    ``pivots`` lists them as (s0, s1, theta) in seam ``s``. A loop with corners starts in the middle of
+    the section holding the rule's start node (a weld start away from a corner), or at the point
+    nearest ``spec.start``.
+    """
+
+    def __init__(self, pc: _Piece, surfaces: list, process, spec: SeamSpec) -> None:
+        self._args = (pc, surfaces, process, spec)
+        self.closed = pc.closed
+        nodes, segs = _rule_order(pc.P, pc.closed, spec)
+        P, N = pc.P[nodes], pc.N[nodes]
+        S = None if pc.S is None else pc.S[segs]
+        m = len(P)
+        corners = _corner_nodes(P, pc.closed)
+        if self.closed:  # start the node list at the first corner; the rule's start node is then i0
+            r = int(corners[0])
+            P, N = np.roll(P, -r, axis=0), np.roll(N, -r, axis=0)
+            S = None if S is None else np.roll(S, -r, axis=0)
+            i0, corners = (m - r) % m, corners - r
+            bounds = [*corners.tolist(), m]
+            P, N = np.vstack([P, P[:1]]), np.concatenate([N, N[:1]])
+        else:
+            i0, bounds = 0, [0, *corners.tolist(), m - 1]
+        self.sections: list[_Curve] = []
+        for a, b in zip(bounds[:-1], bounds[1:], strict=True):
+            Nk = N[a : b + 1] if S is None else _node_normals(S[a:b], False)
+            sec = _Piece(P[a : b + 1], Nk, False)
+            L = float(np.linalg.norm(np.diff(sec.P, axis=0), axis=1).sum())
+            self.sections.append(_Curve(sec, surfaces, process, spec, orient=False, inset=min(1e-5, L / 4)))
+        items: list[tuple] = []  # ("track", section) or ("pivot", (T_a, T_b, n_a, n_b, point, theta))
+        rate = process.travel_speed / process.pivot_speed  # path length per radian of pivot [m/rad]
+        for k, sec in enumerate(self.sections):
+            items.append(("track", sec, sec.L))
+            if k + 1 < len(self.sections) or self.closed:
+                nxt = self.sections[(k + 1) % len(self.sections)]
+                Ta, Pa, Na = sec.evaluate(np.array([sec.L]))
+                Tb, _Pb, Nb = nxt.evaluate(np.zeros(1))
+                theta = _rotation_angle(Ta[0, :3, :3], Tb[0, :3, :3])
+                if theta > 1e-9:
+                    pv = (Ta[0, :3, :3], Tb[0, :3, :3], Na[0], Nb[0], Pa[0], theta)
+                    items.append(("pivot", pv, theta * rate))
+        self.items = items
+        self.B = np.concatenate([[0.0], np.cumsum([it[2] for it in items])])
+        self.L = float(self.B[-1])
+        self.rots = [Slerp(np.array([0.0, 1.0]), np.stack(it[1][:2])) if it[0] == "pivot" else None for it in items]
+        self.s0 = 0.0
+        if self.closed:
+            if spec.start is not None:
+                best = min(
+                    (float(np.min(np.linalg.norm(sec.P_dense - spec.start, axis=1))), k)
+                    for k, sec in enumerate(self.sections)
+                )[1]
+                sec = self.sections[best]
+                j = int(np.argmin(np.linalg.norm(sec.P_dense - spec.start, axis=1)))
+                self.s0 = float(self.B[self._item_of_section(best)] + sec.s_dense[j])
+            else:  # the middle of the section holding the rule's start node
+                k = int(np.searchsorted(np.asarray(bounds), i0, side="right")) - 1
+                self.s0 = float(self.B[self._item_of_section(k)] + 0.5 * self.sections[k].L)
+        self.pivots = self._pivots()
+
+    def _item_of_section(self, k: int) -> int:
+        return [i for i, it in enumerate(self.items) if it[0] == "track"][k]
+
+    def _pivots(self) -> tuple[tuple[float, float, float], ...]:
+        out = []
+        for i, it in enumerate(self.items):
+            if it[0] == "pivot":
+                a = (self.B[i] - self.s0) % self.L if self.closed else self.B[i]
+                out.append((float(a), float(a + it[2]), float(it[1][5])))
+        return tuple(sorted(out))
+
+    def raw(self, s: np.ndarray) -> np.ndarray:
+        """Path parameter from the first section's start for seam ``s`` (K,) [m]."""
+        if self.closed:
+            return np.mod(self.s0 + s, self.L)
+        if np.any(s < -1e-9) or np.any(s > self.L + 1e-9):
+            raise ValueError(f"arc length outside [0, {self.L}] on an open seam")
+        return np.clip(s, 0.0, self.L)
+
+    def evaluate(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        u = self.raw(np.asarray(s, dtype=float))
+        item = np.clip(np.searchsorted(self.B, u, side="right") - 1, 0, len(self.items) - 1)
+        k = len(u)
+        T, P = np.zeros((k, 4, 4)), np.zeros((k, 3))
+        N = None
+        for i in np.unique(item):
+            sel = item == i
+            kind, obj, length = self.items[i]
+            local = np.clip(u[sel] - self.B[i], 0.0, length)
+            if kind == "track":
+                Ti, Pi, Ni = obj.evaluate(local)
+            else:
+                _Ra, _Rb, na, nb, corner, _theta = obj
+                f = local / length
+                Ti = np.zeros((sel.sum(), 4, 4))
+                Ti[:, :3, :3] = self.rots[i](f)
+                Ti[:, :3, 3] = corner - self._args[2].standoff * Ti[:, :3, 2]
+                Ti[:, 3, 3] = 1.0
+                Pi = np.broadcast_to(corner, (sel.sum(), 3))
+                Ni = na[None] * (1.0 - f)[(...,) + (None,) * na.ndim] + nb[None] * f[(...,) + (None,) * na.ndim]
+                Ni = Ni / np.linalg.norm(Ni, axis=-1, keepdims=True)
+            if N is None:
+                N = np.zeros((k, *Ni.shape[1:]))
+            T[sel], P[sel], N[sel] = Ti, Pi, Ni
+        return T, P, N
+
+    def start_point(self) -> np.ndarray:
+        return self.evaluate(np.zeros(1))[1][0]
+
+    def sample_s(self, spacing: float) -> np.ndarray:
+        """Waypoint ``s`` (n,) [m]: sections at most ``spacing`` apart, pivots at most
+        :data:`PIVOT_STEP` of rotation apart, every section end (a corner) a waypoint."""
+        starts = (self.B - self.s0) % self.L if self.closed else self.B
+        cuts = np.unique(np.concatenate([[0.0, self.L], starts[(starts > 1e-12) & (starts < self.L - 1e-12)]]))
+        out = [np.zeros(1)]
+        for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+            u = self.raw(np.array([0.5 * (a + b)]))[0]
+            i = min(int(np.searchsorted(self.B, u, side="right")) - 1, len(self.items) - 1)
+            kind, obj, length = self.items[i]
+            if kind == "track":
+                n = max(1, math.ceil((b - a) / spacing - 1e-9))
+            else:
+                n = max(1, math.ceil(obj[5] * (b - a) / length / PIVOT_STEP - 1e-9))
+            out.append(np.linspace(a, b, n + 1)[1:])
+        return np.concatenate(out)
+
+    def moved(self, T: np.ndarray, spec: SeamSpec) -> _CornerCurve:
+        """The same seam moved rigidly by T (4, 4), oriented again by the rules with ``spec``."""
+        pc, surfaces, process, _spec = self._args
+        R, t = T[:3, :3], T[:3, 3]
+        moved = _Piece(pc.P @ R.T + t, pc.N @ R.T, pc.closed, S=None if pc.S is None else pc.S @ R.T)
+        return _CornerCurve(moved, [None if f is None else f.moved(T) for f in surfaces], process, spec)
+
+
+def _curve(pc: _Piece, surfaces: list, process, spec: SeamSpec) -> _Curve | _CornerCurve:
+    """The seam curve of a polyline piece: one spline, or sections and pivots if it has sharp corners."""
+    if len(_corner_nodes(pc.P, pc.closed)):
+        return _CornerCurve(pc, surfaces, process, spec)
+    return _Curve(pc, surfaces, process, spec)
 
 
 class _PathCurve:
@@ -581,7 +865,7 @@ def _intersection_pieces(cell: Cell, wp: Workpiece, spec: SeamSpec) -> list[_Pie
     for nodes, segs, closed in chain_segments(edges):
         P = wp.vertices[nodes]
         sn = seg_n[segs]
-        pieces.append(_Piece(P, _node_normals(sn, closed), closed))
+        pieces.append(_Piece(P, _node_normals(sn, closed), closed, S=sn))
     return pieces
 
 
@@ -624,7 +908,7 @@ def _surface_pieces(cell: Cell, wp: Workpiece, spec: SeamSpec) -> list[_Piece]:
 
     pieces = []
     for nodes, segs, closed in chain_segments(seg):
-        pc = _Piece(X[nodes], _node_normals(seg_n[segs], closed), closed)
+        pc = _Piece(X[nodes], _node_normals(seg_n[segs], closed), closed, S=seg_n[segs])
         if not closed:
             pc.end_solids = (other_solid(nodes[0]), other_solid(nodes[-1]))
         pieces.append(pc)
@@ -654,7 +938,7 @@ def _geometric_seams(cell: Cell, wp: Workpiece, spec: SeamSpec) -> list[Seam]:
     for pc in pieces:
         if len(pc.P) < (3 if pc.closed else 2):
             continue
-        cv = _Curve(pc, surfaces, cell.process, spec)
+        cv = _curve(pc, surfaces, cell.process, spec)
         if cv.L >= spacing or len(pieces) == 1:
             curves.append(cv)
     if not curves:
@@ -666,11 +950,16 @@ def _geometric_seams(cell: Cell, wp: Workpiece, spec: SeamSpec) -> list[Seam]:
 
 
 def _seams_of_curves(
-    cell: Cell, spec: SeamSpec, curves: list[_Curve], solids: list[tuple[str, ...]] | None = None
+    cell: Cell,
+    spec: SeamSpec,
+    curves: list,
+    solids: list[tuple[str, ...]] | None = None,
+    sources: list[str] | None = None,
 ) -> list[Seam]:
     """Order the oriented curves of one spec seam by their start points, name and sample them.
 
-    ``solids``: per curve, the solids it joins (``auto`` seams; their pieces are ``intersection`` seams).
+    ``solids``: per curve, the solids it joins (``auto`` seams; their pieces are ``intersection``
+    seams); ``sources``: per curve, its detection source (``auto`` seams; else the seam kind).
     """
     spacing = cell.process.spacing
     joins = solids if solids is not None else [()] * len(curves)
@@ -679,17 +968,17 @@ def _seams_of_curves(
     seams = []
     for k, i in enumerate(order):
         cv = curves[i]
-        n = max(1, math.ceil(cv.L / spacing - 1e-9))
-        _check_count(cell.source, "process.spacing", n + 1, cv.L, spacing)
-        s = np.linspace(0.0, cv.L, n + 1)
+        _check_count(cell.source, "process.spacing", math.ceil(cv.L / spacing - 1e-9) + 1, cv.L, spacing)
+        s = cv.sample_s(spacing)
         T, P, N = cv.evaluate(s)
         name = spec.name if len(order) == 1 else f"{spec.name}#{k + 1}"
-        seams.append(Seam(name, s, T, P, N, cv.closed, kind, spec.name, cv, joins[i]))
+        source = sources[i] if sources is not None else kind
+        seams.append(Seam(name, s, T, P, N, cv.closed, kind, spec.name, cv, joins[i], cv.pivots, source))
     return seams
 
 
 def _auto_seams(cell: Cell, spec: SeamSpec) -> list[Seam]:
-    """The weld joints found automatically (``auto:``): every detected seam without a sharp corner."""
+    """The weld joints found automatically (``auto:``); sharp corners inside a joint become pivots."""
     opts = spec.auto
     assert opts is not None
     found = detect_joints(
@@ -706,29 +995,22 @@ def _auto_seams(cell: Cell, spec: SeamSpec) -> list[Seam]:
             f"{where}: no weld joint found (valid: bodies that touch or overlap at an inside corner; "
             "`seamplan seams` lists what is found)"
         )
+    curves, joins, sources = [], [], []
     for d in found:
-        if len(d.corner_angles):
-            worst = float(np.degrees(np.min(d.corner_angles)))
-            raise SpecError(
-                f"{where}: joint '{d.name}' has {len(d.corner_angles)} sharp corner(s) (interior angle "
-                f"down to {worst:.0f} deg): the torch cannot pivot about a corner yet (valid: "
-                f"auto.corner_angle above it, e.g. {math.ceil(worst) + 10} deg, splits the joint into "
-                "pieces between its corners)"
-            )
-    curves, joins = [], []
-    for d in found:
-        pc = _Piece(np.array(d.points), np.stack([d.normals_a, d.normals_b], 1), bool(d.closed))
+        S = np.stack([d.segment_normals_a, d.segment_normals_b], 1) if len(d.segment_normals_a) else None
+        pc = _Piece(np.array(d.points), np.stack([d.normals_a, d.normals_b], 1), bool(d.closed), S=S)
         for piece in _clip([pc], spec.clip, []) if spec.clip else [pc]:
             piece = _dedupe(piece)
             if len(piece.P) < (3 if piece.closed else 2):
                 continue
-            cv = _Curve(piece, [None, None], cell.process, spec)
+            cv = _curve(piece, [None, None], cell.process, spec)
             if cv.L >= cell.process.spacing:
                 curves.append(cv)
                 joins.append(tuple(d.bodies) if d.bodies[0] != d.bodies[1] else (d.bodies[0],))
+                sources.append(d.source)
     if not curves:
         raise SpecError(f"{where}: no seam left (all pieces shorter than process.spacing or clipped away)")
-    return _seams_of_curves(cell, spec, curves, joins)
+    return _seams_of_curves(cell, spec, curves, joins, sources)
 
 
 MAX_WAYPOINTS = 100_000
@@ -769,7 +1051,7 @@ def extract_seams(cell: Cell, workpiece: Workpiece) -> list[Seam]:
             cv = _PathCurve(spec)
             s = cv.sample_s(cell.process.spacing, cell.source)
             T, P, N = cv.evaluate(s)
-            out.append(Seam(spec.name, s, T, P, N, False, "waypoints", spec.name, cv))
+            out.append(Seam(spec.name, s, T, P, N, False, "waypoints", spec.name, cv, source="waypoints"))
         else:
             seams = _geometric_seams(cell, workpiece, spec)
             for sm in seams:
@@ -817,10 +1099,10 @@ def move_seams(
             for sm in group:
                 cv = sm._curve.moved(T)
                 Tm, P, N = cv.evaluate(sm.s)
-                out.append(Seam(sm.name, sm.s, Tm, P, N, False, "waypoints", sm.spec_name, cv))
+                out.append(Seam(sm.name, sm.s, Tm, P, N, False, "waypoints", sm.spec_name, cv, source="waypoints"))
             continue
         curves = [sm._curve.moved(T, spec) for sm in group]
-        out.extend(_seams_of_curves(cell, spec, curves, [sm.solids for sm in group]))
+        out.extend(_seams_of_curves(cell, spec, curves, [sm.solids for sm in group], [sm.source for sm in group]))
     return out
 
 
