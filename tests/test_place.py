@@ -45,12 +45,12 @@ def _plan_moved(spec, offset, tmp_path) -> dict:
     return {k: s[k] for k in SCORE}
 
 
-def _same_score(row: dict, ref: dict) -> None:
+def _same_score(row: dict, ref: dict, rel: float = 1e-9) -> None:
     assert row["error"] is None, row["error"]
     assert row["reconfigurations"] == ref["reconfigurations"]
     assert row["gaps"] == ref["gaps"]
     assert row["unreachable_length"] == pytest.approx(ref["unreachable_length"], abs=1e-9)
-    assert row["estimated_cycle_time"] == pytest.approx(ref["estimated_cycle_time"], rel=1e-9)
+    assert row["estimated_cycle_time"] == pytest.approx(ref["estimated_cycle_time"], rel=rel)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -67,16 +67,21 @@ def _same_score(row: dict, ref: dict) -> None:
         ("sphere_ring", (0.0, 20.0, 0.0, 45.0)),
         ("rib_fillet", (10.0, 0.0, 0.0, -135.0)),  # the two pieces swap order and names
         ("paper_path", (0.02, -0.03, 0.0, 15.0)),  # no workpiece: the path is the part
+        ("cube_plate", (10.0, -5.0, 0.0, 30.0)),  # a CAD part, one seam with four corner pivots
     ],
 )
 def test_moved_context_scores_what_planning_the_moved_spec_gives(name, offset, tmp_path):
     base = base_context(WP / f"{name}.yaml")
     row = score_point(base, offset)
-    _same_score(row, _plan_moved(WP / f"{name}.yaml", offset, tmp_path))
+    # a CAD part's joints are detected again at the moved pose, on a 1 um grid (detect_joints' snap)
+    _same_score(
+        row, _plan_moved(WP / f"{name}.yaml", offset, tmp_path), 1e-5 if name == "cube_plate" else 1e-9
+    )
 
 
 def test_moved_seams_equal_seams_extracted_at_the_moved_pose(tmp_path):
-    for name, offset in (("tee", (-20.0, 0.0, 0.0, 37.0)), ("rib_fillet", (5.0, 0.0, 0.0, -135.0))):
+    cases = (("tee", (-20.0, 0.0, 0.0, 37.0)), ("rib_fillet", (5.0, 0.0, 0.0, -135.0)))
+    for name, offset in (*cases, ("cube_plate", (10.0, -5.0, 0.0, 30.0))):
         base = base_context(WP / f"{name}.yaml")
         raw, _ = read_yaml(base.cell.source)
         ref_cell = load_spec(write(tmp_path, best_spec_text(base.cell, raw, offset, base.fixed, "x")))
@@ -85,6 +90,7 @@ def test_moved_seams_equal_seams_extracted_at_the_moved_pose(tmp_path):
         got = move_seams(list(base.context.seams), moved_cell(base.cell, T), T)
         assert [s.name for s in got] == [s.name for s in ref]
         for a, b in zip(got, ref, strict=True):
+            assert np.allclose(a.pivots, b.pivots, atol=1e-9)
             assert np.allclose(a.s, b.s, atol=1e-9)
             assert np.allclose(a.T_world_tcp, b.T_world_tcp, atol=1e-7)
         assert np.allclose(ref_cell.T_world_part, T @ base.cell.T_world_part, atol=1e-12)

@@ -68,7 +68,9 @@ class SeamView:
         q[1:] *= sign[:, None]  # one hemisphere along the seam: a smooth curve of unit quaternions
         Y = np.concatenate([r.Ts_world_tcp[:, :3, 3], q], axis=1)  # (N, 7)
         # piecewise between the breaks (corner pivots: continuous, not smooth), each piece its own spline
-        cut = [k for k in range(1, r.s.shape[0] - 1) if np.any(np.abs(np.asarray(r.breaks) - r.s[k]) <= 1e-12)]
+        cut = [
+            k for k in range(1, r.s.shape[0] - 1) if np.any(np.abs(np.asarray(r.breaks) - r.s[k]) <= 1e-12)
+        ]
         bounds = [0, *cut, r.s.shape[0] - 1]
         y = np.zeros((s.shape[0], 7))
         piece = np.clip(np.searchsorted(r.s[bounds], sq, side="right") - 1, 0, len(bounds) - 2)

@@ -538,8 +538,23 @@ def detect_joints(
         P, NA, NB, SA, SB, ends, corners = _orient(P, NA, NB, NAs, NBs, closed, ends, corners)
         corners = _corners(P, closed)
         seams.append(
-            (ia, ib, SOURCES.index(source), _key(P[0]), kind, source, P, NA, NB, closed, L, ends, corners,
-             SA, SB)
+            (
+                ia,
+                ib,
+                SOURCES.index(source),
+                _key(P[0]),
+                kind,
+                source,
+                P,
+                NA,
+                NB,
+                closed,
+                L,
+                ends,
+                corners,
+                SA,
+                SB,
+            )
         )
     seams.sort(key=lambda s: (s[0], s[1], s[2], tuple(-x for x in s[3])))
     out = []

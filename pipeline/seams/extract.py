@@ -134,8 +134,10 @@ class Seam:
 
     @property
     def breaks(self) -> tuple[float, ...]:
-        """Path parameters [m] where the poses are continuous but not smooth: the ends of the pivots,
-        sorted (a loop's also one length later, where ``process.overlap`` welds its start again)."""
+        """Path parameters [m] where the poses are continuous but not smooth: the pivots' ends.
+
+        Sorted; a loop's also one length later (where ``process.overlap`` welds its start again).
+        """
         ends = sorted({x for a, b, _ in self.pivots for x in (a, b)})
         return tuple(ends + ([x + self.length for x in ends] if self.closed else []))
 
@@ -431,9 +433,12 @@ class _Curve:
         orient: bool = True,
         inset: float = 0.0,
     ) -> None:
-        """``orient`` False: keep the piece's own start and direction (a section of a cornered seam);
+        """The spline of piece ``pc``, oriented by the rules unless ``orient`` is False.
+
+        ``orient`` False keeps the piece's own start and direction (a section of a cornered seam);
         ``inset`` [m]: analytic normals are taken that far inside the ends (a section ending on a
-        solid's edge, where the surface normal jumps)."""
+        solid's edge, where the surface normal jumps).
+        """
         P, closed = pc.P, pc.closed
         self.closed = closed
         self.inset = inset
@@ -677,7 +682,9 @@ class _CornerCurve:
         self.items = items
         self.B = np.concatenate([[0.0], np.cumsum([it[2] for it in items])])
         self.L = float(self.B[-1])
-        self.rots = [Slerp(np.array([0.0, 1.0]), np.stack(it[1][:2])) if it[0] == "pivot" else None for it in items]
+        self.rots = [
+            Slerp(np.array([0.0, 1.0]), np.stack(it[1][:2])) if it[0] == "pivot" else None for it in items
+        ]
         self.s0 = 0.0
         if self.closed:
             if spec.start is not None:
@@ -732,7 +739,10 @@ class _CornerCurve:
                 Ti[:, :3, 3] = corner - self._args[2].standoff * Ti[:, :3, 2]
                 Ti[:, 3, 3] = 1.0
                 Pi = np.broadcast_to(corner, (sel.sum(), 3))
-                Ni = na[None] * (1.0 - f)[(...,) + (None,) * na.ndim] + nb[None] * f[(...,) + (None,) * na.ndim]
+                Ni = (
+                    na[None] * (1.0 - f)[(...,) + (None,) * na.ndim]
+                    + nb[None] * f[(...,) + (None,) * na.ndim]
+                )
                 Ni = Ni / np.linalg.norm(Ni, axis=-1, keepdims=True)
             if N is None:
                 N = np.zeros((k, *Ni.shape[1:]))
@@ -743,17 +753,24 @@ class _CornerCurve:
         return self.evaluate(np.zeros(1))[1][0]
 
     def sample_s(self, spacing: float) -> np.ndarray:
-        """Waypoint ``s`` (n,) [m]: sections at most ``spacing`` apart, pivots at most
-        :data:`PIVOT_STEP` of rotation apart, every section end (a corner) a waypoint."""
+        """Waypoint ``s`` (n,) [m], every section end (a corner) one of them.
+
+        Sections are sampled at most ``spacing`` apart (+0.1 %), pivots at most :data:`PIVOT_STEP` of
+        rotation.
+        """
         starts = (self.B - self.s0) % self.L if self.closed else self.B
-        cuts = np.unique(np.concatenate([[0.0, self.L], starts[(starts > 1e-12) & (starts < self.L - 1e-12)]]))
+        cuts = np.unique(
+            np.concatenate([[0.0, self.L], starts[(starts > 1e-12) & (starts < self.L - 1e-12)]])
+        )
         out = [np.zeros(1)]
         for a, b in zip(cuts[:-1], cuts[1:], strict=True):
             u = self.raw(np.array([0.5 * (a + b)]))[0]
             i = min(int(np.searchsorted(self.B, u, side="right")) - 1, len(self.items) - 1)
             kind, obj, length = self.items[i]
             if kind == "track":
-                n = max(1, math.ceil((b - a) / spacing - 1e-9))
+                # within 0.1 % of the spacing: CAD points sit on a 1 um grid, a 60.0000002 mm side
+                # must not get one more waypoint than its 60 mm twin at another pose
+                n = max(1, math.ceil((b - a) / spacing - 1e-3))
             else:
                 n = max(1, math.ceil(obj[5] * (b - a) / length / PIVOT_STEP - 1e-9))
             out.append(np.linspace(a, b, n + 1)[1:])
@@ -1099,10 +1116,14 @@ def move_seams(
             for sm in group:
                 cv = sm._curve.moved(T)
                 Tm, P, N = cv.evaluate(sm.s)
-                out.append(Seam(sm.name, sm.s, Tm, P, N, False, "waypoints", sm.spec_name, cv, source="waypoints"))
+                out.append(
+                    Seam(sm.name, sm.s, Tm, P, N, False, "waypoints", sm.spec_name, cv, source="waypoints")
+                )
             continue
         curves = [sm._curve.moved(T, spec) for sm in group]
-        out.extend(_seams_of_curves(cell, spec, curves, [sm.solids for sm in group], [sm.source for sm in group]))
+        out.extend(
+            _seams_of_curves(cell, spec, curves, [sm.solids for sm in group], [sm.source for sm in group])
+        )
     return out
 
 
