@@ -89,10 +89,11 @@ def test_moved_seams_equal_seams_extracted_at_the_moved_pose(tmp_path):
         T = offset_transform(base.cell, offset)
         got = move_seams(list(base.context.seams), moved_cell(base.cell, T), T)
         assert [s.name for s in got] == [s.name for s in ref]
+        tol = 1e-5 if name == "cube_plate" else 1e-9  # CAD: detected again at the pose, on a 1 um grid
         for a, b in zip(got, ref, strict=True):
-            assert np.allclose(a.pivots, b.pivots, atol=1e-9)
-            assert np.allclose(a.s, b.s, atol=1e-9)
-            assert np.allclose(a.T_world_tcp, b.T_world_tcp, atol=1e-7)
+            assert np.allclose(a.pivots, b.pivots, atol=tol)
+            assert np.allclose(a.s, b.s, atol=tol)
+            assert np.allclose(a.T_world_tcp, b.T_world_tcp, atol=100 * tol)
         assert np.allclose(ref_cell.T_world_part, T @ base.cell.T_world_part, atol=1e-12)
 
 
