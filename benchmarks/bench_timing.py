@@ -28,10 +28,25 @@ VMAX = np.full(6, np.pi)
 AMAX = np.full(6, 8.0)
 JMAX = np.full(6, 80.0)
 # UR5 DH (d, a, alpha) for a realistic 6-frame /tf
-DH = np.array([[0.089159, 0, np.pi / 2], [0, -0.425, 0], [0, -0.39225, 0], [0.10915, 0, np.pi / 2],
-               [0.09465, 0, -np.pi / 2], [0.0823, 0, 0]])
-FRAMES = ("base_link", "shoulder_link", "upper_arm_link", "forearm_link", "wrist_1_link", "wrist_2_link",
-          "wrist_3_link")
+DH = np.array(
+    [
+        [0.089159, 0, np.pi / 2],
+        [0, -0.425, 0],
+        [0, -0.39225, 0],
+        [0.10915, 0, np.pi / 2],
+        [0.09465, 0, -np.pi / 2],
+        [0.0823, 0, 0],
+    ]
+)
+FRAMES = (
+    "base_link",
+    "shoulder_link",
+    "upper_arm_link",
+    "forearm_link",
+    "wrist_1_link",
+    "wrist_2_link",
+    "wrist_3_link",
+)
 
 
 def fk_frames(Q: np.ndarray) -> TfFrames:
@@ -93,8 +108,15 @@ def tee_rows(repeat):
         rate = job.cell.output.rate or robot.controller_rate
         ms, traj = median_ms(
             lambda job=job, pr=pr, robot=robot, rate=rate: build_trajectory(
-                job.plan, robot.vel, robot.acc, robot.jerk, travel_speed=pr.travel_speed,
-                path_acc=pr.path_acc, path_jerk=pr.path_jerk, rate=rate),
+                job.plan,
+                robot.vel,
+                robot.acc,
+                robot.jerk,
+                travel_speed=pr.travel_speed,
+                path_acc=pr.path_acc,
+                path_jerk=pr.path_jerk,
+                rate=rate,
+            ),
             repeat,
         )
         tracks = [i for i in traj.segments if i.kind == "track"]
@@ -124,15 +146,22 @@ def main():
             args.repeat,
         )
         ms_timing, traj = median_ms(
-            lambda rate=rate: build_trajectory(plan, VMAX, AMAX, JMAX, travel_speed=speed, path_acc=0.5,
-                                               path_jerk=5.0, rate=rate),
+            lambda rate=rate: build_trajectory(
+                plan, VMAX, AMAX, JMAX, travel_speed=speed, path_acc=0.5, path_jerk=5.0, rate=rate
+            ),
             args.repeat,
         )
         with tempfile.TemporaryDirectory() as d:
             out = Path(d) / "bench.mcap"
             ms_export, _ = median_ms(
-                lambda out=out, traj=traj: write_mcap(out, traj, urdf="<robot/>" * 2000, tf_frames=fk_frames,
-                                                      scene=scene, metadata={"bench": "1"}),
+                lambda out=out, traj=traj: write_mcap(
+                    out,
+                    traj,
+                    urdf="<robot/>" * 2000,
+                    tf_frames=fk_frames,
+                    scene=scene,
+                    metadata={"bench": "1"},
+                ),
                 args.repeat,
             )
             ms_read, _ = median_ms(lambda out=out: read_mcap(out), args.repeat)

@@ -406,12 +406,28 @@ def _bridge_segments(b: Bridge, reason: str, frm, to, ctx: Context) -> list[Brid
     return out
 
 
+FINE_RESOLUTION = 0.003
+"""Joint step [rad] of the second, finer check of every transfer in the air (tool tip included).
+
+Transfers are planned and checked at :data:`~pipeline.motion.paths.DEFAULT_RESOLUTION` (0.015 rad);
+near their ends, 30 mm above the joint, the timed trajectory moves slowly and is sampled far more
+densely than that, so a sliver of the tip can dip into the part between two coarse checks (measured:
+0.085 mm on a cube's corner). A transfer that fails the fine check is planned again at this step."""
+
+
+def _fine_ok(b: Bridge, ctx: Context) -> bool:
+    """Whether the bridge's transfer is free in the air at :data:`FINE_RESOLUTION`."""
+    return len(b.transfer) < 2 or first_invalid_segment(b.transfer, ctx.are_free_air, FINE_RESOLUTION) is None
+
+
 def _robust(fn, *args, ctx: Context, k: int, where: str) -> tuple[Bridge, str]:
     """Run a bridge function; if lift-off/landing fail, retry with 1/2, 1/4 and no clearance.
 
     A lift that leaves the branch or the reachable space (typically at the edge of the workspace)
-    is retried shorter. Returns the bridge and a note (empty, or which clearance was used and why)
-    for the segment's reason text. Raises PlanningError naming ``where`` when every attempt fails.
+    is retried shorter. A transfer that is free at the planning resolution but not at
+    :data:`FINE_RESOLUTION` is planned again at the fine step. Returns the bridge and a note (empty,
+    or which clearance was used and why) for the segment's reason text. Raises PlanningError naming
+    ``where`` when every attempt fails.
     """
     kw = _bridge_kwargs(ctx, k)
     c0 = kw["clearance"]
@@ -421,6 +437,8 @@ def _robust(fn, *args, ctx: Context, k: int, where: str) -> tuple[Bridge, str]:
         kw["clearance"] = c
         try:
             b = fn(*args, **kw)
+            if b.ok and not _fine_ok(b, ctx):
+                b = fn(*args, **kw, resolution=FINE_RESOLUTION)
         except PlanningError as err:  # no transfer path within the budget: say where
             raise PlanningError(f"{where}: {err}") from None
         if b.ok:
