@@ -134,6 +134,9 @@ def test_auto_seams_of_a_tube_on_a_plate_weld_the_outside_and_report_the_bore(tm
     assert job.summary["welded_length"] == pytest.approx(
         outer.seam.length, abs=1e-9
     )  # the torch cannot enter the bore
+    # ... and says which body stops it: the tube (its bore's wall), not the anonymous united part
+    (bore,) = job.summary["unreachable"]
+    assert "collision:tube" in bore["reasons"] and "collision:part" not in bore["reasons"]
     code, out, err = run_main(["verify", tmp_path / "t.mcap"], capsys)
     assert code == 0, out + err
 

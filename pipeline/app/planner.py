@@ -18,7 +18,7 @@ from functools import partial
 import numpy as np
 
 from pipeline.cell.model import Cell
-from pipeline.cell.workpiece import Workpiece, build_workpiece
+from pipeline.cell.workpiece import Workpiece, build_workpiece, solid_meshes
 from pipeline.errors import PlanningError, SpecError
 from pipeline.geometry.transforms import inv_T, rot_z
 from pipeline.motion.bridge import Bridge, approach, bridge, retreat
@@ -49,6 +49,7 @@ class Context:
     world: CollisionWorld
     seams: tuple[Seam, ...]
     timings: dict[str, float] = field(default_factory=dict)
+    bodies: CollisionWorld | None = None  # the part's bodies, one mesh each: names collision reasons
 
     @property
     def home(self) -> np.ndarray:
@@ -85,6 +86,9 @@ def load_context(cell: Cell, progress: Progress | None = None) -> Context:
     timings["seams"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     world = CollisionWorld(robot, tool, (*wp.shapes, *cell.obstacles), margin=cell.planner.margin)
+    bodies = None
+    if wp.shapes and cell.solids:  # to report which body a torch or link hits (not for validity)
+        bodies = CollisionWorld(robot, tool, solid_meshes(cell), margin=cell.planner.margin, broadphase=False)
     timings["collision_world"] = time.perf_counter() - t0
     # The home is input: check it here (bad input, exit 2) rather than deep in the bridge planner.
     if cell.planner.home is not None:
@@ -107,7 +111,7 @@ def load_context(cell: Cell, progress: Progress | None = None) -> Context:
             f"{where}: {shown} is in collision ({pairs or 'robot, tool, part or obstacles'}"
             f", margin {cell.planner.margin * 1e3:g} mm) ({fix}: collision-free, within the joint limits)"
         )
-    return Context(cell, robot, tool, wp, world, seams, timings)
+    return Context(cell, robot, tool, wp, world, seams, timings, bodies)
 
 
 @dataclass(frozen=True)
@@ -176,7 +180,13 @@ def _candidates_fn(ctx: Context) -> Callable[[np.ndarray], Candidates]:
 
     def compute(Ts: np.ndarray) -> Candidates:
         return compute_candidates(
-            ctx.robot, ctx.tool, ctx.world, Ts, eps_sing=ctx.cell.planner.eps_sing, spins=spins
+            ctx.robot,
+            ctx.tool,
+            ctx.world,
+            Ts,
+            eps_sing=ctx.cell.planner.eps_sing,
+            spins=spins,
+            bodies=ctx.bodies,
         )
 
     return compute

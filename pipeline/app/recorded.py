@@ -23,7 +23,7 @@ import numpy as np
 from pipeline.app.planner import Context, SeamPlan, load_context, plan_seam
 from pipeline.cell.load import load_spec
 from pipeline.cell.model import Cell
-from pipeline.cell.workpiece import solid_manifold
+from pipeline.cell.workpiece import solid_meshes
 from pipeline.errors import SpecError
 from pipeline.geometry.quaternions import matrix_from_quat, quat_from_matrix
 from pipeline.geometry.shapes import Shape
@@ -204,17 +204,6 @@ def _part_shapes(vertices: np.ndarray, faces: np.ndarray) -> tuple[Shape, ...]:
     return (Shape(name="part", kind="mesh", vertices=vertices, faces=faces),)  # as Workpiece.shape
 
 
-def _solid_meshes(cell: Cell) -> tuple[Shape, ...]:
-    """Each solid of the cell as its own closed mesh (world frame, the union's faceting), named as it."""
-    out = []
-    for solid in cell.solids:
-        mesh = solid_manifold(solid, cell.source).to_mesh64()
-        V = np.asarray(mesh.vert_properties, dtype=float)[:, :3]
-        F = np.asarray(mesh.tri_verts, dtype=np.int64)
-        out.append(Shape(name=solid.name, kind="mesh", vertices=V, faces=F))
-    return tuple(out)
-
-
 def _seam_solids(cell: Cell, sp: SeamPlan) -> tuple[str, ...]:
     """The solids seam ``sp`` joins (intersection) or lies on (surface); () for a waypoint path."""
     if sp.seam.solids:  # an auto seam's piece: the bodies it joins
@@ -260,7 +249,7 @@ def record_of_plan(ctx: Context, seam_plans: list[SeamPlan] | tuple[SeamPlan, ..
             for sp in seam_plans
         ),
         charts=charts,
-        solids=_solid_meshes(cell),
+        solids=solid_meshes(cell),
         standoff=cell.process.standoff,
         air_speed_scale=cell.process.air_speed_scale,
     )

@@ -153,4 +153,15 @@ def build_workpiece(cell: Cell) -> Workpiece:
     return Workpiece(V, F, tri_solid, names, ids, union)
 
 
-__all__ = ["Workpiece", "build_workpiece", "solid_manifold"]
+def solid_meshes(cell: Cell) -> tuple[Shape, ...]:
+    """Each solid of the cell as its own closed mesh (world frame, the union's faceting), named as it."""
+    out = []
+    for solid in cell.solids:
+        mesh = solid_manifold(solid, cell.source).to_mesh64()
+        V = np.asarray(mesh.vert_properties, dtype=float)[:, :3]
+        F = np.asarray(mesh.tri_verts, dtype=np.int64)
+        out.append(Shape(name=solid.name, kind="mesh", vertices=V, faces=F))
+    return tuple(out)
+
+
+__all__ = ["Workpiece", "build_workpiece", "solid_manifold", "solid_meshes"]

@@ -8,7 +8,9 @@ axis) the closed-form IK gives up to 8 *physical branches*. Each branch ends in 
 ``singular``         manipulability √det(JJᵀ) < ε_sing (= |det J| for the square 6×6 Jacobian, so it
                      does not depend on the reference point or frame),
 ``self_collision``   robot/tool links touch each other,
-``collision:<name>`` robot or tool touches environment object ``<name>`` (first one found),
+``collision:<name>`` robot or tool touches environment object ``<name>`` (first one found); a hit
+                     on the united part names the part's body it touches when ``bodies`` is given
+                     (``collision:tube``), else ``collision:part``,
 ``valid``            kept; then expanded to every 2π shift inside the limits.
 
 Collision and manipulability are the same for all 2π shifts of a branch, so they are evaluated
@@ -106,6 +108,7 @@ def compute_candidates(
     *,
     eps_sing: float,
     spins: tuple[float, ...] = (0.0,),
+    bodies: CollisionWorld | None = None,
 ) -> Candidates:
     """Valid configurations for waypoint poses Ts_world_tcp (N, 4, 4) [m].
 
@@ -116,6 +119,10 @@ def compute_candidates(
         Ts_world_tcp: TCP target poses (N, 4, 4) in the world (= ``base_link``) frame [m].
         eps_sing: manipulability threshold on |det J| (same units as the Jacobian determinant).
         spins: tool spin angles about z_tcp [rad]; every angle multiplies the candidates.
+        bodies: a collision world whose environment is the part's bodies, one mesh each (same robot,
+            tool and margin): a configuration that hits the united part (``world``'s shape
+            ``part``) is checked against them to name the body (reporting only; nothing else
+            changes). Bodies named like another environment shape keep ``collision:part``.
 
     Returns:
         The valid candidates and per-waypoint rejection counts.
@@ -137,7 +144,15 @@ def compute_candidates(
     ok = ok_sn.reshape(n_spin, n, 8).transpose(1, 0, 2).reshape(-1, 8)  # (N*S, 8)
 
     env_names = list(world.env_names)
-    reasons = (*REASONS_FIXED, *(f"collision:{nm}" for nm in env_names), "valid")
+    body_names = [] if bodies is None or "part" not in env_names else list(bodies.env_names)
+    if set(body_names) & set(env_names):
+        body_names = []
+    reasons = (
+        *REASONS_FIXED,
+        *(f"collision:{nm}" for nm in env_names),
+        *(f"collision:{nm}" for nm in body_names),
+        "valid",
+    )
     bucket = np.zeros(ok.shape, dtype=np.int64)  # 0 = no_ik by default
     flat_q = q_all.reshape(-1, 6)
     flat_idx = np.flatnonzero(ok.ravel())
@@ -158,6 +173,11 @@ def compute_candidates(
     if alive.any():
         cls = world.classify(qv[alive])  # 0 free, 1 self, 2+k env k
         st = np.where(cls == 0, len(reasons) - 1, np.where(cls == 1, 3, 4 + (cls - 2)))
+        if body_names:  # which body of the part: the first one the configuration touches
+            on_part = np.flatnonzero(cls == 2 + env_names.index("part"))
+            if on_part.size:
+                bc = bodies.classify(qv[np.flatnonzero(alive)[on_part]])  # 2 + j: body j (none: part)
+                st[on_part] = np.where(bc >= 2, 4 + len(env_names) + (bc - 2), st[on_part])
         stage[np.flatnonzero(alive)] = st
     bucket.ravel()[flat_idx] = stage
 
