@@ -133,7 +133,10 @@ def test_candidates_classify_each_physical_branch_once(tee, monkeypatch):
     monkeypatch.setattr(CollisionWorld, "classify", spy)
     c = planner._candidates_fn(tee)(tee.seams[0].T_world_tcp)
     tot = c.reason_totals()
-    assert seen == [sum(v for k, v in tot.items() if k not in ("no_ik", "limits", "singular"))]
+    assert seen[0] == sum(v for k, v in tot.items() if k not in ("no_ik", "limits", "singular"))
+    # then only the branches that hit the united part, once more, to name the body they touch
+    on_part = sum(tot.get(f"collision:{b}", 0) for b in ("part", *tee.bodies.env_names))
+    assert seen[1:] == ([on_part] if on_part else [])
     assert c.q.shape[0] > tot["valid"]  # the 2 pi twins came after the check
 
 
