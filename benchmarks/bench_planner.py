@@ -6,7 +6,7 @@ Targets:
 - `seamplan plan` on the tee demo, wall clock including interpreter start and imports <= 1.5 s;
   a 1,000-waypoint seam <= 2 s; peak RSS <= 600 MB for 5,000 waypoints. Per-stage breakdown printed.
 
-Run: python benchmarks/bench_planner.py
+Also `seamplan plan PART.step` on CAD parts of the library (default cell). Run: python benchmarks/bench_planner.py
 """
 
 from __future__ import annotations
@@ -156,6 +156,19 @@ def bench_cli() -> None:
             )
 
 
+def bench_cad_cli() -> None:
+    """`seamplan plan PART.step` (default cell: load + union + joint detection + plan), fresh interpreter."""
+    for part in ("tjoint", "cube_plate", "tee"):
+        step = workpieces_dir() / "cad" / f"{part}.step"
+        wall, summary, _ = cli_wall(step, repeat=3)
+        t = summary["timings"]
+        print(
+            f"seamplan plan cad/{part}.step ({len(summary['seams'])} seam(s), {summary['waypoints']} waypoints, "
+            f"{summary['reconfigurations']} reconfigurations): {wall:.2f} s wall incl. interpreter start; "
+            f"spec+seams {t.get('spec', 0) + t.get('seams', 0):.3f} s, total {t['total']:.3f} s"
+        )
+
+
 def _states_run(ctx):
     seam, fn, eps = ctx.seams[0], planner._candidates_fn(ctx), ctx.cell.planner.eps_cont
     return lambda: assign_states(seam.s, seam.T_world_tcp, fn, seam.poses_at, eps_cont=eps)
@@ -189,3 +202,4 @@ if __name__ == "__main__":
     bench_candidates()
     bench_states_dp()
     bench_cli()
+    bench_cad_cli()
