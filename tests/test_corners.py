@@ -157,6 +157,9 @@ def test_cube_plan_welds_the_square_through_its_corners_and_verifies(tmp_path, c
     assert np.abs(traj.qd[joins]).max() < 1e-9
     code, out, err = run_main(["verify", tmp_path / "cube.mcap"], capsys)
     assert code == 0, out + err
+    # the report sees one run per state, the tracks cut at the pivots joined again (no warning)
+    code, out, err = run_main(["report", tmp_path / "cube.mcap", "-o", tmp_path / "rep"], capsys)
+    assert code == 0 and "warning" not in out + err, out + err
 
 
 def test_bracket_gusset_seams_keep_their_corners_open():

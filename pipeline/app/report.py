@@ -101,7 +101,15 @@ def _safe(name: str) -> str:
 
 def _consistency(traj, charts) -> list[str]:
     planned = sorted((c.seam, i0, i1) for c in charts for i0, i1 in c.runs())
-    in_file = sorted((i.seam, i.i0, i.i1) for i in traj.segments if i.kind == "track")
+    in_file: list[tuple] = []
+    prev = None
+    for i in traj.segments:  # tracks cut at corner pivots (back to back, sharing a waypoint): one run
+        if i.kind == "track" and prev is not None and prev.kind == "track" and prev.seam == i.seam:
+            in_file[-1] = (i.seam, in_file[-1][1], i.i1)
+        elif i.kind == "track":
+            in_file.append((i.seam, i.i0, i.i1))
+        prev = i
+    in_file.sort()
     # a track may reach one waypoint further than its run at each end: the torch lands where it lifted off
     same = len(planned) == len(in_file) and all(
         a[0] == b[0] and abs(a[1] - b[1]) <= 1 and abs(a[2] - b[2]) <= 1
