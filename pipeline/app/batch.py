@@ -1,7 +1,10 @@
-"""Part libraries: plan every spec of a folder (or glob), locally in a process pool or on Dask distributed.
+"""Part libraries: plan every spec and CAD file of a folder (or glob), in a process pool or on Dask distributed.
 
-``run_batch(source, out_dir)`` plans each spec with :func:`pipeline.app.job.run_plan` and writes, per part
-(part = the spec file stem):
+``run_batch(source, out_dir, cell=None)`` plans each spec with :func:`pipeline.app.job.run_plan`, and each
+CAD file (STEP/STP, GLB/glTF, 3MF, OBJ, STL, PLY) as ``seamplan plan PART --cell CELL`` does: in the
+worker, its spec is generated from the part and the cell (default cell without one) and written
+atomically to ``OUTDIR/<part>.spec.yaml`` (removed again if the part fails), then planned. Per part
+(part = the file stem):
 
 * ``OUTDIR/<part>.mcap`` and ``OUTDIR/<part>.plan.json`` (what ``seamplan plan`` writes);
 * ``OUTDIR/<part>.hash``: a small JSON sidecar ``{"content_hash", "spec", "wall_time"}`` written
@@ -60,10 +63,10 @@ from pipeline.app.parts import (
     Part,
     PartResult,
     cached_result,
-    content_hash,
     discover_specs,
     is_unreachable,
     name_parts,
+    part_hash,
     previous_wall,
     row_from_plan,
     sidecar,
@@ -179,7 +182,7 @@ def _failed(part: Part, error: str, chash: str = "", wall: float | None = None) 
 
 
 def _remove_outputs(part: Part) -> None:
-    for f in (part.hash_file, part.mcap, part.plan_json):
+    for f in (part.hash_file, *part.outputs()):
         try:
             f.unlink(missing_ok=True)
         except OSError:
@@ -187,9 +190,11 @@ def _remove_outputs(part: Part) -> None:
 
 
 def plan_part(part: Part, parent_pid: int | None = None) -> PartResult:
-    """Plan one part and write its three files; never raises for a bad part (returns ``failed``).
+    """Plan one part and write its files; never raises for a bad part (returns ``failed``).
 
-    The old sidecar is removed first, so outputs that are being replaced never look complete.
+    The old sidecar is removed first, so outputs that are being replaced never look complete. A CAD
+    part's spec is generated here (:meth:`Part.spec_text`) and written to ``OUTDIR/<part>.spec.yaml``
+    before planning it, as ``seamplan plan PART --cell CELL`` does.
 
     Args:
         part: the part to plan.
@@ -202,9 +207,13 @@ def plan_part(part: Part, parent_pid: int | None = None) -> PartResult:
     chash = ""
     with _PLAN_LOCK:
         try:
-            chash = content_hash(part.spec)
+            if part.is_cad:
+                part.hash_file.unlink(missing_ok=True)
+                text = part.spec_text()
+                write_atomic(part.spec_file, lambda f: f.write(text.encode("utf-8")))
+            chash = part_hash(part)
             part.hash_file.unlink(missing_ok=True)
-            result = run_plan(part.spec, part.mcap)
+            result = run_plan(part.spec_file, part.mcap)
             wall = time.perf_counter() - t0
             text = (json.dumps(sidecar(part, chash, wall), indent=2) + "\n").encode()
             write_atomic(part.hash_file, lambda f: f.write(text))
@@ -440,20 +449,25 @@ def run_batch(
     scheduler: str | None = None,
     recursive: bool = False,
     force: bool = False,
+    cell: str | os.PathLike | None = None,
+    at: str | None = None,
     on_start: Callable[[int, int], None] | None = None,
     on_row: OnRow | None = None,
     task: Task = plan_part,
 ) -> BatchResult:
-    """Plan every spec of a library; resumable; one failing part never stops the others.
+    """Plan every spec and CAD file of a library; resumable; one failing part never stops the others.
 
     Args:
-        source: a folder of spec files, a glob, or one spec file.
+        source: a folder of spec and CAD files, a glob, or one file.
         out_dir: output folder (created if missing).
         jobs: worker processes (process pool / local cluster); default ``os.cpu_count()``.
         scheduler: None (process pool), ``"tcp://host:port"`` (existing Dask scheduler) or
             ``"local-cluster"``.
         recursive: search sub-folders of a folder source.
         force: re-plan parts even when their outputs are up to date.
+        cell: the cell spec CAD parts are planned in (as ``seamplan plan PART --cell CELL``); None: the
+            default cell. Spec parts are planned as they are.
+        at: ``x,y,z[,yaw]`` [mm, deg] placement of every CAD part (``--at``); None: the default placement.
         on_start: called once with (number of parts, number skipped as up to date).
         on_row: called with each part's row as it completes (skipped parts first).
         task: the per-part function (tests may pass another top-level, picklable one).
@@ -462,15 +476,28 @@ def run_batch(
         The rows (part-name order) and the summary written to OUTDIR.
 
     Raises:
-        BatchError: nothing matched, a part-name clash, bad ``jobs``/``scheduler``, scheduler unreachable.
+        BatchError: nothing matched, a part-name clash, bad ``jobs``/``scheduler``, scheduler unreachable,
+            a missing ``cell`` file.
+        SpecError: a bad ``at``.
         ExportError: OUTDIR unusable or in use by another batch, or the summary could not be written.
         KeyboardInterrupt: after writing the summary (unfinished parts ``cancelled``).
     """
     t_all = time.perf_counter()
     jobs = check_backend(jobs, scheduler)
-    specs = discover_specs(source, recursive=recursive)
+    if cell is not None:
+        cell = Path(os.path.abspath(os.path.expanduser(os.fspath(cell))))
+        if not cell.is_file():
+            raise BatchError(
+                f"--cell {cell}: no such file (valid: a cell spec, a spec without a workpiece file)"
+            )
+    if at is not None:
+        from pipeline.app.cadcell import parse_at
+
+        parse_at(at)
+    out_abs = os.path.abspath(os.path.expanduser(os.fspath(out_dir)))
+    specs = discover_specs(source, recursive=recursive, cell=cell, out_dir=out_abs)
     out = prepare_out_dir(out_dir)
-    parts = name_parts(specs, out)
+    parts = name_parts(specs, out, cell=cell, at=at)
     lock = lock_out_dir(out)
     try:
         return _run_locked(parts, out, source, jobs, scheduler, force, on_start, on_row, task, t_all)

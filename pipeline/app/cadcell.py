@@ -6,6 +6,9 @@ torch22 torch, a table at z = 0 (``obstacles: [{name: table, floor: {z: 0}}]``),
 8 mm/s, work angle 0, travel angle 10°, spacing 1 mm — or in the cell of ``--cell CELL.yaml``: a spec
 without a workpiece file, whose robot, tool, process, obstacles, planner and output keys (and seams, if
 it has any; else the automatic joints) are used, and whose ``workpiece.pose``, if given, places the part.
+The cell's ``workpiece.units`` (``m``/``mm``) is the length unit of unit-less parts (STL/OBJ/PLY) and is
+ignored for STEP/GLB/glTF/3MF, which carry their own; ``workpiece.scale`` and ``workpiece.tolerance``
+are passed on to the part's spec.
 
 Default placement: the part's lowest point on the table (z = 0) and the centre of its footprint (the
 xy bounding box) :data:`DEFAULT_DISTANCE` in front of the robot (+x of ``base_link``), unrotated.
@@ -73,7 +76,25 @@ def part_spec_text(part: str | Path, *, cell: str | Path | None = None, at: str 
         SpecError: unreadable part (load_cad), a cell file with a workpiece file, a bad ``--at``.
     """
     part = Path(part).resolve()
-    cad = load_cad(part)
+    data, rep, wp = None, None, {}
+    if cell is not None:
+        cell = Path(cell)
+        data, rep = read_yaml(cell, SpecError, "cell spec")
+        if not isinstance(data, dict):
+            raise SpecError(f"{cell}: a cell spec must be a mapping of keys (valid: {', '.join(_CELL_KEYS)})")
+        wp = data.get("workpiece") or {}
+        if not isinstance(wp, dict) or wp.get("file") is not None or wp.get("solids"):
+            raise rep.error(
+                ("workpiece",), "a cell spec gives no part (the part is the CAD file)", "workpiece.pose"
+            )
+    # the cell's workpiece.units is the unit of unit-less parts (STL/OBJ/PLY) only: STEP/GLB/3MF carry theirs
+    units = wp.get("units") if not CAD_SUFFIXES.get(part.suffix.lower().lstrip("."), True) else None
+    scale = wp.get("scale")
+    cad = load_cad(
+        part,
+        units=units if isinstance(units, str) else None,
+        scale=float(scale) if isinstance(scale, int | float) and not isinstance(scale, bool) else None,
+    )
     lo, hi = cad.bounds
     c = np.array([0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), lo[2]])  # footprint centre, lowest z [m]
     spec: dict = {
@@ -86,15 +107,6 @@ def part_spec_text(part: str | Path, *, cell: str | Path | None = None, at: str 
     }
     pose = None
     if cell is not None:
-        cell = Path(cell)
-        data, rep = read_yaml(cell, SpecError, "cell spec")
-        if not isinstance(data, dict):
-            raise SpecError(f"{cell}: a cell spec must be a mapping of keys (valid: {', '.join(_CELL_KEYS)})")
-        wp = data.get("workpiece") or {}
-        if not isinstance(wp, dict) or wp.get("file") is not None or wp.get("solids"):
-            raise rep.error(
-                ("workpiece",), "a cell spec gives no part (the part is the CAD file)", "workpiece.pose"
-            )
         base = cell.resolve().parent
         for k in _CELL_KEYS:
             if k in data:
@@ -118,6 +130,11 @@ def part_spec_text(part: str | Path, *, cell: str | Path | None = None, at: str 
         t = np.array([DEFAULT_DISTANCE, 0.0, 0.0]) - c
         pose = {"xyz": [round(float(v) / L, 9) for v in t], "rpy": [0, 0, 0]}
     spec["workpiece"] = {"file": str(part), "pose": pose}
+    if units is not None:
+        spec["workpiece"]["units"] = units
+    for k in ("scale", "tolerance"):  # passed on as given (the spec loader validates them)
+        if wp.get(k) is not None:
+            spec["workpiece"][k] = wp[k]
     spec.setdefault("seams", [{"name": "joint", "auto": {}}])
     order = [
         "name",

@@ -1,14 +1,25 @@
 """A part library: which specs a batch plans, their output names, content hashes and up-to-date checks.
 
-A *part* is one spec file; its outputs in OUTDIR are ``<part>.mcap``, ``<part>.plan.json`` and the
-``<part>.hash`` sidecar ``{"content_hash", "spec", "wall_time"}`` (written last: a part is complete
-only when all three exist and the sidecar's hash equals the current content hash).
+A *part* is one spec file, or one CAD file (the suffixes of :func:`pipeline.app.cadcell.is_cad_file`)
+planned as ``seamplan plan PART --cell CELL [--at ...]`` would plan it. Its outputs in OUTDIR are
+``<part>.mcap``, ``<part>.plan.json`` and the ``<part>.hash`` sidecar ``{"content_hash", "spec",
+"wall_time"}`` (written last: a part is complete only when all its files exist and the sidecar's hash
+equals the current content hash); a CAD part also has ``<part>.spec.yaml``, the spec generated from the
+part and the cell (what its plan.json names; ``seamplan plan OUTDIR/<part>.spec.yaml`` re-plans it
+alone), which must still equal the spec generated now.
 
-Content hash (``sha256:<hex>``): the spec file bytes, every workpiece mesh file (``Solid.file``), every
+Folder discovery takes spec files (``*.yaml``/``*.yml``) and CAD files, except the cell file itself, CAD
+files that a discovered spec names (a spec's ``file:`` values: its workpiece or mesh files are inputs,
+not parts) and generated ``OUTDIR/<part>.spec.yaml`` files of the batch's own CAD parts.
+
+Content hash (``sha256:<hex>``) of a spec part: the spec file bytes, every workpiece mesh file (``Solid.file``), every
 obstacle mesh (the loaded :class:`~pipeline.cell.model.Cell` keeps no obstacle mesh path: its loaded
 vertices/faces are hashed, plus the file bytes found from the spec's ``obstacles[i].mesh.file``),
 the robot's ``robot.yaml`` and the URDF files next to it, the tool yaml, and the seamplan version.
-Code changes under an unchanged version are not seen: use ``force=True`` (``--force``) to re-plan.
+A CAD part's: the same over its generated spec (which names the CAD file, whose bytes are hashed as a
+workpiece mesh file, and the cell's robot, tool and obstacle files, hashed as above), plus the cell
+file's own bytes and the ``--at`` text. Code changes under an unchanged version are not seen: use
+``force=True`` (``--force``) to re-plan.
 """
 
 from __future__ import annotations
@@ -22,6 +33,7 @@ from collections.abc import Iterable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+from pipeline.cell.cad import CAD_SUFFIXES
 from pipeline.errors import ExitCode, SeamplanError
 
 #: Spec file suffixes picked up from a folder.
@@ -56,14 +68,38 @@ class Part:
     """One spec of the library and where its outputs go.
 
     Attributes:
-        name: part name (spec stem, made unique), the stem of every output file.
-        spec: the spec file (absolute, as found; not symlink-resolved).
+        name: part name (file stem, made unique), the stem of every output file.
+        spec: the spec or CAD file (absolute, as found; not symlink-resolved).
         out_dir: the output folder (absolute).
+        cell: a CAD part's cell spec (``--cell``; None: the default cell). Unused for a spec part.
+        at: a CAD part's ``--at x,y,z[,yaw]`` text (None: the default placement). Unused for a spec part.
     """
 
     name: str
     spec: Path
     out_dir: Path
+    cell: Path | None = None
+    at: str | None = None
+
+    @property
+    def is_cad(self) -> bool:
+        """True if the part is a CAD file (planned through a generated spec) rather than a spec."""
+        return Path(self.spec).suffix.lower().lstrip(".") in CAD_SUFFIXES
+
+    @property
+    def spec_file(self) -> Path:
+        """``OUTDIR/<part>.spec.yaml``: a CAD part's generated spec (what is planned); a spec part's own spec."""
+        return self.out_dir / f"{self.name}.spec.yaml" if self.is_cad else self.spec
+
+    def spec_text(self) -> str:
+        """A CAD part's generated spec text (from the CAD file, ``cell`` and ``at``).
+
+        Raises:
+            SpecError: the part does not load, a bad cell, a bad ``at``.
+        """
+        from pipeline.app.cadcell import part_spec_text
+
+        return part_spec_text(self.spec, cell=self.cell, at=self.at)
 
     @property
     def mcap(self) -> Path:
@@ -80,9 +116,10 @@ class Part:
         """``OUTDIR/<part>.hash`` (completion marker, written last)."""
         return self.out_dir / f"{self.name}.hash"
 
-    def outputs(self) -> tuple[Path, Path, Path]:
-        """The three files of a complete part."""
-        return (self.mcap, self.plan_json, self.hash_file)
+    def outputs(self) -> tuple[Path, ...]:
+        """The files of a complete part (a CAD part's generated spec too)."""
+        spec = (self.spec_file,) if self.is_cad else ()
+        return (*spec, self.mcap, self.plan_json, self.hash_file)
 
 
 @dataclass(frozen=True)
@@ -126,16 +163,55 @@ class PartResult:
         return asdict(self)
 
 
-def discover_specs(source: str | os.PathLike, *, recursive: bool = False) -> list[Path]:
-    """The spec files of a folder (``*.yaml``/``*.yml``), a glob pattern, or a single spec file.
+def is_part_file(path: Path) -> bool:
+    """A spec (``*.yaml``/``*.yml``) or a CAD file (:data:`~pipeline.cell.cad.CAD_SUFFIXES`), by suffix."""
+    suffix = path.suffix.lower()
+    return suffix in SPEC_SUFFIXES or suffix.lstrip(".") in CAD_SUFFIXES
+
+
+def _named_files(spec: Path) -> set[str]:
+    """Real paths of the files a spec names (every ``file:`` value, relative to the spec); {} if unreadable."""
+    import yaml
+
+    try:
+        data = yaml.safe_load(spec.read_text(encoding="utf-8"))
+    except Exception:  # noqa: BLE001 - an unreadable spec names nothing (its part fails on its own)
+        return set()
+    out: set[str] = set()
+    stack = [data]
+    while stack:
+        d = stack.pop()
+        if isinstance(d, dict):
+            for k, v in d.items():
+                if k == "file" and isinstance(v, str):
+                    q = Path(v).expanduser()
+                    out.add(os.path.realpath(q if q.is_absolute() else spec.parent / q))
+                else:
+                    stack.append(v)
+        elif isinstance(d, list):
+            stack.extend(d)
+    return out
+
+
+def discover_specs(
+    source: str | os.PathLike,
+    *,
+    recursive: bool = False,
+    cell: str | os.PathLike | None = None,
+    out_dir: str | os.PathLike | None = None,
+) -> list[Path]:
+    """The parts of a folder (spec files ``*.yaml``/``*.yml`` and CAD files), a glob, or a single file.
 
     Args:
         source: a folder, a glob (``**`` allowed) or one file.
         recursive: also search sub-folders of a folder source.
+        cell: the batch's ``--cell`` file: never a part itself.
+        out_dir: the batch's OUTDIR: its generated ``<part>.spec.yaml`` of a found CAD part are no parts.
 
     Returns:
-        Absolute paths, sorted, without duplicates (same real file). Entries that are not directories
-        are kept even if unreadable (e.g. a symlink loop), so they are reported as failed parts.
+        Absolute paths, sorted, without duplicates (same real file), without the CAD files a found spec
+        names (``file:`` values: meshes of a spec are its inputs). Entries that are not directories are
+        kept even if unreadable (e.g. a symlink loop), so they are reported as failed parts.
 
     Raises:
         BatchError: nothing matched.
@@ -144,11 +220,12 @@ def discover_specs(source: str | os.PathLike, *, recursive: bool = False) -> lis
     p = Path(s).expanduser()
     if p.is_dir():
         pattern = "**/*" if recursive else "*"
-        found = [q for q in p.glob(pattern) if q.suffix.lower() in SPEC_SUFFIXES and not q.is_dir()]
+        found = [q for q in p.glob(pattern) if is_part_file(q) and not q.is_dir()]
         if not found:
             more = "" if recursive else " (add --recursive to search sub-folders)"
             raise BatchError(
-                f"{p}: no spec files ({', '.join('*' + x for x in SPEC_SUFFIXES)}) in this folder{more}"
+                f"{p}: no spec files ({', '.join('*' + x for x in SPEC_SUFFIXES)}) or CAD files "
+                f"({', '.join('*.' + x for x in CAD_SUFFIXES)}) in this folder{more}"
             )
     elif _GLOB_CHARS & set(s):
         found = [Path(m) for m in _glob(os.path.expanduser(s)) if not Path(m).is_dir()]
@@ -163,7 +240,24 @@ def discover_specs(source: str | os.PathLike, *, recursive: bool = False) -> lis
     out: dict[str, Path] = {}
     for q in sorted(found):  # of two names for one file, the first in sort order is kept
         out.setdefault(os.path.realpath(q), Path(os.path.abspath(q)))
-    return sorted(out.values())
+    drop: set[str] = set()
+    if cell is not None:
+        drop.add(os.path.realpath(cell))
+    specs = [q for q in out.values() if q.suffix.lower() in SPEC_SUFFIXES]
+    cad_stems = {q.stem for q in out.values() if q.suffix.lower() not in SPEC_SUFFIXES}
+    if cad_stems:
+        for q in specs:
+            drop |= _named_files(q)
+    if out_dir is not None:
+        od = os.path.realpath(out_dir)
+        for q in specs:
+            if q.name.endswith(".spec.yaml") and q.name[: -len(".spec.yaml")] in cad_stems:
+                if os.path.dirname(os.path.realpath(q)) == od:
+                    drop.add(os.path.realpath(q))
+    kept = sorted(q for r, q in out.items() if r not in drop)
+    if not kept:
+        raise BatchError(f"{s}: nothing to plan (the only files found are the cell or inputs of specs)")
+    return kept
 
 
 def _match(pat: list[str], names: list[str]) -> bool:
@@ -209,16 +303,26 @@ def _glob(pattern: str) -> list[str]:
     return out
 
 
-def name_parts(specs: Iterable[Path], out_dir: str | os.PathLike) -> list[Part]:
-    """Give each spec a unique part name: its stem, or ``<parent dirs>__<stem>`` when stems collide.
+def name_parts(
+    specs: Iterable[Path],
+    out_dir: str | os.PathLike,
+    *,
+    cell: str | os.PathLike | None = None,
+    at: str | None = None,
+) -> list[Part]:
+    """Give each spec or CAD file a unique part name: its stem, or ``<parent dirs>__<stem>`` when stems collide.
+
+    CAD parts get ``cell`` (absolute) and ``at``.
 
     Colliding stems (same stem in different folders) are prefixed with their folder path relative to
     the colliding specs' common folder (``a/tee.yaml``, ``b/tee.yaml`` -> ``a__tee``, ``b__tee``).
 
     Raises:
-        BatchError: two specs still map to one name (e.g. ``tee.yaml`` and ``tee.yml`` in one folder).
+        BatchError: two files still map to one name (e.g. ``tee.yaml`` and ``tee.yml``, or ``tee.step``
+            and ``tee.yaml``, in one folder).
     """
     specs = list(specs)
+    cell = None if cell is None else Path(os.path.abspath(os.fspath(cell)))
     out = Path(os.path.abspath(os.fspath(out_dir)))
     by_stem: dict[str, list[Path]] = {}
     for sp in specs:
@@ -237,10 +341,13 @@ def name_parts(specs: Iterable[Path], out_dir: str | os.PathLike) -> list[Part]:
         n = names[sp]
         if n in seen:
             raise BatchError(
-                f"{sp}: part name '{n}' is also the name of {seen[n]}; rename one of the spec files"
+                f"{sp}: part name '{n}' is also the name of {seen[n]}; rename one of the two files"
             )
         seen[n] = sp
-    return sorted((Part(names[sp], sp, out) for sp in specs), key=lambda p: p.name)
+    parts = (Part(names[sp], sp, out) for sp in specs)
+    return sorted(
+        (Part(p.name, p.spec, out, cell, at) if p.is_cad else p for p in parts), key=lambda p: p.name
+    )
 
 
 # ----------------------------------------------------------------------------------------------
@@ -278,8 +385,12 @@ def _obstacle_mesh_files(source: Path) -> list[Path]:
     return out
 
 
-def content_hash(spec: str | os.PathLike) -> str:
+def content_hash(spec: str | os.PathLike, extra: Iterable[tuple[str, bytes]] = ()) -> str:
     """``sha256:<hex>`` over everything a plan of ``spec`` depends on (see the module docstring).
+
+    Args:
+        spec: the spec file.
+        extra: more (tag, bytes) inputs (a CAD part's cell file and ``--at``).
 
     Raises:
         SeamplanError: the spec (or a file it names) cannot be loaded.
@@ -307,7 +418,27 @@ def content_hash(spec: str | os.PathLike) -> str:
         add(f"obstacle-file:{f.name}", f.read_bytes())
     for f in _robot_files(cell):
         add(f"model:{f.name}", f.read_bytes())
+    for tag, data in extra:
+        add(tag, data)
     return "sha256:" + h.hexdigest()
+
+
+def part_hash(part: Part) -> str:
+    """The content hash of a part: its spec's; a CAD part's over its generated ``part.spec_file``.
+
+    A CAD part's generated spec must already be written (:meth:`Part.spec_text`); the cell file's bytes
+    and the ``--at`` text are added.
+
+    Raises:
+        SeamplanError: the spec (or a file it names) cannot be loaded.
+        OSError: a CAD part's generated spec or cell file cannot be read.
+    """
+    if not part.is_cad:
+        return content_hash(part.spec)
+    extra = [("cad", Path(part.spec).read_bytes()), ("at", (part.at or "").encode())]
+    if part.cell is not None:
+        extra.append(("cell", Path(part.cell).read_bytes()))
+    return content_hash(part.spec_file, extra)
 
 
 def _read_sidecar(part: Part) -> dict | None:
@@ -441,7 +572,8 @@ def cached_result(part: Part) -> PartResult | None:
 
     Status ``skipped``, or ``unreachable`` if its plan welds nothing (it stays counted in the exit code).
 
-    Complete: the three files exist, the sidecar reads and its content hash equals the current one, and
+    Complete: its files exist (:meth:`Part.outputs`), a CAD part's generated spec equals the one generated
+    now, the sidecar reads and its content hash equals the current one, and
     the files are intact and belong together (:func:`outputs_intact`). Never raises: any doubt (missing,
     emptied or truncated file, another part's plan.json, spec that no longer loads) means "re-plan".
     """
@@ -452,7 +584,9 @@ def cached_result(part: Part) -> PartResult | None:
     if side is None or summary is None:
         return None
     try:
-        now = content_hash(part.spec)
+        if part.is_cad and part.spec_file.read_text(encoding="utf-8") != part.spec_text():
+            return None  # the generated spec changed (part, cell or --at) or was edited
+        now = part_hash(part)
         if now != side["content_hash"] or not outputs_intact(part, side, summary):
             return None
         status = "unreachable" if is_unreachable(summary) else "skipped"
@@ -477,9 +611,11 @@ __all__ = [
     "content_hash",
     "discover_specs",
     "embedded_summary",
+    "is_part_file",
     "is_unreachable",
     "name_parts",
     "outputs_intact",
+    "part_hash",
     "previous_wall",
     "row_from_plan",
     "sidecar",

@@ -21,13 +21,18 @@ from pipeline.cli.app import SchedulerOption, app, progress_bar
 
 _HELP = "\n\n".join(
     [
-        "Plan every spec of SOURCE (a folder of *.yaml/*.yml specs, or a quoted glob) into OUTDIR.",
-        "Per part (the spec file stem): OUTDIR/<part>.mcap, <part>.plan.json and <part>.hash; plus "
+        "Plan every spec and CAD file of SOURCE (a folder of *.yaml/*.yml specs and CAD parts, or a "
+        "quoted glob) into OUTDIR. A CAD part (STEP/STP, GLB/glTF, 3MF; STL/OBJ/PLY with a cell giving "
+        "workpiece.units) is planned as `seamplan plan PART --cell CELL [--at ...]` plans it; its "
+        "generated spec is OUTDIR/<part>.spec.yaml. The cell file and mesh files that specs name are "
+        "no parts.",
+        "Per part (the file stem): OUTDIR/<part>.mcap, <part>.plan.json and <part>.hash; plus "
         "OUTDIR/summary.csv and summary.json, one row per part. A re-run skips parts whose outputs are "
-        "complete and whose spec + meshes + robot/tool + seamplan-version hash is unchanged.",
+        "complete and whose spec (or CAD file + cell + --at) + meshes + robot/tool + seamplan-version "
+        "hash is unchanged.",
         "Exit codes: 0 all parts ok (or up to date); 6 at least one part failed or is unreachable "
         "(nothing to weld; its files are still written) (the others are still planned); "
-        "2 bad input (nothing matched, name clash, bad --scheduler); 4 OUTDIR not usable; "
+        "2 bad input (nothing matched, name clash, bad --scheduler, missing --cell); 4 OUTDIR not usable; "
         "130 interrupted.",
     ]
 )
@@ -65,7 +70,9 @@ def print_table(rows, console: Console) -> None:
 
 @app.command("batch", help=_HELP)
 def batch_cmd(
-    source: Annotated[str, typer.Argument(help="Folder of spec files, a quoted glob, or one spec file.")],
+    source: Annotated[
+        str, typer.Argument(help="Folder of spec and CAD files, a quoted glob, or one spec or CAD file.")
+    ],
     out: Annotated[Path, typer.Option("-o", "--out", help="Output folder (created if missing).")],
     jobs: Annotated[
         int | None,
@@ -76,10 +83,18 @@ def batch_cmd(
     scheduler: SchedulerOption = None,
     recursive: Annotated[bool, typer.Option("--recursive", "-r", help="Also search sub-folders.")] = False,
     force: Annotated[bool, typer.Option("--force", help="Re-plan parts even if up to date.")] = False,
+    cell: Annotated[
+        Path | None,
+        typer.Option("--cell", help="The cell (a spec without a workpiece file) CAD parts are planned in."),
+    ] = None,
+    at: Annotated[
+        str | None,
+        typer.Option("--at", help="x,y,z[,yaw] [mm, deg] of every CAD part's footprint centre's lowest point."),
+    ] = None,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="Print nothing but errors.")] = False,
     as_json: Annotated[bool, typer.Option("--json", help="Print summary.json on stdout.")] = False,
 ) -> None:
-    """Plan every spec of SOURCE into OUTDIR (see the help text)."""
+    """Plan every spec and CAD file of SOURCE into OUTDIR (see the help text)."""
     from pipeline.app.batch import run_batch
 
     err = Console(stderr=True)
@@ -141,12 +156,12 @@ def batch_cmd(
         with progress:
             result = run_batch(
                 source, out, jobs=jobs, scheduler=scheduler, recursive=recursive, force=force,
-                on_start=on_start, on_row=on_row,
+                cell=cell, at=at, on_start=on_start, on_row=on_row,
             )  # fmt: skip
     else:
         result = run_batch(
             source, out, jobs=jobs, scheduler=scheduler, recursive=recursive, force=force,
-            on_row=report_failure,
+            cell=cell, at=at, on_row=report_failure,
         )  # fmt: skip
     if as_json:
         typer.echo(json.dumps(result.summary, indent=2))
