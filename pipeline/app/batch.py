@@ -1,4 +1,4 @@
-"""Part libraries: plan every spec and CAD file of a folder (or glob), in a process pool or on Dask distributed.
+"""Part libraries: plan every spec and CAD file of a folder (or glob), in a process pool or on Dask.
 
 ``run_batch(source, out_dir, cell=None)`` plans each spec with :func:`pipeline.app.job.run_plan`, and each
 CAD file (STEP/STP, GLB/glTF, 3MF, OBJ, STL, PLY) as ``seamplan plan PART --cell CELL`` does: in the

@@ -12,10 +12,11 @@ Folder discovery takes spec files (``*.yaml``/``*.yml``) and CAD files, except t
 files that a discovered spec names (a spec's ``file:`` values: its workpiece or mesh files are inputs,
 not parts) and generated ``OUTDIR/<part>.spec.yaml`` files of the batch's own CAD parts.
 
-Content hash (``sha256:<hex>``) of a spec part: the spec file bytes, every workpiece mesh file (``Solid.file``), every
-obstacle mesh (the loaded :class:`~pipeline.cell.model.Cell` keeps no obstacle mesh path: its loaded
-vertices/faces are hashed, plus the file bytes found from the spec's ``obstacles[i].mesh.file``),
-the robot's ``robot.yaml`` and the URDF files next to it, the tool yaml, and the seamplan version.
+Content hash (``sha256:<hex>``) of a spec part: the spec file bytes, every workpiece mesh file
+(``Solid.file``), every obstacle mesh (the loaded :class:`~pipeline.cell.model.Cell` keeps no
+obstacle mesh path: its loaded vertices/faces are hashed, plus the file bytes found from the spec's
+``obstacles[i].mesh.file``), the robot's ``robot.yaml`` and the URDF files next to it, the tool yaml,
+and the seamplan version.
 A CAD part's: the same over its generated spec (which names the CAD file, whose bytes are hashed as a
 workpiece mesh file, and the cell's robot, tool and obstacle files, hashed as above), plus the cell
 file's own bytes and the ``--at`` text. Code changes under an unchanged version are not seen: use
@@ -88,7 +89,7 @@ class Part:
 
     @property
     def spec_file(self) -> Path:
-        """``OUTDIR/<part>.spec.yaml``: a CAD part's generated spec (what is planned); a spec part's own spec."""
+        """What is planned: a CAD part's generated ``OUTDIR/<part>.spec.yaml``; a spec part's own spec."""
         return self.out_dir / f"{self.name}.spec.yaml" if self.is_cad else self.spec
 
     def spec_text(self) -> str:
@@ -170,7 +171,7 @@ def is_part_file(path: Path) -> bool:
 
 
 def _named_files(spec: Path) -> set[str]:
-    """Real paths of the files a spec names (every ``file:`` value, relative to the spec); {} if unreadable."""
+    """Real paths of the files a spec names (``file:`` values, relative to the spec); {} if unreadable."""
     import yaml
 
     try:
@@ -310,7 +311,7 @@ def name_parts(
     cell: str | os.PathLike | None = None,
     at: str | None = None,
 ) -> list[Part]:
-    """Give each spec or CAD file a unique part name: its stem, or ``<parent dirs>__<stem>`` when stems collide.
+    """Give each spec or CAD file a unique part name: its stem, or ``<dirs>__<stem>`` when stems collide.
 
     CAD parts get ``cell`` (absolute) and ``at``.
 

@@ -89,7 +89,9 @@ def batch_cmd(
     ] = None,
     at: Annotated[
         str | None,
-        typer.Option("--at", help="x,y,z[,yaw] [mm, deg] of every CAD part's footprint centre's lowest point."),
+        typer.Option(
+            "--at", help="x,y,z[,yaw] [mm, deg] of every CAD part's footprint centre's lowest point."
+        ),
     ] = None,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="Print nothing but errors.")] = False,
     as_json: Annotated[bool, typer.Option("--json", help="Print summary.json on stdout.")] = False,
