@@ -496,8 +496,8 @@ def run_batch(
         parse_at(at)
     out_abs = os.path.abspath(os.path.expanduser(os.fspath(out_dir)))
     specs = discover_specs(source, recursive=recursive, cell=cell, out_dir=out_abs)
+    parts = name_parts(specs, out_abs, cell=cell, at=at)  # a name clash creates no OUTDIR
     out = prepare_out_dir(out_dir)
-    parts = name_parts(specs, out, cell=cell, at=at)
     lock = lock_out_dir(out)
     try:
         return _run_locked(parts, out, source, jobs, scheduler, force, on_start, on_row, task, t_all)
