@@ -118,3 +118,33 @@ def test_library_folder_as_a_batch_uses_the_example_cell():
     parts = name_parts(discover_specs(CAD, cell=CELL), REPO / "outputs" / "cad", cell=CELL)
     assert sorted(p.name for p in parts) == sorted([*SEAM_MM, *(f"{n}_fused" for n in SEAM_MM)])
     assert all(p.is_cad and p.cell == CELL for p in parts)
+
+
+class TipGraze(AssertionError):
+    """verify's tip-in-the-air row is the one that fails (the known bridge-checking gap)."""
+
+
+@pytest.mark.xfail(
+    strict=True,
+    raises=TipGraze,
+    reason="a transfer grazes the branch's top rim by 0.07 mm between the bridge planner's collision "
+    "checks (dense re-validation every 0.015 rad, pipeline/motion/transfer.py); not the tessellation: the "
+    "rim vertices lie on the true circle and the true rim is hit deeper (0.076 mm)",
+)
+def test_step_tee_in_the_primitive_tees_cell_verifies(tmp_path, capsys):
+    """tee.step in tee.yaml's cell (its home and wall): the plan must pass verify's tip-in-the-air row."""
+    from pipeline.app.verify import TIP_ROW, verify_file
+
+    text = (REPO / "workpieces" / "tee.yaml").read_text()
+    a, b = text.index("workpiece:"), text.index("seams:")
+    spec = tmp_path / "tee_step.yaml"
+    spec.write_text(
+        text[:a] + f"workpiece:\n  file: {CAD / 'tee.step'}\n  pose: {{xyz: [460, 0, 0]}}\n" + text[b:]
+    )
+    code, _, err = run_main(["plan", spec, "-o", tmp_path / "t.mcap", "--quiet"], capsys)
+    assert code == 0, err
+    res, _ = verify_file(tmp_path / "t.mcap")
+    bad = [c for c in res.checks if not c.ok]
+    assert all(c.name == TIP_ROW for c in bad), [c.name for c in bad]  # nothing else fails
+    if bad:
+        raise TipGraze(f"{TIP_ROW}: {bad[0].worst * 1e3:.3f} mm into the part at t = {bad[0].t_worst:.3f} s")
