@@ -90,7 +90,7 @@ def batch_cmd(
     at: Annotated[
         str | None,
         typer.Option(
-            "--at", help="x,y,z[,yaw] [mm, deg] of every CAD part's footprint centre's lowest point."
+            "--at", help="x,y,z[,yaw] (mm, deg) of every CAD part's footprint centre's lowest point."
         ),
     ] = None,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="Print nothing but errors.")] = False,
