@@ -221,6 +221,28 @@ def _baselines(sp: SeamPlan) -> dict:
     }
 
 
+def _unreachable_spans(sp: SeamPlan, ranges: list[dict]) -> list[tuple[float, float]]:
+    """The unreachable ranges [s0, s1] widened to the reachable waypoints next to them [m].
+
+    Between the last reachable and the first unreachable waypoint nothing says where reach ends: that
+    interval counts with the unreachable range, not as a hole.
+    """
+    s = sp.states.s
+    out = []
+    for r in ranges:
+        i0, i1 = r["i0"], r["i1"]
+        out.append((float(s[max(i0 - 1, 0)]), float(s[min(i1 + 1, len(s) - 1)])))
+    return out
+
+
+def _minus(h0: float, h1: float, spans: list[tuple[float, float]]) -> list[tuple[float, float]]:
+    """[h0, h1] without the union of ``spans``: the pieces longer than 1e-12 m."""
+    pieces = [(h0, h1)]
+    for u0, u1 in spans:
+        pieces = [p for a, b in pieces for p in ((a, min(b, u0)), (max(a, u1), b))]
+    return [(a, b) for a, b in pieces if b - a > 1e-12]
+
+
 def _weld_coverage(seam_plans: list[SeamPlan], traj: Trajectory, ranges: dict) -> tuple[float, float, list]:
     """(welded [m], overlap [m], holes) of the tracks, per seam within [0, length] of its curve.
 
@@ -246,10 +268,9 @@ def _weld_coverage(seam_plans: list[SeamPlan], traj: Trajectory, ranges: dict) -
                 covered.append([s0, s1])
         welded += sum(sp.seam.weld_measure(s0, s1) for s0, s1 in covered)
         bounds = [0.0] + [x for c in covered for x in c] + [length]
-        unreach = [(r["s0"], r["s1"]) for r in ranges[sp.seam.name]]
         for h0, h1 in zip(bounds[::2], bounds[1::2], strict=True):
-            if h1 - h0 > 1e-12 and not any(u0 <= h1 and u1 >= h0 for u0, u1 in unreach):
-                holes.append({"seam": sp.seam.name, "s0": h0, "s1": h1})
+            for a, b in _minus(h0, h1, _unreachable_spans(sp, ranges[sp.seam.name])):
+                holes.append({"seam": sp.seam.name, "s0": a, "s1": b})
     return welded, overlap, holes
 
 

@@ -457,7 +457,64 @@ def _robust(fn, *args, ctx: Context, k: int, where: str) -> tuple[Bridge, str]:
         why = b.liftoff_reason or b.landing_reason or b.transfer_reason
         if not tried or why != tried[-1].split(": ", 1)[1]:
             tried.append(f"{c * 1000:.1f} mm: {why}")
-    raise PlanningError(f"{where}: no lift-off/landing works ({'; '.join(tried)})")
+    raise _EndsFailed(
+        f"{where}: no lift-off/landing works ({'; '.join(tried)})", not b.liftoff_ok, not b.landing_ok
+    )
+
+
+class _EndsFailed(PlanningError):
+    """No clearance made a bridge's lift-off (``liftoff``) or landing (``landing``) work (internal)."""
+
+    def __init__(self, message: str, liftoff: bool, landing: bool):
+        super().__init__(message)
+        self.liftoff, self.landing = liftoff, landing
+
+
+class _TrackEndFailed(PlanningError):
+    """The torch cannot leave or reach a track's end from the air (internal; see :func:`build_plan`).
+
+    ``ends``: (seam plan, waypoint, +1 to move the start forward | -1 to move the end back).
+    """
+
+    def __init__(self, error: PlanningError, ends: list[tuple[SeamPlan, int, int]]):
+        super().__init__(str(error))
+        self.error, self.ends = error, ends
+
+
+MAX_END_TRIMS = 16
+"""How many times :func:`build_plan` moves a track end the torch cannot land on or lift off from."""
+
+
+def trim_track_end(ctx: Context, sp: SeamPlan, i: int, step: int) -> SeamPlan | None:
+    """The seam plan with the track end at waypoint ``i`` moved to the next waypoint the torch can lift from.
+
+    ``step`` +1: a track starting at ``i`` starts later, -1: one ending at ``i`` ends earlier. The
+    waypoints passed over are left unwelded (plan.json ``holes``). "Can lift" is the second cost's
+    strict estimate (a lift of ``planner.clearance`` or a retry frees the tool's tip, collision-free;
+    :func:`cycle_time_model`); the real bridge then decides. None if no waypoint of the track is left.
+    """
+    chosen = np.array(sp.chosen)
+    k = i
+    while (
+        0 <= k + step < len(chosen)
+        and chosen[k + step] >= 0
+        and sp.states.state[chosen[k + step]] == sp.states.state[chosen[i]]
+    ):
+        k += step
+    lo, hi = (i + 1, k) if step > 0 else (k, i - 1)
+    if hi < lo:
+        return None
+    idx = np.arange(lo, hi + 1)
+    model = cycle_time_model(ctx, sp.states, strict_lifts=_lifts_free_the_tip(ctx, sp.seam))
+    Q = sp.states.candidates.q[chosen[idx]]
+    dq = np.zeros_like(Q) if model.lift is None else np.asarray(model.lift(Q), dtype=float)
+    ok = ~np.isnan(dq).any(axis=1)
+    if not ok.any():
+        return None
+    j = int(idx[np.flatnonzero(ok)[0 if step > 0 else -1]])
+    gone = np.arange(i, j) if step > 0 else np.arange(j + 1, i + 1)
+    chosen[gone] = -1
+    return replace(sp, best=replace(sp.best, candidate=chosen))
 
 
 WELD_RESOLUTION = 1e-5
@@ -694,17 +751,45 @@ def build_plan(ctx: Context, seam_plans: list[SeamPlan], progress: Progress | No
         PlanningError: nothing is reachable, or a bridge fails and no other switch point helps.
     """
     banned: dict[int, list[np.ndarray]] = {}
-    for attempt in range(MAX_SWITCH_RETRIES + 1):
+    trims = switches = 0
+    while True:
         try:
             return _build_plan(ctx, seam_plans, progress)
         except _SwitchFailed as fail:
             k = next(i for i, sp in enumerate(seam_plans) if sp is fail.seam_plan)
             banned.setdefault(k, []).extend(fail.qs)
             new = reselect_switches(ctx, seam_plans[k], np.array(banned[k]))
-            if new is None or attempt == MAX_SWITCH_RETRIES:
+            switches += 1
+            if new is None or switches > MAX_SWITCH_RETRIES:
                 raise fail.error from None
             seam_plans[k] = new
-    raise AssertionError("unreachable")  # pragma: no cover
+        except _TrackEndFailed as fail:  # the torch cannot land on / lift off a track's end: move it
+            trims += 1
+            for sp, i, step in fail.ends:
+                k = next(n for n, x in enumerate(seam_plans) if x is sp)
+                new = trim_track_end(ctx, seam_plans[k], i, step)
+                if new is None or trims > MAX_END_TRIMS:
+                    raise fail.error from None
+                seam_plans[k] = new
+
+
+def _air_ends(robust, fn, *args, frm=None, to=None, **kw):
+    """``robust(fn, *args, **kw)`` for a bridge from the track ``frm`` and/or to the track ``to``.
+
+    ``frm``/``to``: (seam plan, i0, i1), or None for home. Raises :class:`_TrackEndFailed` with the
+    track ends to move when no clearance lifts off ``frm``'s end or lands on ``to``'s start.
+    """
+    try:
+        return robust(fn, *args, **kw)
+    except _EndsFailed as err:
+        ends = []
+        if err.liftoff and frm is not None:
+            ends.append((frm[0], frm[2], -1))
+        if err.landing and to is not None:
+            ends.append((to[0], to[1], +1))
+        if not ends:
+            raise
+        raise _TrackEndFailed(err, ends) from None
 
 
 def _build_plan(ctx: Context, seam_plans: list[SeamPlan], progress: Progress | None = None) -> Plan:
@@ -740,7 +825,7 @@ def _build_plan(ctx: Context, seam_plans: list[SeamPlan], progress: Progress | N
     q0, T0, at0 = end(tracks[0][0], tracks[0][1])
     say("bridges: approach")
     where = f"approach from home to {at0[0]} s={at0[1]:.4f} m"
-    b, note = _robust(approach, ctx.home, q0, T0, ctx=ctx, k=0, where=where)
+    b, note = _air_ends(_robust, approach, ctx.home, q0, T0, ctx=ctx, k=0, where=where, to=tracks[0])
     segments += _bridge_segments(b, where + note, (None, math.nan), at0, ctx)
     head: _Point | None = None  # where the current track lands (None: at its first waypoint)
     for k, (sp, i0, i1) in enumerate(tracks):
@@ -779,13 +864,27 @@ def _build_plan(ctx: Context, seam_plans: list[SeamPlan], progress: Progress | N
                     reason = f"unreachable gap s={at_a[1]:.4f}..{at_b[1]:.4f} m on {at_a[0]}"
                 else:
                     reason = f"transfer from {at_a[0]} to {at_b[0]}"
-                b, note = _robust(bridge, q_a, T_a, q_b, T_b, ctx=ctx, k=k + 1, where=reason)
+                b, note = _air_ends(
+                    _robust,
+                    bridge,
+                    q_a,
+                    T_a,
+                    q_b,
+                    T_b,
+                    ctx=ctx,
+                    k=k + 1,
+                    where=reason,
+                    frm=(sp, i0, i1),
+                    to=tracks[k + 1],
+                )
             bridge_segs = _bridge_segments(b, reason + note, at_a, at_b, ctx)
         segments += _tracks(sp, i0, i1, head, tail)
         segments += bridge_segs
         head = next_head
     where = f"return to home from {at_a[0]} s={at_a[1]:.4f} m"
-    b, note = _robust(retreat, q_a, T_a, ctx.home, ctx=ctx, k=len(tracks), where=where)
+    b, note = _air_ends(
+        _robust, retreat, q_a, T_a, ctx.home, ctx=ctx, k=len(tracks), where=where, frm=tracks[-1]
+    )
     segments += _bridge_segments(b, where + note, at_a, (None, math.nan), ctx)
     return Plan(tuple(segments), ctx.robot.joint_names, robot=ctx.robot.name)
 

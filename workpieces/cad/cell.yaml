@@ -8,9 +8,10 @@ workpiece:
   units: mm                 # for the unit-less *_fused.stl files (STEP files carry their own unit)
   # pose: {xyz: [450, 0, 0], rpy: [0, 0, 0]}  # default: footprint centre 450 mm in front of the robot
 seams:
-  # every detected joint; corner_angle 100 deg splits the square corners (90 deg) of cube_plate,
-  # bracket and frame_corner into straight pieces (the torch cannot pivot about a corner yet)
-  - {name: joint, auto: {corner_angle: 100}}
+  # every detected joint; square corners (cube_plate, bracket, frame_corner) are welded through,
+  # the torch pivoting about each corner (process.pivot_speed); auto: {corner_angle: 100} would
+  # split them into straight pieces instead
+  - {name: joint, auto: {}}
 process: {travel_speed: 8, work_angle: 0, travel_angle: 10, spacing: 1}
 planner:
   seed: 0                   # OMPL and the baselines (same input, same plan)
