@@ -135,6 +135,29 @@ class Seam:
         s = np.atleast_1d(np.asarray(s_query, dtype=float))
         return self._curve.evaluate(s)
 
+    def reoriented(self, reverse: bool = False, start_fraction: float = 0.0) -> Seam:
+        """The same seam welded the other way and/or (a loop) from another start, same sampling.
+
+        Args:
+            reverse: travel the other way (x_tcp flips, and so does the push/drag of a travel angle).
+            start_fraction: where the weld starts, as a fraction in [0, 1) of the length along this
+                seam's own direction (loops only; an open seam starts at an end: 0, and reversed it
+                starts at its other end).
+
+        Returns:
+            A seam with the same name, the same arc lengths ``s`` (so the same spacing) and the curve's
+            frame rule evaluated along the new orientation; ``(False, 0.0)`` gives this seam's poses.
+        """
+        where = f"pipeline.seams.extract.Seam.reoriented {self.name}"
+        if self._curve is None or self.kind == "waypoints":
+            raise ValueError(f"{where}: only a seam of a part (with its curve) can be reoriented")
+        f = float(start_fraction)
+        if not (0.0 <= f < 1.0) or (f != 0.0 and not self.closed):
+            raise ValueError(f"{where}: start_fraction must be in [0, 1) on a loop and 0 on an open seam")
+        cv = self._curve.reoriented(bool(reverse), f * self.length)
+        T, P, N = cv.evaluate(self.s)
+        return Seam(self.name, self.s, T, P, N, self.closed, self.kind, self.spec_name, cv, self.solids)
+
 
 # ----------------------------------------------------------------------------------------------
 # analytic surfaces (signed distance + gradient), world frame
@@ -472,6 +495,20 @@ class _Curve:
 
     def start_point(self) -> np.ndarray:
         return self.spl(float(self.U(self.raw(np.zeros(1))[0])))
+
+    def reoriented(self, reverse: bool, start: float) -> _Curve:
+        """The same curve from arc length ``start`` [m] of its current orientation, reversed if ``reverse``.
+
+        Only the orientation changes (``sign``, ``s0``; an open curve's start stays at an end: reversed,
+        it starts at the other one); spline, normals and arc-length table are shared.
+        """
+        cv = copy.copy(self)
+        if self.closed:
+            cv.s0 = float(self.raw(np.array([start]))[0])
+        elif reverse:
+            cv.s0 = self.L - self.s0
+        cv.sign = -self.sign if reverse else self.sign
+        return cv
 
     def moved(self, T: np.ndarray, spec: SeamSpec) -> _Curve:
         """The same curve moved rigidly by T (4, 4), re-oriented by the start/direction rules.
