@@ -156,8 +156,7 @@ def test_a_loop_started_a_quarter_on():
     q = sm.reoriented(False, 0.25)
     np.testing.assert_allclose(q.T_world_tcp, sm.poses_at(sm.s + 0.25 * sm.length), atol=1e-12)
     back = sm.reoriented(True, 0.25)  # from the same point, the other way
-    np.testing.assert_allclose(back.points[0], q.points[0], atol=1e-12)
-    np.testing.assert_allclose(back.points[1:], q.points[:0:-1], atol=1e-9)
+    np.testing.assert_allclose(back.points, q.points[::-1], atol=1e-12)
     (open_seam, _) = _seams("rib_fillet.yaml")
     with pytest.raises(ValueError, match="open seam"):
         open_seam.reoriented(False, 0.5)
