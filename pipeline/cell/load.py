@@ -228,6 +228,28 @@ def _safe_name(name: str) -> str:
     return "_" + out[1:] if out.startswith(".") else out or "_"
 
 
+def _order(value: str | list[str] | None, seams: list[str], rep: Reporter) -> str | tuple[str, ...]:
+    """``planner.order`` checked against the spec's seam names (pieces ``name#k`` are checked later)."""
+    if value is None:
+        return DEFAULTS["planner.order"]
+    if isinstance(value, str):
+        return value
+    seen: set[str] = set()
+    for j, name in enumerate(value):
+        if name.split("#", 1)[0] not in seams:
+            close = difflib.get_close_matches(name, seams, n=1, cutoff=0.5)
+            hint = f"; did you mean '{close[0]}'?" if close else ""
+            raise rep.error(
+                ("planner", "order", j),
+                f"unknown seam '{name}'{hint}",
+                f"every seam once, as spec names or pieces name#k: {', '.join(seams)}",
+            )
+        if name in seen:
+            raise rep.error(("planner", "order", j), f"seam '{name}' is listed twice", "every seam once")
+        seen.add(name)
+    return tuple(value)
+
+
 def _convert(m: SpecM, source: Path, rep: Reporter) -> Cell:
     L = LENGTH_UNITS[m.units.length]
     A = ANGLE_UNITS[m.units.angle]
@@ -474,6 +496,7 @@ def _convert(m: SpecM, source: Path, rep: Reporter) -> Cell:
         margin=d("planner", "margin", pl.margin, L),
         bridge_time=d("planner", "bridge_time", pl.bridge_time),
         home=None if pl.home is None else np.asarray(pl.home) * A,
+        order=_order(pl.order, seam_names, rep),
     )
     _check_plausible("planner.eps_cont", pl.eps_cont, planner.eps_cont, units, rep)
     output = Output(rate=m.output.rate)

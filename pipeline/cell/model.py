@@ -191,6 +191,9 @@ class Planner:
         margin: collision margin [m].
         bridge_time: planning time budget per bridge [s].
         home: optional home configuration (6,) [rad].
+        order: the weld sequence: ``optimize`` (order, directions and loop starts for the least
+            estimated cycle time), ``given`` (the spec's seam order and orientations) or a tuple of
+            seam / piece names (that order; directions and loop starts optimised).
     """
 
     eps_cont: float = 0.1
@@ -201,6 +204,7 @@ class Planner:
     margin: float = 0.0
     bridge_time: float = 5.0
     home: np.ndarray | None = None
+    order: str | tuple[str, ...] = "optimize"
 
     def __post_init__(self) -> None:
         if self.home is not None:

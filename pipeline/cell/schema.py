@@ -196,6 +196,10 @@ class ToolSpinM(_M):
         return self
 
 
+ORDER_MODES = ("optimize", "given")
+"""``planner.order`` as a word (else a list of seam names): optimise the weld sequence, or keep the spec's."""
+
+
 class PlannerM(_M):
     eps_cont: Pos | None = None
     eps_sing: NonNeg | None = None
@@ -205,6 +209,19 @@ class PlannerM(_M):
     margin: NonNeg | None = None
     bridge_time: Pos | None = None
     home: Annotated[list[Fin], Field(min_length=6, max_length=6)] | None = None
+    order: str | list[str] | None = None
+
+    @field_validator("order", mode="before")
+    @classmethod
+    def _order(cls, v: Any) -> Any:
+        ok = v is None or v in ORDER_MODES
+        ok = ok or (isinstance(v, list) and bool(v) and all(isinstance(x, str) and x for x in v))
+        if not ok:
+            raise ValueError(
+                f"must be {' or '.join(ORDER_MODES)} or a list of seam names, got {v!r} (valid: "
+                f"{', '.join(ORDER_MODES)}, or [name, ...] naming every seam once)"
+            )
+        return v
 
     @field_validator("tool_spin", mode="before")
     @classmethod
@@ -264,4 +281,4 @@ class SpecM(_M):
         return v
 
 
-__all__ = ["OBSTACLE_KINDS", "PoseM", "SpecM"]
+__all__ = ["OBSTACLE_KINDS", "ORDER_MODES", "PoseM", "SpecM"]
