@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from pipeline.app import planner
-from pipeline.app.planner import Context, Progress, SeamPlan
+from pipeline.app.planner import Context, Progress, SeamPlan, WeldOrder
 from pipeline.app.recorded import record_of_plan
 from pipeline.cell.load import load_spec
 from pipeline.cell.model import Cell
@@ -45,12 +45,13 @@ class JobResult:
     Attributes:
         cell: the validated spec.
         context: robot, tool, workpiece, collision world, seams.
-        seam_plans: per-seam planner results, in spec order.
+        seam_plans: per-seam planner results, in weld order (``planner.order``; ``given``: spec order).
         plan: track and bridge segments (None when nothing is reachable).
         trajectory: the timed trajectory.
         summary: the ``plan.json`` content.
         mcap: path of the MCAP file written.
         plan_json: path of the ``plan.json`` written.
+        order: the weld sequence and its estimates (:func:`pipeline.app.planner.order_seams`).
     """
 
     cell: Cell
@@ -61,6 +62,7 @@ class JobResult:
     summary: dict
     mcap: Path
     plan_json: Path
+    order: WeldOrder | None = None
 
 
 def default_output(cell: Cell) -> Path:
@@ -256,12 +258,36 @@ def _fin(v: float) -> float | None:
     return float(v) if math.isfinite(v) else None
 
 
-def build_summary(ctx: Context, seam_plans: list[SeamPlan], traj: Trajectory, timings: dict) -> dict:
+def _air_between_seams(plan: Plan | None, traj: Trajectory) -> float:
+    """Duration [s] of the timed moves that are not on one seam: approach, transfers between seams, return."""
+    if plan is None:
+        return 0.0
+    return float(
+        sum(
+            info.t1 - info.t0
+            for seg, info in zip(plan.segments, traj.segments, strict=True)
+            if info.kind == "bridge" and (seg.seam_from is None or seg.seam_from != seg.seam_to)
+        )
+    )
+
+
+def build_summary(
+    ctx: Context,
+    seam_plans: list[SeamPlan],
+    traj: Trajectory,
+    timings: dict,
+    *,
+    order: WeldOrder | None = None,
+    plan: Plan | None = None,
+) -> dict:
     """The ``plan.json`` content (JSON-ready; ``num_optimal``, ``num_optimal_physical`` decimal strings).
 
     ``num_optimal`` counts the optimal lists of continuity states with 2π twins distinct;
     ``num_optimal_physical`` the distinct physical branch lists among them (twins merged, see
-    :mod:`pipeline.planning.physical`). Both multiply over the reachable seams.
+    :mod:`pipeline.planning.physical`). Both multiply over the reachable seams. With ``order`` (the
+    weld sequence) the summary also has ``order``, ``sequence``, ``air_time``, ``air_time_given``,
+    ``estimated_cycle_time_given``, ``order_method`` and, with ``plan``, ``air_time_trajectory``
+    (docs/spec.md, ``planner.order``).
     """
     seams = []
     ranges = {sp.seam.name: _ranges(sp) for sp in seam_plans}
@@ -334,6 +360,19 @@ def build_summary(ctx: Context, seam_plans: list[SeamPlan], traj: Trajectory, ti
         "cycle_time": float(traj.duration),
         "estimated_cycle_time": float(estimated),
         "air_speed_scale": float(ctx.cell.process.air_speed_scale),
+        **(
+            {}
+            if order is None
+            else {
+                "order": order.mode if isinstance(order.mode, str) else list(order.mode),
+                "order_method": order.method,
+                "sequence": order.sequence(),
+                "air_time": float(order.air),
+                "air_time_given": float(order.air_given),
+                "estimated_cycle_time_given": float(order.estimate_given),
+                "air_time_trajectory": _air_between_seams(plan, traj),
+            }
+        ),
         "segments": segments,
         "slowdowns": [
             {
@@ -506,11 +545,10 @@ def run_plan(
         check_writable(Path(candidates))
     ctx = planner.load_context(cell, progress=say)
     timings.update(ctx.timings)
-    seam_plans = []
-    for seam in ctx.seams:
-        say(f"plan seam {seam.name}")
-        sp = planner.plan_seam(ctx, seam)
-        seam_plans.append(sp)
+    order = planner.order_seams(ctx, progress=say)  # every seam planned (each variant tried), in weld order
+    seam_plans = order.seam_plans
+    timings["order"] = ctx.timings.get("order", 0.0)
+    for sp in seam_plans:
         for k, v in sp.timings.items():
             timings[k] = timings.get(k, 0.0) + v
     pr, robot = cell.process, ctx.robot
@@ -541,7 +579,7 @@ def run_plan(
     timings["timing"] = time.perf_counter() - t0
     say("export")
     t0 = time.perf_counter()
-    summary = build_summary(ctx, seam_plans, traj, timings)
+    summary = build_summary(ctx, seam_plans, traj, timings, order=order, plan=plan)
     from pipeline import __version__
 
     metadata = {
@@ -577,7 +615,7 @@ def run_plan(
         timings["total"] = time.perf_counter() - t_all
         summary["timings"] = {k: round(v, 6) for k, v in timings.items()}
         pj = write_json(plan_json_path(mcap), summary)
-    return JobResult(cell, ctx, tuple(seam_plans), plan, traj, summary, mcap, pj)
+    return JobResult(cell, ctx, tuple(seam_plans), plan, traj, summary, mcap, pj, order)
 
 
 __all__ = [

@@ -27,6 +27,7 @@ from pipeline.motion.plan import BridgeSegment, Plan, TrackSegment
 from pipeline.planning.baselines import min_distance_ladder, nearest_ik_greedy, random_greedy_stats
 from pipeline.planning.candidates import Candidates, compute_candidates, tool_spins
 from pipeline.planning.cost import CandidatePath, CycleTimeModel, best_by_cost, lift_displacement
+from pipeline.planning.order import OrderProblem, best_variants, solve_order
 from pipeline.planning.physical import PhysicalBranches, physical_branches
 from pipeline.planning.states import States, assign_states
 from pipeline.planning.tntp import Solution, solve_tntp
@@ -107,6 +108,7 @@ def load_context(cell: Cell, progress: Progress | None = None) -> Context:
             f"{where}: {shown} is in collision ({pairs or 'robot, tool, part or obstacles'}"
             f", margin {cell.planner.margin * 1e3:g} mm) ({fix}: collision-free, within the joint limits)"
         )
+    listed_order(cell, seams)  # planner.order names every seam (piece) once: bad input, before planning
     return Context(cell, robot, tool, wp, world, seams, timings)
 
 
@@ -357,6 +359,247 @@ def compute_baselines(ctx: Context, states: States, model: CycleTimeModel) -> di
         "nearest_ik": nearest_ik_greedy(c.waypoint, states.state, c.q, ctx.home, model),
         "ladder": min_distance_ladder(c.waypoint, states.state, c.q, model),
     }
+
+
+# ----------------------------------------------------------------------------------------------
+# weld order: which seam first, which way, from where (planner.order)
+
+LOOP_STARTS = (0.0, 0.25, 0.5, 0.75)
+"""Start points tried on a loop, as fractions of its length from its rule start along its rule direction."""
+
+
+def listed_order(cell: Cell, seams: tuple[Seam, ...] | list[Seam]) -> list[int] | None:
+    """Seam indices in the order ``planner.order`` lists them, or None (``optimize`` / ``given``).
+
+    A listed spec seam stands for all its pieces (``name#1``, ``name#2``, ... in their order); a piece
+    by itself is named ``name#k``. Raises SpecError (one line: the spec, ``planner.order``, the
+    unknown, repeated or missing names and the valid ones) unless every seam is named exactly once.
+    """
+    order = cell.planner.order
+    if isinstance(order, str):
+        return None
+    names = [sm.name for sm in seams]
+    valid = ", ".join(names)
+    where = f"{cell.source}: planner.order"
+    out: list[int] = []
+    for name in order:
+        hit = [
+            i for i, sm in enumerate(seams) if sm.name == name or (sm.spec_name == name and "#" in sm.name)
+        ]
+        if not hit:
+            raise SpecError(f"{where}: unknown seam '{name}' (valid: every seam once, of {valid})")
+        again = [names[i] for i in hit if i in out]
+        if again:
+            raise SpecError(
+                f"{where}: '{name}' names {', '.join(again)} again (valid: every seam once, of {valid})"
+            )
+        out += hit
+    missing = [names[i] for i in range(len(seams)) if i not in out]
+    if missing:
+        raise SpecError(f"{where}: seam(s) {', '.join(missing)} missing (valid: every seam once, of {valid})")
+    return out
+
+
+def seam_variants(ctx: Context, seam: Seam) -> list[tuple[bool, float]]:
+    """``(reverse, start fraction)`` of every way ``optimize`` may weld ``seam``; the first is its own.
+
+    An open seam: forward and reversed. A loop: both directions from each of :data:`LOOP_STARTS`. A seam
+    whose spec gives ``start`` or ``direction`` (the user's choice) and a waypoint path: only its own.
+    """
+    spec = next((s for s in ctx.cell.seams if s.name == seam.spec_name), None)
+    if seam.kind == "waypoints" or spec is None or spec.start is not None or spec.direction is not None:
+        return [(False, 0.0)]
+    if seam.closed:
+        return [(r, f) for r in (False, True) for f in LOOP_STARTS]
+    return [(False, 0.0), (True, 0.0)]
+
+
+@dataclass(frozen=True)
+class Weld:
+    """One seam of the weld sequence.
+
+    Attributes:
+        plan: its plan (``plan.seam`` reoriented as welded).
+        reverse: welded against the seam's own orientation (the rules of docs/spec.md or its spec's
+            ``start``/``direction``).
+        start: where the weld begins [m], as arc length from the seam's own start along its own
+            direction (open seams: 0, or the length when reversed).
+    """
+
+    plan: SeamPlan
+    reverse: bool
+    start: float
+
+
+@dataclass(frozen=True)
+class WeldOrder:
+    """The chosen weld sequence (:func:`order_seams`).
+
+    Attributes:
+        mode: ``planner.order`` (``optimize``, ``given`` or the tuple of names).
+        welds: every seam once, in weld order (seams with nothing reachable after the others, except
+            in a listed or given order, where they keep their place).
+        estimate: estimated cycle time of the sequence, home to home [s]
+            (:func:`~pipeline.planning.cost.cycle_time_estimate` of the chosen plans).
+        air: its time in the air: from home, between seams and back home [s].
+        estimate_given: the same estimate for the spec's order and orientations [s].
+        air_given: its air time [s].
+        method: ``given``, ``fixed`` (a listed order), ``exact`` or ``local`` (:func:`solve_order`).
+        plans: number of seam plans made (every variant tried is a full plan).
+    """
+
+    mode: str | tuple[str, ...]
+    welds: tuple[Weld, ...]
+    estimate: float
+    air: float
+    estimate_given: float
+    air_given: float
+    method: str
+    plans: int
+
+    @property
+    def seam_plans(self) -> list[SeamPlan]:
+        """The plans in weld order."""
+        return [w.plan for w in self.welds]
+
+    def sequence(self) -> list[dict]:
+        """``plan.json`` ``sequence``: ``{seam, direction, start}`` per seam, in weld order."""
+        return [
+            {"seam": w.plan.seam.name, "direction": "reverse" if w.reverse else "forward", "start": w.start}
+            for w in self.welds
+        ]
+
+
+def _unreached(sp: SeamPlan) -> int:
+    """Waypoints of the seam (within its length) that no configuration reaches."""
+    st = sp.states
+    return int(np.count_nonzero((sp.chosen < 0) & (st.s < sp.seam.length - 1e-12)))
+
+
+def _eligible(plans: list[SeamPlan]) -> list[int]:
+    """Indices of the variants ``optimize`` may choose among a seam's plans (the time decides among them).
+
+    The fewest unreachable waypoints (within one: a shifted loop start samples other points), then the
+    fewest reconfigurations; none if no variant reaches anything.
+    """
+    un = [_unreached(sp) for sp in plans]
+    ok = [k for k, u in enumerate(un) if u <= min(un) + 1 and np.any(plans[k].chosen >= 0)]
+    if not ok:
+        return []
+    least = min(plans[k].solution.reconfigurations for k in ok)
+    return [k for k in ok if plans[k].solution.reconfigurations == least]
+
+
+def _ends(sp: SeamPlan) -> tuple[np.ndarray, np.ndarray]:
+    """First and last chosen configurations (6,), (6,) [rad] of a seam plan with something to weld."""
+    q = sp.states.candidates.q[sp.chosen[sp.chosen >= 0]]
+    return q[0], q[-1]
+
+
+def order_problem(ctx: Context, plans: list[SeamPlan], group: list[int]) -> OrderProblem:
+    """The sequencing instance of seam plans (one per variant; ``group``: the seam of each).
+
+    Weld time: each plan's estimate (``best.time``); moves: :meth:`CycleTimeModel.home_time` from home to
+    the first chosen configuration and from the last back, :meth:`CycleTimeModel.bridge_time` (lift-off,
+    straight joint move, landing) from the last configuration of one to the first of the next: the
+    terms of :func:`~pipeline.planning.cost.cycle_time_estimate`.
+    """
+    model = cycle_time_model(ctx, plans[0].states)
+    first, last = (np.array(a) for a in zip(*(_ends(sp) for sp in plans), strict=True))
+    v = len(plans)
+    lifts = model.lifts(np.concatenate([first, last]))
+    lf = type(lifts)(lifts.dq[:v], lifts.time[:v])
+    ll = type(lifts)(lifts.dq[v:], lifts.time[v:])
+    u, w = np.repeat(np.arange(v), v), np.tile(np.arange(v), v)  # pair (u, w): end of u -> start of w
+    air = model.bridge_time(
+        last[u], first[w], type(lifts)(ll.dq[u], ll.time[u]), type(lifts)(lf.dq[w], lf.time[w])
+    ).reshape(v, v)
+    return OrderProblem(
+        np.asarray(group),
+        np.array([sp.best.time for sp in plans]),
+        air,
+        model.home_time(ctx.home, first, lf),
+        model.home_time(ctx.home, last, ll),
+    )
+
+
+def order_seams(ctx: Context, progress: Progress | None = None) -> WeldOrder:
+    """Plan every seam, in each of its variants if the order is optimised, and choose the sequence.
+
+    ``planner.order``: ``given`` plans each seam once as the spec orients it and keeps the spec's order;
+    a list of names keeps that order and chooses each seam's variant (:func:`seam_variants`); ``optimize``
+    chooses order and variants. With one seam there is nothing to order: only its own variant is planned
+    (the spec's ``direction``/``start`` choose it), whatever the mode. Among a seam's
+    variants only the ones with the fewest unreachable waypoints (within one), then the fewest
+    reconfigurations, may be chosen; the estimated cycle time (:func:`order_problem`) decides among them
+    (:func:`~pipeline.planning.order.solve_order`: exact up to ``ORDER_EXACT_MAX`` seams).
+    """
+    say = progress or (lambda _m: None)
+    seams, mode = ctx.seams, ctx.cell.planner.order
+    listed = listed_order(ctx.cell, seams)
+    fixed = mode == "given" or len(seams) == 1  # one seam: nothing to order, its own variant only
+    variants = [[(False, 0.0)] if fixed else seam_variants(ctx, sm) for sm in seams]
+    plans: list[list[SeamPlan]] = []
+    for sm, vs in zip(seams, variants, strict=True):
+        row = []
+        for rev, f in vs:
+            own = not rev and f == 0.0
+            say(f"plan seam {sm.name}" + ("" if own else f" ({'reverse' if rev else 'forward'}, from {f:g})"))
+            row.append(plan_seam(ctx, sm if own else sm.reoriented(rev, f)))
+        plans.append(row)
+    t0 = time.perf_counter()
+    welding = [i for i in range(len(seams)) if np.any(plans[i][0].chosen >= 0)]
+    own_plans = [plans[i][0] for i in welding]
+    given_problem = order_problem(ctx, own_plans, list(range(len(welding)))) if welding else None
+    given = best_variants(given_problem, range(len(welding))) if given_problem else None
+    picks = {i: 0 for i in range(len(seams))}
+    method = "given"
+    order = list(range(len(seams)))
+    if fixed or not welding:
+        chosen = given
+    else:
+        cand = {i: _eligible(plans[i]) for i in range(len(seams))}
+        live = [i for i in range(len(seams)) if cand[i]]  # seams with something to weld
+        flat = [(i, k) for i in live for k in cand[i]]
+        problem = order_problem(ctx, [plans[i][k] for i, k in flat], [live.index(i) for i, _ in flat])
+        seq = None if listed is None else [live.index(i) for i in listed if i in live]
+        chosen = solve_order(problem, seq)
+        method = chosen.method
+        for v in chosen.variants:
+            i, k = flat[v]
+            picks[i] = k
+        rest = [i for i in range(len(seams)) if i not in live]
+        if listed is None:
+            order = [live[s] for s in chosen.seams] + rest
+        else:
+            order = listed
+    welds = tuple(
+        Weld(
+            plans[i][picks[i]],
+            variants[i][picks[i]][0],
+            _start(seams[i], *variants[i][picks[i]]),
+        )
+        for i in order
+    )
+    dt = time.perf_counter() - t0
+    ctx.timings["order"] = ctx.timings.get("order", 0.0) + dt
+    return WeldOrder(
+        mode=mode,
+        welds=welds,
+        estimate=0.0 if chosen is None else chosen.cost,
+        air=0.0 if chosen is None else chosen.air,
+        estimate_given=0.0 if given is None else given.cost,
+        air_given=0.0 if given is None else given.air,
+        method=method,
+        plans=sum(len(r) for r in plans),
+    )
+
+
+def _start(seam: Seam, reverse: bool, fraction: float) -> float:
+    """Where the weld of a variant begins [m] along the seam's own orientation."""
+    if seam.closed:
+        return fraction * seam.length
+    return seam.length if reverse else 0.0
 
 
 # ----------------------------------------------------------------------------------------------
@@ -744,12 +987,19 @@ def _build_plan(ctx: Context, seam_plans: list[SeamPlan], progress: Progress | N
 
 
 __all__ = [
+    "LOOP_STARTS",
     "cycle_time_model",
     "Context",
     "SeamPlan",
+    "Weld",
+    "WeldOrder",
     "build_plan",
     "compute_baselines",
+    "listed_order",
     "load_context",
+    "order_problem",
+    "order_seams",
     "plan_seam",
     "reselect_switches",
+    "seam_variants",
 ]
