@@ -17,6 +17,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -34,6 +35,9 @@ from pipeline.planning.chart import StateChart, state_chart
 from pipeline.robot.collision import CollisionWorld
 from pipeline.robot.description import Tool, load_tool, read_robot_spec
 from pipeline.robot.model import Robot, robot_from_spec
+
+if TYPE_CHECKING:
+    from pipeline.seams.extract import Seam
 
 
 @dataclass(frozen=True, eq=False)
@@ -271,10 +275,26 @@ def cell_from_record(rec: PlanRecord, source: str) -> PlannedCell:
     )
 
 
-def cell_from_spec(spec: str | Path) -> PlannedCell:
-    """Plan the seams of ``spec`` (no bridges, no timing) and build the same view from it."""
+def _as_welded(seam: Seam, sequence: list | None) -> Seam:
+    """``seam`` oriented as a plan's ``sequence`` (plan.json) says it was welded; as it is without one."""
+    entry = next((e for e in sequence or () if isinstance(e, dict) and e.get("seam") == seam.name), None)
+    if entry is None or seam.kind == "waypoints":
+        return seam
+    reverse = entry.get("direction") == "reverse"
+    start = entry.get("start")
+    fraction = float(start) / seam.length if seam.closed and isinstance(start, int | float) else 0.0
+    fraction = fraction if 0.0 <= fraction < 1.0 else 0.0
+    return seam if not reverse and fraction == 0.0 else seam.reoriented(reverse, fraction)
+
+
+def cell_from_spec(spec: str | Path, sequence: list | None = None) -> PlannedCell:
+    """Plan the seams of ``spec`` (no bridges, no timing) and build the same view from it.
+
+    ``sequence``: a plan's weld sequence (``plan.json`` ``sequence``): each seam is planned in the
+    direction and from the start it was welded (``planner.order``), so its arc lengths match the file's.
+    """
     ctx = load_context(load_spec(spec))
-    rec = record_of_plan(ctx, [plan_seam(ctx, seam) for seam in ctx.seams])
+    rec = record_of_plan(ctx, [plan_seam(ctx, _as_welded(seam, sequence)) for seam in ctx.seams])
     return replace(cell_from_record(rec, str(ctx.cell.source)), source=str(ctx.cell.source))
 
 
@@ -287,15 +307,16 @@ def planned_cell(loaded: LoadedPlan, mcap: str | Path, spec: str | Path | None =
         SpecError: no ``spec``, no record, and the recorded spec file is gone: pass --spec; or
             ``spec`` lacks a seam the file tracks (:meth:`PlannedCell.check_seams`).
     """
+    sequence = loaded.summary.get("sequence") if isinstance(loaded.summary, dict) else None
     if spec is not None:
-        cell = cell_from_spec(spec)
+        cell = cell_from_spec(spec, sequence)
         cell.check_seams(loaded.trajectory, mcap)
         return cell
     if loaded.record is not None:
         return cell_from_record(loaded.record, str(mcap))
     path = loaded.metadata.get("spec_file", "")
     if path and Path(path).is_file():
-        return cell_from_spec(path)
+        return cell_from_spec(path, sequence)
     raise SpecError(
         f"{mcap}: the file holds no plan record (an older seamplan wrote it) and its spec "
         f"({path or 'unknown'}) is not found; pass --spec SPEC"
