@@ -160,3 +160,173 @@ def test_a_loop_started_a_quarter_on():
     (open_seam, _) = _seams("rib_fillet.yaml")
     with pytest.raises(ValueError, match="open seam"):
         open_seam.reoriented(False, 0.5)
+
+
+# ------------------------------------------------------------------------------ a real part
+
+
+CUBE = """\
+units: {length: mm, angle: deg}
+robot: ur5
+tool: torch22
+workpiece:
+  file: cube_plate.step
+  pose: {xyz: [460, 0, 20], rpy: [0, 0, 0]}
+seams:
+  - {name: fillet, auto: {sources: [contact], corner_angle: 135}}
+process: {travel_speed: 8, work_angle: 0, travel_angle: 10, spacing: 2}
+planner:
+  home: [0, -100, 60, -50, -90, 0]
+obstacles:
+  - {name: table, floor: {z: 0}}
+"""
+"""The library's cube on a plate, split at its corners: four straight 60 mm fillets (fillet#1..#4)."""
+
+
+def cube_spec(tmp_path, order: str | None = None, name: str = "cube.yaml"):
+    from conftest import REPO, write
+
+    (tmp_path / "cube_plate.step").write_bytes((REPO / "workpieces" / "cad" / "cube_plate.step").read_bytes())
+    text = CUBE if order is None else CUBE.replace("planner:\n", f"planner:\n  order: {order}\n")
+    return write(tmp_path, text, name)
+
+
+@pytest.fixture(scope="module")
+def cube_jobs(tmp_path_factory):
+    from pipeline.app.job import run_plan
+
+    d = tmp_path_factory.mktemp("cube")
+    return {
+        mode: run_plan(cube_spec(d, mode, f"{mode}.yaml"), d / f"{mode}.mcap")
+        for mode in ("given", "optimize", "[fillet#3, fillet#1, fillet#4, fillet#2]")
+    }
+
+
+def test_optimize_is_never_worse_than_any_order_of_the_real_estimates(cube_jobs):
+    """Brute force over every order x variant, scored by cost.cycle_time_estimate (plan.json's estimate)."""
+    from pipeline.app.planner import cycle_time_model, order_seams, plan_seam, seam_variants
+    from pipeline.planning.cost import cycle_time_estimate
+
+    job = cube_jobs["optimize"]
+    ctx = job.context
+    assert len(ctx.seams) == 4
+    variants = [
+        [plan_seam(ctx, sm.reoriented(r, f) if r else sm) for r, f in seam_variants(ctx, sm)]
+        for sm in ctx.seams
+    ]
+    assert [len(v) for v in variants] == [2, 2, 2, 2]  # open seams: forward and reversed
+    model = cycle_time_model(ctx, variants[0][0].states)
+
+    def estimate(plans):
+        ends = [sp.states.candidates.q[sp.chosen[sp.chosen >= 0][[0, -1]]] for sp in plans]
+        return cycle_time_estimate(
+            model, ctx.home, [(sp.best.time, e[0], e[1]) for sp, e in zip(plans, ends, strict=True)]
+        )
+
+    every = {
+        (perm, ks): estimate([variants[i][k] for i, k in zip(perm, ks, strict=True)])
+        for perm in itertools.permutations(range(4))
+        for ks in itertools.product(range(2), repeat=4)
+    }
+    best = min(every.values())
+    s = job.summary
+    assert s["estimated_cycle_time"] == pytest.approx(best, rel=1e-9)
+    assert job.order.estimate == pytest.approx(best, rel=1e-9)
+    given = every[((0, 1, 2, 3), (0, 0, 0, 0))]
+    assert s["estimated_cycle_time_given"] == pytest.approx(given, rel=1e-9)
+    assert s["air_time"] == pytest.approx(s["air_time_given"] - (given - best), rel=1e-9)
+    listed = cube_jobs["[fillet#3, fillet#1, fillet#4, fillet#2]"].summary
+    assert listed["estimated_cycle_time"] == pytest.approx(
+        min(v for (perm, _ks), v in every.items() if perm == (2, 0, 3, 1)), rel=1e-9
+    )
+    assert best <= listed["estimated_cycle_time"] <= given + 1e-9  # in this instance the list helps too
+    assert order_seams(ctx).sequence() == s["sequence"]  # deterministic
+
+
+def test_the_real_plans_follow_the_estimate(cube_jobs):
+    """Measured: the cube's cycle 41.68 s in the given order, 39.72 s optimised (estimated 41.26 / 39.71)."""
+    g, o = cube_jobs["given"].summary, cube_jobs["optimize"].summary
+    assert g["sequence"] == [
+        {"seam": f"fillet#{k}", "direction": "forward", "start": 0.0} for k in (1, 2, 3, 4)
+    ]
+    assert g["order"] == "given" and g["order_method"] == "given"
+    assert g["air_time"] == g["air_time_given"]
+    assert g["estimated_cycle_time"] == pytest.approx(g["estimated_cycle_time_given"], rel=1e-12)
+    assert o["order"] == "optimize" and o["order_method"] == "exact"
+    assert o["estimated_cycle_time"] < g["estimated_cycle_time"] - 1.0
+    assert o["cycle_time"] < g["cycle_time"] - 1.0  # the timed trajectory gains as estimated
+    assert o["air_time_trajectory"] < g["air_time_trajectory"]
+    assert "order" in o["timings"]
+    # what the plan tracks is what the sequence says, in that order
+    tracked = [seg["seam"] for seg in o["segments"] if seg["kind"] == "track"]
+    assert [k for k, _ in itertools.groupby(tracked)] == [e["seam"] for e in o["sequence"]]
+    for e, sd in zip(o["sequence"], o["seams"], strict=True):
+        assert e["seam"] == sd["name"]
+        assert e["start"] == (sd["length"] if e["direction"] == "reverse" else 0.0)
+    for mode in ("given", "optimize"):
+        assert cube_jobs[mode].summary["welded_length"] == pytest.approx(0.24, abs=1e-9)
+
+
+def test_an_optimised_plan_verifies_from_its_record_and_from_its_spec(cube_jobs, capsys):
+    from conftest import run_main
+
+    job = cube_jobs["optimize"]
+    assert any(e["direction"] == "reverse" for e in job.summary["sequence"])
+    for args in ([job.mcap], [job.mcap, "--spec", job.cell.source]):
+        code, out, err = run_main(["verify", *args], capsys)
+        assert code == 0, out + err
+
+
+def test_one_seam_plans_only_its_own_variant(tmp_path):
+    from conftest import MINIMAL, write
+
+    from pipeline.app.job import run_plan
+
+    job = run_plan(write(tmp_path, MINIMAL), tmp_path / "t.mcap")  # planner.order defaults to optimize
+    assert job.order.plans == 1
+    assert job.summary["order"] == "optimize" and job.summary["order_method"] == "given"
+    assert job.summary["sequence"] == [{"seam": "saddle", "direction": "forward", "start": 0.0}]
+
+
+def test_loops_choose_a_start_and_a_direction():
+    """sphere_ring: two loops, 8 variants each; the starts are the documented quarter points."""
+    from pipeline.app.planner import LOOP_STARTS, load_context, order_seams
+    from pipeline.cell.load import load_spec
+    from pipeline.resources import workpieces_dir
+
+    ctx = load_context(load_spec(workpieces_dir() / "sphere_ring.yaml"))
+    order = order_seams(ctx)
+    assert order.plans == 16 and order.method == "exact"
+    assert order.estimate <= order.estimate_given + 1e-9
+    for w in order.welds:
+        length = w.plan.seam.length
+        assert any(w.start == pytest.approx(f * length, abs=1e-12) for f in LOOP_STARTS)
+        np.testing.assert_allclose(w.plan.seam.points[0], w.plan.seam.points[-1], atol=1e-12)  # a loop
+        assert w.plan.solution.reconfigurations == 0 and not w.plan.states.unreachable
+
+
+# ------------------------------------------------------------------------------ bad input
+
+
+@pytest.mark.parametrize(
+    ("order", "needles"),
+    [
+        ("[fillet#1, fillet#2, fillet#3]", ["planner.order", "fillet#4 missing", "fillet#1, fillet#2"]),
+        ("[fillet#1, fillet#2, fillet#3, fillet#4, fillet#5]", ["unknown seam 'fillet#5'", "of fillet#1"]),
+        ("[fillet, fillet#2]", ["planner.order", "'fillet#2' names fillet#2 again", "every seam once"]),
+        ("[fillet#1, fillet#1]", ["planner.order[1]", "listed twice"]),
+        ("[filet]", ["planner.order[0]", "unknown seam 'filet'; did you mean 'fillet'?"]),
+        ("fastest", ["planner.order", "optimize or given or a list of seam names", "'fastest'"]),
+        ("{a: 1}", ["planner.order", "a list of seam names"]),
+        ("[1, 2]", ["planner.order", "a list of seam names"]),
+    ],
+)
+def test_bad_orders_are_one_line_and_leave_nothing(tmp_path, capsys, order, needles):
+    from conftest import assert_one_line_error, run_main
+
+    spec = cube_spec(tmp_path, order)
+    out = tmp_path / "out"
+    out.mkdir()
+    res = run_main(["plan", spec, "-o", out / "x.mcap", "--quiet"], capsys)
+    assert_one_line_error(res, 2, str(spec), *needles)
+    assert list(out.iterdir()) == []
