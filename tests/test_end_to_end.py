@@ -41,13 +41,23 @@ def test_plan_then_verify_has_zero_violations(planned):
     loaded = read_mcap(out)
     ctx = load_context(load_spec(workpieces_dir() / f"{name}.yaml"))
     pr = ctx.cell.process
-    # against the seam extractor's own curves (not the file's record): an independent reference
+    # against the seam extractor's own curves (not the file's record): an independent reference,
+    # each seam oriented as the plan's weld sequence says it was welded (planner.order)
+    welded = {e["seam"]: e for e in loaded.summary["sequence"]}
+    seams = [
+        s.reoriented(
+            welded[s.name]["direction"] == "reverse", welded[s.name]["start"] / s.length if s.closed else 0
+        )
+        if s.kind != "waypoints"
+        else s
+        for s in ctx.seams
+    ]
     res = verify_trajectory(
         loaded.trajectory,
         ctx.robot,
         ctx.tool,
         ctx.world,
-        {s.name: s.poses_at for s in ctx.seams},
+        {s.name: s.poses_at for s in seams},
         free_spin=ctx.cell.planner.tool_spin is not None,
         pos_tol=pr.path_tolerance,
         ang_tol=pr.angle_tolerance,
