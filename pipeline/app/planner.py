@@ -582,7 +582,7 @@ def order_seams(ctx: Context, progress: Progress | None = None) -> WeldOrder:
         for i in order
     )
     dt = time.perf_counter() - t0
-    ctx.timings["order"] = ctx.timings.get("order", 0.0) + dt
+    ctx.timings["order"] = dt
     return WeldOrder(
         mode=mode,
         welds=welds,
