@@ -277,6 +277,16 @@ def test_an_optimised_plan_verifies_from_its_record_and_from_its_spec(cube_jobs,
         assert code == 0, out + err
 
 
+def test_plan_prints_the_weld_order(tmp_path, capsys):
+    from conftest import run_main
+
+    code, out, err = run_main(["plan", cube_spec(tmp_path), "-o", tmp_path / "c.mcap"], capsys)
+    assert code == 0, err
+    line = " ".join(out.split())  # rich wraps long lines
+    assert "weld order (optimize): fillet#1 reversed, fillet#2, fillet#3, fillet#4; air 9.38 s" in line
+    assert "(spec order 10.92 s)" in line
+
+
 def test_one_seam_plans_only_its_own_variant(tmp_path):
     from conftest import MINIMAL, write
 

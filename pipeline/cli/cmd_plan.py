@@ -22,6 +22,13 @@ def print_summary(s: dict, console: Console) -> None:
         "merged)"
     )
     console.print(f"cycle time {s['cycle_time']:.2f} s (estimated {s['estimated_cycle_time']:.2f} s)")
+    seq = s.get("sequence") or []
+    if len(seq) > 1:  # the weld sequence (planner.order) and what it gains in the air
+        shown = ", ".join(e["seam"] + (" reversed" if e["direction"] == "reverse" else "") for e in seq)
+        console.print(
+            f"weld order ({s['order'] if isinstance(s['order'], str) else 'listed'}): {shown}; air "
+            f"{s['air_time']:.2f} s estimated (spec order {s['air_time_given']:.2f} s)"
+        )
     extra = f"; overlap {s['overlap_length'] * 1000:.1f} mm" if s["overlap_length"] else ""
     console.print(
         f"welded {s['welded_length'] * 1000:.1f} mm of {s['seam_length'] * 1000:.1f} mm; "
