@@ -285,8 +285,9 @@ def build_summary(
     ``num_optimal`` counts the optimal lists of continuity states with 2π twins distinct;
     ``num_optimal_physical`` the distinct physical branch lists among them (twins merged, see
     :mod:`pipeline.planning.physical`). Both multiply over the reachable seams. With ``order`` (the
-    weld sequence) the summary also has ``order``, ``sequence``, ``air_time``, ``air_time_given``,
-    ``estimated_cycle_time_given``, ``order_method`` and, with ``plan``, ``air_time_trajectory``
+    weld sequence) the summary also has ``order``, ``order_method``, ``order_fallback``, ``sequence``,
+    ``air_time``, ``air_time_given``, ``estimated_cycle_time_given`` and, with ``plan``,
+    ``air_time_trajectory``
     (docs/spec.md, ``planner.order``).
     """
     seams = []
@@ -366,6 +367,7 @@ def build_summary(
             else {
                 "order": order.mode if isinstance(order.mode, str) else list(order.mode),
                 "order_method": order.method,
+                "order_fallback": order.fallback,
                 "sequence": order.sequence(),
                 "air_time": float(order.air),
                 "air_time_given": float(order.air_given),
@@ -557,7 +559,8 @@ def run_plan(
         check_size(cell, seam_plans, rate)
         say("bridges")
         t0 = time.perf_counter()
-        plan = planner.build_plan(ctx, seam_plans, progress=say)
+        order, plan = planner.plan_in_order(ctx, order, progress=say)  # a failed move: re-ordered
+        seam_plans = order.seam_plans
         timings["bridges"] = time.perf_counter() - t0
         say("timing")
         t0 = time.perf_counter()

@@ -22,12 +22,13 @@ from pipeline.cell.workpiece import Workpiece, build_workpiece
 from pipeline.errors import PlanningError, SpecError
 from pipeline.geometry.transforms import inv_T, rot_z
 from pipeline.motion.bridge import Bridge, approach, bridge, retreat
+from pipeline.motion.lift import check_lift, landing_path, liftoff_path
 from pipeline.motion.paths import DEFAULT_MAX_STEP, DEFAULT_RESOLUTION, first_invalid_segment
 from pipeline.motion.plan import BridgeSegment, Plan, TrackSegment
 from pipeline.planning.baselines import min_distance_ladder, nearest_ik_greedy, random_greedy_stats
 from pipeline.planning.candidates import Candidates, compute_candidates, tool_spins
 from pipeline.planning.cost import CandidatePath, CycleTimeModel, best_by_cost, lift_displacement
-from pipeline.planning.order import OrderProblem, best_variants, solve_order
+from pipeline.planning.order import OrderProblem, best_variants, solve_order, tour_cost
 from pipeline.planning.physical import PhysicalBranches, physical_branches
 from pipeline.planning.states import States, assign_states
 from pipeline.planning.tntp import Solution, solve_tntp
@@ -424,11 +425,13 @@ class Weld:
             ``start``/``direction``).
         start: where the weld begins [m], as arc length from the seam's own start along its own
             direction (open seams: 0, or the length when reversed).
+        key: (seam index in ``Context.seams``, variant index in :func:`seam_variants`).
     """
 
     plan: SeamPlan
     reverse: bool
     start: float
+    key: tuple[int, int] = (-1, -1)
 
 
 @dataclass(frozen=True)
@@ -446,6 +449,12 @@ class WeldOrder:
         air_given: its air time [s].
         method: ``given``, ``fixed`` (a listed order), ``exact`` or ``local`` (:func:`solve_order`).
         plans: number of seam plans made (every variant tried is a full plan).
+        given_welds: the spec's order and orientations (what ``given`` welds).
+        fallback: why the chosen sequence was given up for ``given_welds`` (:meth:`as_given`), or None.
+        table: every variant's plan, per seam (``table[i][k]``, ``Weld.key``).
+        banned: moves timed as impossible (:func:`plan_in_order`).
+        lifts: (landing, lift-off) clearance masks per variant key (:func:`_end_lifts`).
+        feasible: the sequence avoids every banned move.
     """
 
     mode: str | tuple[str, ...]
@@ -456,6 +465,23 @@ class WeldOrder:
     air_given: float
     method: str
     plans: int
+    given_welds: tuple[Weld, ...] = ()
+    fallback: str | None = None
+    table: list[list[SeamPlan]] = field(default_factory=list, repr=False, compare=False)
+    banned: frozenset = frozenset()
+    lifts: dict = field(default_factory=dict, repr=False, compare=False)
+    feasible: bool = True
+
+    def as_given(self, reason: str) -> WeldOrder:
+        """The spec's sequence instead (``method`` ``given``): e.g. a bridge of the chosen one failed."""
+        return replace(
+            self,
+            welds=self.given_welds,
+            estimate=self.estimate_given,
+            air=self.air_given,
+            method="given",
+            fallback=reason,
+        )
 
     @property
     def seam_plans(self) -> list[SeamPlan]:
@@ -476,16 +502,19 @@ def _unreached(sp: SeamPlan) -> int:
     return int(np.count_nonzero((sp.chosen < 0) & (st.s < sp.seam.length - 1e-12)))
 
 
-def _eligible(plans: list[SeamPlan]) -> list[int]:
+def _eligible(plans: list[SeamPlan], lifts: list[tuple[int, int]]) -> list[int]:
     """Indices of the variants ``optimize`` may choose among a seam's plans (the time decides among them).
 
-    The fewest unreachable waypoints (within one: a shifted loop start samples other points), then the
-    fewest reconfigurations; none if no variant reaches anything.
+    Those the torch can land on and lift off at some clearance (``lifts``: :func:`_end_lifts`; all, if
+    none can), then the fewest unreachable waypoints (within one: a shifted loop start samples other
+    points), then the fewest reconfigurations; none if no variant reaches anything.
     """
-    un = [_unreached(sp) for sp in plans]
-    ok = [k for k, u in enumerate(un) if u <= min(un) + 1 and np.any(plans[k].chosen >= 0)]
+    ok = [k for k, sp in enumerate(plans) if np.any(sp.chosen >= 0)]
+    ok = [k for k in ok if lifts[k][0] and lifts[k][1]] or ok
     if not ok:
         return []
+    un = {k: _unreached(plans[k]) for k in ok}
+    ok = [k for k in ok if un[k] <= min(un.values()) + 1]
     least = min(plans[k].solution.reconfigurations for k in ok)
     return [k for k in ok if plans[k].solution.reconfigurations == least]
 
@@ -523,7 +552,18 @@ def order_problem(ctx: Context, plans: list[SeamPlan], group: list[int]) -> Orde
     )
 
 
-def order_seams(ctx: Context, progress: Progress | None = None) -> WeldOrder:
+Move = tuple[tuple[int, int] | None, tuple[int, int] | None]
+"""A move between two seam variants ``(seam index, variant index)``; None: home."""
+
+
+def order_seams(
+    ctx: Context,
+    progress: Progress | None = None,
+    *,
+    plans: list[list[SeamPlan]] | None = None,
+    banned: frozenset[Move] = frozenset(),
+    lifts: dict[tuple[int, int], tuple[int, int]] | None = None,
+) -> WeldOrder:
     """Plan every seam, in each of its variants if the order is optimised, and choose the sequence.
 
     ``planner.order``: ``given`` plans each seam once as the spec orients it and keeps the spec's order;
@@ -533,20 +573,29 @@ def order_seams(ctx: Context, progress: Progress | None = None) -> WeldOrder:
     variants only the ones with the fewest unreachable waypoints (within one), then the fewest
     reconfigurations, may be chosen; the estimated cycle time (:func:`order_problem`) decides among them
     (:func:`~pipeline.planning.order.solve_order`: exact up to ``ORDER_EXACT_MAX`` seams).
+
+    ``plans``: the variant plans of an earlier call (``WeldOrder.table``; nothing is planned again);
+    ``banned``: moves that failed to plan (:class:`TransferFailed`), timed as impossible; moves onto
+    (off) a variant whose first (last) configuration no lift frees are avoided too where possible
+    (``lifts``: the clearance masks of :func:`_end_lifts`, computed once).
     """
     say = progress or (lambda _m: None)
     seams, mode = ctx.seams, ctx.cell.planner.order
     listed = listed_order(ctx.cell, seams)
     fixed = mode == "given" or len(seams) == 1  # one seam: nothing to order, its own variant only
     variants = [[(False, 0.0)] if fixed else seam_variants(ctx, sm) for sm in seams]
-    plans: list[list[SeamPlan]] = []
-    for sm, vs in zip(seams, variants, strict=True):
-        row = []
-        for rev, f in vs:
-            own = not rev and f == 0.0
-            say(f"plan seam {sm.name}" + ("" if own else f" ({'reverse' if rev else 'forward'}, from {f:g})"))
-            row.append(plan_seam(ctx, sm if own else sm.reoriented(rev, f)))
-        plans.append(row)
+    if plans is None:
+        plans = []
+        for sm, vs in zip(seams, variants, strict=True):
+            row = []
+            for rev, f in vs:
+                own = not rev and f == 0.0
+                say(
+                    f"plan seam {sm.name}"
+                    + ("" if own else f" ({'reverse' if rev else 'forward'}, from {f:g})")
+                )
+                row.append(plan_seam(ctx, sm if own else sm.reoriented(rev, f)))
+            plans.append(row)
     t0 = time.perf_counter()
     welding = [i for i in range(len(seams)) if np.any(plans[i][0].chosen >= 0)]
     own_plans = [plans[i][0] for i in welding]
@@ -554,16 +603,34 @@ def order_seams(ctx: Context, progress: Progress | None = None) -> WeldOrder:
     given = best_variants(given_problem, range(len(welding))) if given_problem else None
     picks = {i: 0 for i in range(len(seams))}
     method = "given"
+    feasible = True
     order = list(range(len(seams)))
     if fixed or not welding:
         chosen = given
     else:
-        cand = {i: _eligible(plans[i]) for i in range(len(seams))}
+        if lifts is None:  # (landing, lift-off) clearance masks of every variant, once
+            lifts = {
+                (i, k): _end_lifts(ctx, sp)
+                for i, row in enumerate(plans)
+                for k, sp in enumerate(row)
+                if np.any(sp.chosen >= 0)
+            }
+        cand = {
+            i: _eligible(plans[i], [lifts.get((i, k), (0, 0)) for k in range(len(plans[i]))])
+            for i in range(len(seams))
+        }
         live = [i for i in range(len(seams)) if cand[i]]  # seams with something to weld
         flat = [(i, k) for i in live for k in cand[i]]
-        problem = order_problem(ctx, [plans[i][k] for i, k in flat], [live.index(i) for i, _ in flat])
+        plain = order_problem(ctx, [plans[i][k] for i, k in flat], [live.index(i) for i, _ in flat])
         seq = None if listed is None else [live.index(i) for i in listed if i in live]
-        chosen = solve_order(problem, seq)
+        unliftable = _unliftable([lifts[key] for key in flat], flat)
+        chosen = solve_order(_banned(plain, flat, banned | unliftable), seq)
+        feasible = math.isfinite(chosen.cost)
+        if not feasible:  # no sequence avoids the ends the torch cannot lift from (estimated): the best
+            chosen = solve_order(_banned(plain, flat, banned), seq)
+            feasible = math.isfinite(chosen.cost)
+        cost, air = tour_cost(plain, chosen.variants)
+        chosen = replace(chosen, cost=cost, air=air)
         method = chosen.method
         for v in chosen.variants:
             i, k = flat[v]
@@ -578,6 +645,7 @@ def order_seams(ctx: Context, progress: Progress | None = None) -> WeldOrder:
             plans[i][picks[i]],
             variants[i][picks[i]][0],
             _start(seams[i], *variants[i][picks[i]]),
+            (i, picks[i]),
         )
         for i in order
     )
@@ -592,7 +660,111 @@ def order_seams(ctx: Context, progress: Progress | None = None) -> WeldOrder:
         air_given=0.0 if given is None else given.air,
         method=method,
         plans=sum(len(r) for r in plans),
+        given_welds=tuple(Weld(plans[i][0], False, 0.0, (i, 0)) for i in range(len(seams))),
+        table=plans,
+        banned=banned,
+        lifts=lifts or {},
+        feasible=feasible,
     )
+
+
+def _end_lifts(ctx: Context, sp: SeamPlan) -> tuple[int, int]:
+    """At which clearances the torch can land on a seam plan's first configuration and lift off its last.
+
+    The bridge planner's own lifts (:func:`~pipeline.motion.lift.landing_path`, ``liftoff_path``,
+    densely collision-checked, the lifted end free in the air) at ``planner.clearance`` and the retries
+    at 1/2, 1/4 and none of it (as :func:`_robust`, which uses one clearance for both ends of a move).
+
+    Returns:
+        (landing, lift-off) bit masks: bit j set if the j-th clearance of the retries works.
+    """
+    kw = _bridge_kwargs(ctx, 0)
+    c = sp.states.candidates
+    idx = np.flatnonzero(sp.chosen >= 0)
+    masks = []
+    for i, fn, what, end in ((idx[0], landing_path, "landing", 0), (idx[-1], liftoff_path, "lift-off", -1)):
+        q, T = c.q[sp.chosen[i]], ctx.T_base_world @ sp.tcp_poses(i, i)[0]
+        mask = 0
+        for j, f in enumerate((1.0, 0.5, 0.25, 0.0)):
+            lim = {"max_step": DEFAULT_MAX_STEP, "lower": kw["lower"], "upper": kw["upper"]}
+            lift = fn(q, T, kw["T_tool0_tcp"], kw["ik"], f * kw["clearance"], **lim)
+            lift = check_lift(lift, ctx.are_free, DEFAULT_RESOLUTION, what)
+            if lift.ok and ctx.world.is_free(lift.Q[end], air=True):
+                mask |= 1 << j
+        masks.append(mask)
+    return masks[0], masks[1]
+
+
+def _unliftable(ends: list[tuple[int, int]], flat: list[tuple[int, int]]) -> frozenset[Move]:
+    """The moves whose lift-off and landing work at no common clearance (``ends``: :func:`_end_lifts`)."""
+    out: set[Move] = set()
+    for (land, lift), key in zip(ends, flat, strict=True):
+        if not land:
+            out.add((None, key))
+        if not lift:
+            out.add((key, None))
+        out |= {(key, o) for (o_land, _), o in zip(ends, flat, strict=True) if not lift & o_land}
+    return frozenset(out)
+
+
+def _banned(problem: OrderProblem, flat: list[tuple[int, int]], banned: frozenset[Move]) -> OrderProblem:
+    """``problem`` (variants ``flat``: (seam, variant) each) with the ``banned`` moves impossible."""
+    if not banned:
+        return problem
+    at = {key: v for v, key in enumerate(flat)}
+    air, h_in, h_out = (np.array(a) for a in (problem.air, problem.home_in, problem.home_out))
+    for a, b in banned:
+        if a is None and b in at:
+            h_in[at[b]] = np.inf
+        elif b is None and a in at:
+            h_out[at[a]] = np.inf
+        elif a in at and b in at:
+            air[at[a], at[b]] = np.inf
+    return OrderProblem(problem.group, problem.weld, air, h_in, h_out)
+
+
+MAX_ORDER_RETRIES = 4
+"""How many failed moves between seams :func:`plan_in_order` bans and re-orders around before it falls
+back to the spec's sequence."""
+
+
+def plan_in_order(ctx: Context, order: WeldOrder, progress: Progress | None = None) -> tuple[WeldOrder, Plan]:
+    """:func:`build_plan` of the weld sequence; a move between seams that cannot be planned is banned.
+
+    The estimate cannot foresee every failed transfer (a landing whose lifted torch collides, OMPL
+    finding no path in time): the failed move is timed as impossible and the sequence chosen again
+    (:func:`order_seams` on the same plans), up to :data:`MAX_ORDER_RETRIES` times; then, or when no
+    sequence avoids the banned moves, the spec's own sequence is planned (``WeldOrder.fallback`` says
+    why). Returns the sequence actually planned and its plan.
+
+    Raises:
+        PlanningError: the spec's own sequence fails too (as without ``planner.order``).
+    """
+    for attempt in range(MAX_ORDER_RETRIES + 1):
+        try:
+            return order, build_plan(ctx, order.seam_plans, progress)
+        except TransferFailed as fail:
+            if order.method == "given":
+                raise fail.error from None
+            keys = [w.key for w in order.welds]
+            move = tuple(None if at is None else keys[at] for at in (fail.frm, fail.to))
+            new = None
+            if attempt < MAX_ORDER_RETRIES:
+                new = order_seams(
+                    ctx,
+                    progress,
+                    plans=order.table,
+                    banned=order.banned | {move},
+                    unliftable=order.unliftable,
+                )
+            if new is None or not new.feasible:
+                order = order.as_given(str(fail.error))
+                try:
+                    return order, build_plan(ctx, order.seam_plans, progress)
+                except TransferFailed as again:
+                    raise again.error from None
+            order = replace(new, fallback=None)
+    raise AssertionError("unreachable")  # pragma: no cover
 
 
 def _start(seam: Seam, reverse: bool, fraction: float) -> float:
@@ -841,6 +1013,22 @@ MAX_SWITCH_RETRIES = 8
 """How many times :func:`build_plan` moves a reconfiguration whose bridge cannot be built (see there)."""
 
 
+class TransferFailed(PlanningError):
+    """A move between seams (or from / back to home) could not be planned.
+
+    ``frm``, ``to``: positions in ``build_plan``'s ``seam_plans`` of the seams it joins (None: home).
+    ``error``: the bridge planner's error.
+    """
+
+    def __init__(self, error: PlanningError, frm: int | None, to: int | None):
+        super().__init__(str(error))
+        self.error, self.frm, self.to = error, frm, to
+
+
+def _position(seam_plans: list[SeamPlan], sp: SeamPlan) -> int:
+    return next(i for i, x in enumerate(seam_plans) if x is sp)
+
+
 class _SwitchFailed(PlanningError):
     """A reconfiguration's bridge failed at the switch point the second cost chose (internal)."""
 
@@ -936,7 +1124,10 @@ def _build_plan(ctx: Context, seam_plans: list[SeamPlan], progress: Progress | N
     q0, T0, at0 = end(tracks[0][0], tracks[0][1])
     say("bridges: approach")
     where = f"approach from home to {at0[0]} s={at0[1]:.4f} m"
-    b, note = _robust(approach, ctx.home, q0, T0, ctx=ctx, k=0, where=where)
+    try:
+        b, note = _robust(approach, ctx.home, q0, T0, ctx=ctx, k=0, where=where)
+    except PlanningError as err:
+        raise TransferFailed(err, None, _position(seam_plans, tracks[0][0])) from None
     segments += _bridge_segments(b, where + note, (None, math.nan), at0, ctx)
     head: _Point | None = None  # where the current track lands (None: at its first waypoint)
     for k, (sp, i0, i1) in enumerate(tracks):
@@ -973,21 +1164,32 @@ def _build_plan(ctx: Context, seam_plans: list[SeamPlan], progress: Progress | N
                 q_b, T_b, at_b = end(nsp, n0)
                 if nsp is sp:
                     reason = f"unreachable gap s={at_a[1]:.4f}..{at_b[1]:.4f} m on {at_a[0]}"
+                    b, note = _robust(bridge, q_a, T_a, q_b, T_b, ctx=ctx, k=k + 1, where=reason)
                 else:
                     reason = f"transfer from {at_a[0]} to {at_b[0]}"
-                b, note = _robust(bridge, q_a, T_a, q_b, T_b, ctx=ctx, k=k + 1, where=reason)
+                    try:
+                        b, note = _robust(bridge, q_a, T_a, q_b, T_b, ctx=ctx, k=k + 1, where=reason)
+                    except PlanningError as err:
+                        raise TransferFailed(
+                            err, _position(seam_plans, sp), _position(seam_plans, nsp)
+                        ) from None
             bridge_segs = _bridge_segments(b, reason + note, at_a, at_b, ctx)
         segments.append(_track(sp, i0, i1, head, tail))
         segments += bridge_segs
         head = next_head
     where = f"return to home from {at_a[0]} s={at_a[1]:.4f} m"
-    b, note = _robust(retreat, q_a, T_a, ctx.home, ctx=ctx, k=len(tracks), where=where)
+    try:
+        b, note = _robust(retreat, q_a, T_a, ctx.home, ctx=ctx, k=len(tracks), where=where)
+    except PlanningError as err:
+        raise TransferFailed(err, _position(seam_plans, tracks[-1][0]), None) from None
     segments += _bridge_segments(b, where + note, at_a, (None, math.nan), ctx)
     return Plan(tuple(segments), ctx.robot.joint_names, robot=ctx.robot.name)
 
 
 __all__ = [
     "LOOP_STARTS",
+    "MAX_ORDER_RETRIES",
+    "TransferFailed",
     "cycle_time_model",
     "Context",
     "SeamPlan",
@@ -999,6 +1201,7 @@ __all__ = [
     "load_context",
     "order_problem",
     "order_seams",
+    "plan_in_order",
     "plan_seam",
     "reselect_switches",
     "seam_variants",

@@ -195,6 +195,8 @@ def _exact(problem: OrderProblem, first: np.ndarray, last: np.ndarray) -> list[i
         F[nm[better], out[better]] = val[better]
         P[nm[better], out[better]] = live[arg[better]]
     full = (1 << n) - 1
+    if not np.isfinite(F[full] + last).any():  # no tour of finite cost: the index order's best variants
+        return _Chain(problem, first, last).variants(list(range(n)))
     v = int(np.argmin(F[full] + last))
     seq = [v]
     mask = full
