@@ -340,3 +340,82 @@ def test_bad_orders_are_one_line_and_leave_nothing(tmp_path, capsys, order, need
     res = run_main(["plan", spec, "-o", out / "x.mcap", "--quiet"], capsys)
     assert_one_line_error(res, 2, str(spec), *needles)
     assert list(out.iterdir()) == []
+
+
+# ------------------------------------------------------------------------------ failed moves
+
+
+def test_a_failed_move_is_banned_and_the_sequence_chosen_again(cube_jobs, monkeypatch):
+    from pipeline.app import planner
+    from pipeline.errors import PlanningError
+
+    job = cube_jobs["optimize"]
+    ctx, order = job.context, job.order
+    first = order.welds[0].key, order.welds[1].key
+    real = planner.build_plan
+    calls = []
+
+    def failing(ctx_, seam_plans, progress=None):
+        calls.append([sp.seam.name for sp in seam_plans])
+        if len(calls) == 1:  # the chosen sequence's first transfer "fails"
+            raise planner.TransferFailed(PlanningError("transfer failed (test)"), 0, 1)
+        return real(ctx_, seam_plans, progress)
+
+    monkeypatch.setattr(planner, "build_plan", failing)
+    new, plan = planner.plan_in_order(ctx, order)
+    assert len(calls) == 2 and plan is not None
+    assert new.banned == frozenset({first}) and new.fallback is None
+    keys = [w.key for w in new.welds]
+    assert all((a, b) != first for a, b in zip(keys, keys[1:], strict=False))
+    assert new.estimate >= order.estimate - 1e-9  # the best sequence without that move
+
+
+def test_when_every_sequence_fails_the_spec_order_is_planned(cube_jobs, monkeypatch):
+    from pipeline.app import planner
+    from pipeline.errors import PlanningError
+
+    job = cube_jobs["optimize"]
+    real = planner.build_plan
+
+    def failing(ctx_, seam_plans, progress=None):
+        if [sp.seam.name for sp in seam_plans] != [sm.name for sm in ctx_.seams] or any(
+            sp is not row[0] for sp, row in zip(seam_plans, job.order.table, strict=True)
+        ):
+            raise planner.TransferFailed(PlanningError("no path (test)"), None, 0)
+        return real(ctx_, seam_plans, progress)
+
+    monkeypatch.setattr(planner, "build_plan", failing)
+    new, _plan = planner.plan_in_order(job.context, job.order)
+    assert new.method == "given" and new.fallback == "no path (test)"
+    assert all(w.plan is row[0] for w, row in zip(new.welds, job.order.table, strict=True))
+    assert new.estimate == job.order.estimate_given
+
+
+def test_the_bracket_welds_more_in_less_time(tmp_path, capsys):
+    """CAD library bracket, default cell, split at its corners: 12 seams. Measured: 94.73 s -> 90.47 s.
+
+    Some reversed variants cannot be landed on (the lift check up front), so they are never chosen.
+    """
+    from conftest import REPO, run_main, write
+
+    from pipeline.app.job import run_plan
+
+    spec = (
+        "units: {length: mm, angle: deg}\nrobot: ur5\ntool: torch22\n"
+        f"workpiece:\n  file: {REPO / 'workpieces' / 'cad' / 'bracket.step'}\n"
+        "  pose: {xyz: [350, 0, 0], rpy: [0, 0, 0]}\n"
+        "seams:\n  - {name: joint, auto: {corner_angle: 100}}\n"
+        "process: {travel_speed: 8, work_angle: 0, travel_angle: 10, spacing: 1}\n"
+        "obstacles:\n  - {name: table, floor: {z: 0}}\n"
+    )
+    jobs = {
+        m: run_plan(write(tmp_path, spec + f"planner: {{order: {m}}}\n", f"{m}.yaml"), tmp_path / f"{m}.mcap")
+        for m in ("given", "optimize")
+    }
+    g, o = jobs["given"].summary, jobs["optimize"].summary
+    assert len(o["sequence"]) == 12 and o["order_method"] == "exact" and o["order_fallback"] is None
+    assert o["welded_length"] >= g["welded_length"] - 1e-9
+    assert o["estimated_cycle_time"] < g["estimated_cycle_time"]
+    assert o["cycle_time"] < g["cycle_time"]
+    code, out, err = run_main(["verify", jobs["optimize"].mcap], capsys)
+    assert code == 0, out + err

@@ -755,7 +755,7 @@ def plan_in_order(ctx: Context, order: WeldOrder, progress: Progress | None = No
                     progress,
                     plans=order.table,
                     banned=order.banned | {move},
-                    unliftable=order.unliftable,
+                    lifts=order.lifts,
                 )
             if new is None or not new.feasible:
                 order = order.as_given(str(fail.error))
