@@ -569,10 +569,11 @@ def order_seams(
     ``planner.order``: ``given`` plans each seam once as the spec orients it and keeps the spec's order;
     a list of names keeps that order and chooses each seam's variant (:func:`seam_variants`); ``optimize``
     chooses order and variants. With one seam there is nothing to order: only its own variant is planned
-    (the spec's ``direction``/``start`` choose it), whatever the mode. Among a seam's
-    variants only the ones with the fewest unreachable waypoints (within one), then the fewest
-    reconfigurations, may be chosen; the estimated cycle time (:func:`order_problem`) decides among them
-    (:func:`~pipeline.planning.order.solve_order`: exact up to ``ORDER_EXACT_MAX`` seams).
+    (the spec's ``direction``/``start`` choose it), whatever the mode. Among a seam's variants only
+    the ones :func:`_eligible` keeps may be chosen (the torch can land on and lift off them, then the
+    fewest unreachable waypoints, then the fewest reconfigurations); the estimated cycle time
+    (:func:`order_problem`) decides among them (:func:`~pipeline.planning.order.solve_order`: exact up
+    to ``ORDER_EXACT_MAX`` seams).
 
     ``plans``: the variant plans of an earlier call (``WeldOrder.table``; nothing is planned again);
     ``banned``: moves that failed to plan (:class:`TransferFailed`), timed as impossible; moves onto
