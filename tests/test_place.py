@@ -8,6 +8,7 @@ import signal
 
 import numpy as np
 import pytest
+import yaml
 from conftest import MINIMAL, TEE, assert_one_line_error, run_main, start_held, write
 
 from pipeline.app.job import run_plan
@@ -37,10 +38,17 @@ WP = workpieces_dir()
 
 
 def _plan_moved(spec, offset, tmp_path) -> dict:
-    """The slow path: write the moved spec (as <name>.best.yaml is written) and plan it for real."""
+    """The slow path: write the moved spec (as <name>.best.yaml is written) and plan it for real.
+
+    In the spec's weld order (``planner.order: given``): a placement is scored on the seams as the spec
+    orders and orients them (sequencing every grid point would multiply its plans).
+    """
     base = base_context(spec)
     raw, _ = read_yaml(base.cell.source)
-    moved = write(tmp_path, best_spec_text(base.cell, raw, offset, base.fixed, "x"), "moved.yaml")
+    text = best_spec_text(base.cell, raw, offset, base.fixed, "x")
+    data = yaml.safe_load(text)
+    data.setdefault("planner", {})["order"] = "given"
+    moved = write(tmp_path, yaml.safe_dump(data, sort_keys=False), "moved.yaml")
     s = run_plan(moved, tmp_path / "moved.mcap").summary
     return {k: s[k] for k in SCORE}
 
