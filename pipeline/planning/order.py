@@ -35,8 +35,8 @@ WHERE = "pipeline.planning.order"
 
 ORDER_EXACT_MAX = 12
 """Most seams ordered exactly (dynamic programming over subsets); more use the local search. Measured on
-this machine kind (2 cores): 10 seams x 8 variants 0.03-0.05 s, 12 seams x 1-4 variants 0.1 s, 14 seams
-0.4 s (the memory and time double with every seam)."""
+this machine kind (2 cores, ``benchmarks/bench_order.py``): 10 seams x 8 variants 35 ms, 12 x 8 143 ms,
+14 x 2 0.4 s (the memory and time double with every seam)."""
 
 WINDOW = 9
 """Seams re-ordered exactly at a time by the local search beyond :data:`ORDER_EXACT_MAX`."""
