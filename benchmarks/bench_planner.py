@@ -6,7 +6,8 @@ Targets:
 - `seamplan plan` on the tee demo, wall clock including interpreter start and imports <= 1.5 s;
   a 1,000-waypoint seam <= 2 s; peak RSS <= 600 MB for 5,000 waypoints. Per-stage breakdown printed.
 
-Also `seamplan plan PART.step` on CAD parts of the library (default cell). Run: python benchmarks/bench_planner.py
+Also `seamplan plan PART.step` on CAD parts of the library (default cell).
+Run: python benchmarks/bench_planner.py
 """
 
 from __future__ import annotations
@@ -163,7 +164,8 @@ def bench_cad_cli() -> None:
         wall, summary, _ = cli_wall(step, repeat=3)
         t = summary["timings"]
         print(
-            f"seamplan plan cad/{part}.step ({len(summary['seams'])} seam(s), {summary['waypoints']} waypoints, "
+            f"seamplan plan cad/{part}.step ({len(summary['seams'])} seam(s), "
+            f"{summary['waypoints']} waypoints, "
             f"{summary['reconfigurations']} reconfigurations): {wall:.2f} s wall incl. interpreter start; "
             f"spec+seams {t.get('spec', 0) + t.get('seams', 0):.3f} s, total {t['total']:.3f} s"
         )

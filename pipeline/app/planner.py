@@ -22,11 +22,13 @@ from pipeline.cell.workpiece import Workpiece, build_workpiece, solid_meshes
 from pipeline.errors import PlanningError, SpecError
 from pipeline.geometry.transforms import inv_T, rot_z
 from pipeline.motion.bridge import Bridge, approach, bridge, retreat
+from pipeline.motion.lift import check_lift, landing_path, liftoff_path
 from pipeline.motion.paths import DEFAULT_MAX_STEP, DEFAULT_RESOLUTION, first_invalid_segment
 from pipeline.motion.plan import BridgeSegment, Plan, TrackSegment
 from pipeline.planning.baselines import min_distance_ladder, nearest_ik_greedy, random_greedy_stats
 from pipeline.planning.candidates import Candidates, compute_candidates, tool_spins
 from pipeline.planning.cost import CandidatePath, CycleTimeModel, best_by_cost, lift_displacement
+from pipeline.planning.order import OrderProblem, best_variants, solve_order, tour_cost
 from pipeline.planning.physical import PhysicalBranches, physical_branches
 from pipeline.planning.states import States, assign_states
 from pipeline.planning.tntp import Solution, solve_tntp
@@ -111,6 +113,7 @@ def load_context(cell: Cell, progress: Progress | None = None) -> Context:
             f"{where}: {shown} is in collision ({pairs or 'robot, tool, part or obstacles'}"
             f", margin {cell.planner.margin * 1e3:g} mm) ({fix}: collision-free, within the joint limits)"
         )
+    listed_order(cell, seams)  # planner.order names every seam (piece) once: bad input, before planning
     return Context(cell, robot, tool, wp, world, seams, timings, bodies)
 
 
@@ -370,6 +373,419 @@ def compute_baselines(ctx: Context, states: States, model: CycleTimeModel) -> di
 
 
 # ----------------------------------------------------------------------------------------------
+# weld order: which seam first, which way, from where (planner.order)
+
+LOOP_STARTS = (0.0, 0.25, 0.5, 0.75)
+"""Start points tried on a loop, as fractions of its length from its rule start along its rule direction."""
+
+
+def listed_order(cell: Cell, seams: tuple[Seam, ...] | list[Seam]) -> list[int] | None:
+    """Seam indices in the order ``planner.order`` lists them, or None (``optimize`` / ``given``).
+
+    A listed spec seam stands for all its pieces (``name#1``, ``name#2``, ... in their order); a piece
+    by itself is named ``name#k``. Raises SpecError (one line: the spec, ``planner.order``, the
+    unknown, repeated or missing names and the valid ones) unless every seam is named exactly once.
+    """
+    order = cell.planner.order
+    if isinstance(order, str):
+        return None
+    names = [sm.name for sm in seams]
+    valid = ", ".join(names)
+    where = f"{cell.source}: planner.order"
+    out: list[int] = []
+    for name in order:
+        hit = [
+            i for i, sm in enumerate(seams) if sm.name == name or (sm.spec_name == name and "#" in sm.name)
+        ]
+        if not hit:
+            raise SpecError(f"{where}: unknown seam '{name}' (valid: every seam once, of {valid})")
+        again = [names[i] for i in hit if i in out]
+        if again:
+            raise SpecError(
+                f"{where}: '{name}' names {', '.join(again)} again (valid: every seam once, of {valid})"
+            )
+        out += hit
+    missing = [names[i] for i in range(len(seams)) if i not in out]
+    if missing:
+        raise SpecError(f"{where}: seam(s) {', '.join(missing)} missing (valid: every seam once, of {valid})")
+    return out
+
+
+def seam_variants(ctx: Context, seam: Seam) -> list[tuple[bool, float]]:
+    """``(reverse, start fraction)`` of every way ``optimize`` may weld ``seam``; the first is its own.
+
+    An open seam: forward and reversed. A loop: both directions from each of :data:`LOOP_STARTS`. A seam
+    whose spec gives ``start`` or ``direction`` (the user's choice) and a waypoint path: only its own.
+    """
+    spec = next((s for s in ctx.cell.seams if s.name == seam.spec_name), None)
+    if seam.kind == "waypoints" or spec is None or spec.start is not None or spec.direction is not None:
+        return [(False, 0.0)]
+    if seam.closed:
+        return [(r, f) for r in (False, True) for f in LOOP_STARTS]
+    return [(False, 0.0), (True, 0.0)]
+
+
+@dataclass(frozen=True)
+class Weld:
+    """One seam of the weld sequence.
+
+    Attributes:
+        plan: its plan (``plan.seam`` reoriented as welded).
+        reverse: welded against the seam's own orientation (the rules of docs/spec.md or its spec's
+            ``start``/``direction``).
+        start: where the weld begins [m], as arc length from the seam's own start along its own
+            direction (open seams: 0, or the length when reversed).
+        key: (seam index in ``Context.seams``, variant index in :func:`seam_variants`).
+    """
+
+    plan: SeamPlan
+    reverse: bool
+    start: float
+    key: tuple[int, int] = (-1, -1)
+
+
+@dataclass(frozen=True)
+class WeldOrder:
+    """The chosen weld sequence (:func:`order_seams`).
+
+    Attributes:
+        mode: ``planner.order`` (``optimize``, ``given`` or the tuple of names).
+        welds: every seam once, in weld order (seams with nothing reachable after the others, except
+            in a listed or given order, where they keep their place).
+        estimate: estimated cycle time of the sequence, home to home [s]
+            (:func:`~pipeline.planning.cost.cycle_time_estimate` of the chosen plans).
+        air: its time in the air: from home, between seams and back home [s].
+        estimate_given: the same estimate for the spec's order and orientations [s].
+        air_given: its air time [s].
+        method: ``given``, ``fixed`` (a listed order), ``exact`` or ``local`` (:func:`solve_order`).
+        plans: number of seam plans made (every variant tried is a full plan).
+        given_welds: the spec's order and orientations (what ``given`` welds).
+        fallback: why the chosen sequence was given up for ``given_welds`` (:meth:`as_given`), or None.
+        table: every variant's plan, per seam (``table[i][k]``, ``Weld.key``).
+        banned: moves timed as impossible (:func:`plan_in_order`).
+        lifts: (landing, lift-off) clearance masks per variant key (:func:`_end_lifts`).
+        feasible: the sequence avoids every banned move.
+    """
+
+    mode: str | tuple[str, ...]
+    welds: tuple[Weld, ...]
+    estimate: float
+    air: float
+    estimate_given: float
+    air_given: float
+    method: str
+    plans: int
+    given_welds: tuple[Weld, ...] = ()
+    fallback: str | None = None
+    table: list[list[SeamPlan]] = field(default_factory=list, repr=False, compare=False)
+    banned: frozenset = frozenset()
+    lifts: dict = field(default_factory=dict, repr=False, compare=False)
+    feasible: bool = True
+
+    def as_given(self, reason: str) -> WeldOrder:
+        """The spec's sequence instead (``method`` ``given``): e.g. a bridge of the chosen one failed."""
+        return replace(
+            self,
+            welds=self.given_welds,
+            estimate=self.estimate_given,
+            air=self.air_given,
+            method="given",
+            fallback=reason,
+        )
+
+    @property
+    def seam_plans(self) -> list[SeamPlan]:
+        """The plans in weld order."""
+        return [w.plan for w in self.welds]
+
+    def sequence(self) -> list[dict]:
+        """``plan.json`` ``sequence``: ``{seam, direction, start}`` per seam, in weld order."""
+        return [
+            {"seam": w.plan.seam.name, "direction": "reverse" if w.reverse else "forward", "start": w.start}
+            for w in self.welds
+        ]
+
+
+def _unreached(sp: SeamPlan) -> int:
+    """Waypoints of the seam (within its length) that no configuration reaches."""
+    st = sp.states
+    return int(np.count_nonzero((sp.chosen < 0) & (st.s < sp.seam.length - 1e-12)))
+
+
+def _eligible(plans: list[SeamPlan], lifts: list[tuple[int, int]]) -> list[int]:
+    """Indices of the variants ``optimize`` may choose among a seam's plans (the time decides among them).
+
+    Those the torch can land on and lift off at some clearance (``lifts``: :func:`_end_lifts`; all, if
+    none can), then the fewest unreachable waypoints (within one: a shifted loop start samples other
+    points), then the fewest reconfigurations; none if no variant reaches anything.
+    """
+    ok = [k for k, sp in enumerate(plans) if np.any(sp.chosen >= 0)]
+    ok = [k for k in ok if lifts[k][0] and lifts[k][1]] or ok
+    if not ok:
+        return []
+    un = {k: _unreached(plans[k]) for k in ok}
+    ok = [k for k in ok if un[k] <= min(un.values()) + 1]
+    least = min(plans[k].solution.reconfigurations for k in ok)
+    return [k for k in ok if plans[k].solution.reconfigurations == least]
+
+
+def _ends(sp: SeamPlan) -> tuple[np.ndarray, np.ndarray]:
+    """First and last chosen configurations (6,), (6,) [rad] of a seam plan with something to weld."""
+    q = sp.states.candidates.q[sp.chosen[sp.chosen >= 0]]
+    return q[0], q[-1]
+
+
+def order_problem(ctx: Context, plans: list[SeamPlan], group: list[int]) -> OrderProblem:
+    """The sequencing instance of seam plans (one per variant; ``group``: the seam of each).
+
+    Weld time: each plan's estimate (``best.time``); moves: :meth:`CycleTimeModel.home_time` from home to
+    the first chosen configuration and from the last back, :meth:`CycleTimeModel.bridge_time` (lift-off,
+    straight joint move, landing) from the last configuration of one to the first of the next: the
+    terms of :func:`~pipeline.planning.cost.cycle_time_estimate`.
+    """
+    model = cycle_time_model(ctx, plans[0].states)
+    first, last = (np.array(a) for a in zip(*(_ends(sp) for sp in plans), strict=True))
+    v = len(plans)
+    lifts = model.lifts(np.concatenate([first, last]))
+    lf = type(lifts)(lifts.dq[:v], lifts.time[:v])
+    ll = type(lifts)(lifts.dq[v:], lifts.time[v:])
+    u, w = np.repeat(np.arange(v), v), np.tile(np.arange(v), v)  # pair (u, w): end of u -> start of w
+    air = model.bridge_time(
+        last[u], first[w], type(lifts)(ll.dq[u], ll.time[u]), type(lifts)(lf.dq[w], lf.time[w])
+    ).reshape(v, v)
+    return OrderProblem(
+        np.asarray(group),
+        np.array([sp.best.time for sp in plans]),
+        air,
+        model.home_time(ctx.home, first, lf),
+        model.home_time(ctx.home, last, ll),
+    )
+
+
+Move = tuple[tuple[int, int] | None, tuple[int, int] | None]
+"""A move between two seam variants ``(seam index, variant index)``; None: home."""
+
+
+def order_seams(
+    ctx: Context,
+    progress: Progress | None = None,
+    *,
+    plans: list[list[SeamPlan]] | None = None,
+    banned: frozenset[Move] = frozenset(),
+    lifts: dict[tuple[int, int], tuple[int, int]] | None = None,
+) -> WeldOrder:
+    """Plan every seam, in each of its variants if the order is optimised, and choose the sequence.
+
+    ``planner.order``: ``given`` plans each seam once as the spec orients it and keeps the spec's order;
+    a list of names keeps that order and chooses each seam's variant (:func:`seam_variants`); ``optimize``
+    chooses order and variants. With one seam there is nothing to order: only its own variant is planned
+    (the spec's ``direction``/``start`` choose it), whatever the mode. Among a seam's variants only
+    the ones :func:`_eligible` keeps may be chosen (the torch can land on and lift off them, then the
+    fewest unreachable waypoints, then the fewest reconfigurations); the estimated cycle time
+    (:func:`order_problem`) decides among them (:func:`~pipeline.planning.order.solve_order`: exact up
+    to ``ORDER_EXACT_MAX`` seams).
+
+    ``plans``: the variant plans of an earlier call (``WeldOrder.table``; nothing is planned again);
+    ``banned``: moves that failed to plan (:class:`TransferFailed`), timed as impossible; moves onto
+    (off) a variant whose first (last) configuration no lift frees are avoided too where possible
+    (``lifts``: the clearance masks of :func:`_end_lifts`, computed once).
+    """
+    say = progress or (lambda _m: None)
+    seams, mode = ctx.seams, ctx.cell.planner.order
+    listed = listed_order(ctx.cell, seams)
+    fixed = mode == "given" or len(seams) == 1  # one seam: nothing to order, its own variant only
+    variants = [[(False, 0.0)] if fixed else seam_variants(ctx, sm) for sm in seams]
+    if plans is None:
+        plans = []
+        for sm, vs in zip(seams, variants, strict=True):
+            row = []
+            for rev, f in vs:
+                own = not rev and f == 0.0
+                say(
+                    f"plan seam {sm.name}"
+                    + ("" if own else f" ({'reverse' if rev else 'forward'}, from {f:g})")
+                )
+                row.append(plan_seam(ctx, sm if own else sm.reoriented(rev, f)))
+            plans.append(row)
+    t0 = time.perf_counter()
+    welding = [i for i in range(len(seams)) if np.any(plans[i][0].chosen >= 0)]
+    own_plans = [plans[i][0] for i in welding]
+    given_problem = order_problem(ctx, own_plans, list(range(len(welding)))) if welding else None
+    given = best_variants(given_problem, range(len(welding))) if given_problem else None
+    picks = {i: 0 for i in range(len(seams))}
+    method = "given"
+    feasible = True
+    order = list(range(len(seams)))
+    if fixed or not welding:
+        chosen = given
+    else:
+        if lifts is None:  # (landing, lift-off) clearance masks of every variant, once
+            lifts = {
+                (i, k): _end_lifts(ctx, sp)
+                for i, row in enumerate(plans)
+                for k, sp in enumerate(row)
+                if np.any(sp.chosen >= 0)
+            }
+        cand = {
+            i: _eligible(plans[i], [lifts.get((i, k), (0, 0)) for k in range(len(plans[i]))])
+            for i in range(len(seams))
+        }
+        live = [i for i in range(len(seams)) if cand[i]]  # seams with something to weld
+        flat = [(i, k) for i in live for k in cand[i]]
+        plain = order_problem(ctx, [plans[i][k] for i, k in flat], [live.index(i) for i, _ in flat])
+        seq = None if listed is None else [live.index(i) for i in listed if i in live]
+        unliftable = _unliftable([lifts[key] for key in flat], flat)
+        chosen = solve_order(_banned(plain, flat, banned | unliftable), seq)
+        feasible = math.isfinite(chosen.cost)
+        if not feasible:  # no sequence avoids the ends the torch cannot lift from (estimated): the best
+            chosen = solve_order(_banned(plain, flat, banned), seq)
+            feasible = math.isfinite(chosen.cost)
+        cost, air = tour_cost(plain, chosen.variants)
+        chosen = replace(chosen, cost=cost, air=air)
+        method = chosen.method
+        for v in chosen.variants:
+            i, k = flat[v]
+            picks[i] = k
+        rest = [i for i in range(len(seams)) if i not in live]
+        if listed is None:
+            order = [live[s] for s in chosen.seams] + rest
+        else:
+            order = listed
+    welds = tuple(
+        Weld(
+            plans[i][picks[i]],
+            variants[i][picks[i]][0],
+            _start(seams[i], *variants[i][picks[i]]),
+            (i, picks[i]),
+        )
+        for i in order
+    )
+    dt = time.perf_counter() - t0
+    ctx.timings["order"] = dt
+    return WeldOrder(
+        mode=mode,
+        welds=welds,
+        estimate=0.0 if chosen is None else chosen.cost,
+        air=0.0 if chosen is None else chosen.air,
+        estimate_given=0.0 if given is None else given.cost,
+        air_given=0.0 if given is None else given.air,
+        method=method,
+        plans=sum(len(r) for r in plans),
+        given_welds=tuple(Weld(plans[i][0], False, 0.0, (i, 0)) for i in range(len(seams))),
+        table=plans,
+        banned=banned,
+        lifts=lifts or {},
+        feasible=feasible,
+    )
+
+
+def _end_lifts(ctx: Context, sp: SeamPlan) -> tuple[int, int]:
+    """At which clearances the torch can land on a seam plan's first configuration and lift off its last.
+
+    The bridge planner's own lifts (:func:`~pipeline.motion.lift.landing_path`, ``liftoff_path``,
+    densely collision-checked, the lifted end free in the air) at ``planner.clearance`` and the retries
+    at 1/2, 1/4 and none of it (as :func:`_robust`, which uses one clearance for both ends of a move).
+
+    Returns:
+        (landing, lift-off) bit masks: bit j set if the j-th clearance of the retries works.
+    """
+    kw = _bridge_kwargs(ctx, 0)
+    c = sp.states.candidates
+    idx = np.flatnonzero(sp.chosen >= 0)
+    masks = []
+    for i, fn, what, end in ((idx[0], landing_path, "landing", 0), (idx[-1], liftoff_path, "lift-off", -1)):
+        q, T = c.q[sp.chosen[i]], ctx.T_base_world @ sp.tcp_poses(i, i)[0]
+        mask = 0
+        for j, f in enumerate((1.0, 0.5, 0.25, 0.0)):
+            lim = {"max_step": DEFAULT_MAX_STEP, "lower": kw["lower"], "upper": kw["upper"]}
+            lift = fn(q, T, kw["T_tool0_tcp"], kw["ik"], f * kw["clearance"], **lim)
+            lift = check_lift(lift, ctx.are_free, DEFAULT_RESOLUTION, what)
+            if lift.ok and ctx.world.is_free(lift.Q[end], air=True):
+                mask |= 1 << j
+        masks.append(mask)
+    return masks[0], masks[1]
+
+
+def _unliftable(ends: list[tuple[int, int]], flat: list[tuple[int, int]]) -> frozenset[Move]:
+    """The moves whose lift-off and landing work at no common clearance (``ends``: :func:`_end_lifts`)."""
+    out: set[Move] = set()
+    for (land, lift), key in zip(ends, flat, strict=True):
+        if not land:
+            out.add((None, key))
+        if not lift:
+            out.add((key, None))
+        out |= {(key, o) for (o_land, _), o in zip(ends, flat, strict=True) if not lift & o_land}
+    return frozenset(out)
+
+
+def _banned(problem: OrderProblem, flat: list[tuple[int, int]], banned: frozenset[Move]) -> OrderProblem:
+    """``problem`` (variants ``flat``: (seam, variant) each) with the ``banned`` moves impossible."""
+    if not banned:
+        return problem
+    at = {key: v for v, key in enumerate(flat)}
+    air, h_in, h_out = (np.array(a) for a in (problem.air, problem.home_in, problem.home_out))
+    for a, b in banned:
+        if a is None and b in at:
+            h_in[at[b]] = np.inf
+        elif b is None and a in at:
+            h_out[at[a]] = np.inf
+        elif a in at and b in at:
+            air[at[a], at[b]] = np.inf
+    return OrderProblem(problem.group, problem.weld, air, h_in, h_out)
+
+
+MAX_ORDER_RETRIES = 4
+"""How many failed moves between seams :func:`plan_in_order` bans and re-orders around before it falls
+back to the spec's sequence."""
+
+
+def plan_in_order(ctx: Context, order: WeldOrder, progress: Progress | None = None) -> tuple[WeldOrder, Plan]:
+    """:func:`build_plan` of the weld sequence; a move between seams that cannot be planned is banned.
+
+    The estimate cannot foresee every failed transfer (a landing whose lifted torch collides, OMPL
+    finding no path in time): the failed move is timed as impossible and the sequence chosen again
+    (:func:`order_seams` on the same plans), up to :data:`MAX_ORDER_RETRIES` times; then, or when no
+    sequence avoids the banned moves, the spec's own sequence is planned (``WeldOrder.fallback`` says
+    why). Returns the sequence actually planned and its plan.
+
+    Raises:
+        PlanningError: the spec's own sequence fails too (as without ``planner.order``).
+    """
+    for attempt in range(MAX_ORDER_RETRIES + 1):
+        try:
+            return order, build_plan(ctx, order.seam_plans, progress)
+        except TransferFailed as fail:
+            if order.method == "given":
+                raise fail.error from None
+            keys = [w.key for w in order.welds]
+            move = tuple(None if at is None else keys[at] for at in (fail.frm, fail.to))
+            new = None
+            if attempt < MAX_ORDER_RETRIES:
+                new = order_seams(
+                    ctx,
+                    progress,
+                    plans=order.table,
+                    banned=order.banned | {move},
+                    lifts=order.lifts,
+                )
+            if new is None or not new.feasible:
+                order = order.as_given(str(fail.error))
+                try:
+                    return order, build_plan(ctx, order.seam_plans, progress)
+                except TransferFailed as again:
+                    raise again.error from None
+            order = replace(new, fallback=None)
+    raise AssertionError("unreachable")  # pragma: no cover
+
+
+def _start(seam: Seam, reverse: bool, fraction: float) -> float:
+    """Where the weld of a variant begins [m] along the seam's own orientation."""
+    if seam.closed:
+        return fraction * seam.length
+    return seam.length if reverse else 0.0
+
+
+# ----------------------------------------------------------------------------------------------
 # plan: tracks and bridges
 
 
@@ -476,9 +892,11 @@ class _TrackEndFailed(PlanningError):
     ``ends``: (seam plan, waypoint, +1 to move the start forward | -1 to move the end back).
     """
 
-    def __init__(self, error: PlanningError, ends: list[tuple[SeamPlan, int, int]]):
+    def __init__(
+        self, error: PlanningError, ends: list[tuple[SeamPlan, int, int]], transfer: PlanningError | None
+    ):
         super().__init__(str(error))
-        self.error, self.ends = error, ends
+        self.error, self.ends, self.transfer = error, ends, transfer
 
 
 MAX_END_TRIMS = 16
@@ -702,6 +1120,22 @@ MAX_SWITCH_RETRIES = 8
 """How many times :func:`build_plan` moves a reconfiguration whose bridge cannot be built (see there)."""
 
 
+class TransferFailed(PlanningError):
+    """A move between seams (or from / back to home) could not be planned.
+
+    ``frm``, ``to``: positions in ``build_plan``'s ``seam_plans`` of the seams it joins (None: home).
+    ``error``: the bridge planner's error.
+    """
+
+    def __init__(self, error: PlanningError, frm: int | None, to: int | None):
+        super().__init__(str(error))
+        self.error, self.frm, self.to = error, frm, to
+
+
+def _position(seam_plans: list[SeamPlan], sp: SeamPlan) -> int:
+    return next(i for i, x in enumerate(seam_plans) if x is sp)
+
+
 class _SwitchFailed(PlanningError):
     """A reconfiguration's bridge failed at the switch point the second cost chose (internal)."""
 
@@ -768,16 +1202,19 @@ def build_plan(ctx: Context, seam_plans: list[SeamPlan], progress: Progress | No
             for sp, i, step in fail.ends:
                 k = next(n for n, x in enumerate(seam_plans) if x is sp)
                 new = trim_track_end(ctx, seam_plans[k], i, step)
-                if new is None or trims > MAX_END_TRIMS:
-                    raise fail.error from None
+                if new is None or trims > MAX_END_TRIMS:  # a move between seams: another order may do
+                    raise (fail.transfer or fail.error) from None
                 seam_plans[k] = new
 
 
-def _air_ends(robust, fn, *args, frm=None, to=None, **kw):
+def _air_ends(robust, fn, *args, frm=None, to=None, moved=None, **kw):
     """``robust(fn, *args, **kw)`` for a bridge from the track ``frm`` and/or to the track ``to``.
 
-    ``frm``/``to``: (seam plan, i0, i1), or None for home. Raises :class:`_TrackEndFailed` with the
-    track ends to move when no clearance lifts off ``frm``'s end or lands on ``to``'s start.
+    ``frm``/``to``: (seam plan, i0, i1), or None for home. ``moved``: for a move between seams (or
+    from / to home), the positions of the seams it joins (:class:`TransferFailed`), else None.
+    Raises :class:`_TrackEndFailed` with the track ends to move when no clearance lifts off
+    ``frm``'s end or lands on ``to``'s start (and the TransferFailed to raise if no end can move);
+    TransferFailed for any other failure of a move between seams.
     """
     try:
         return robust(fn, *args, **kw)
@@ -787,9 +1224,16 @@ def _air_ends(robust, fn, *args, frm=None, to=None, **kw):
             ends.append((frm[0], frm[2], -1))
         if err.landing and to is not None:
             ends.append((to[0], to[1], +1))
-        if not ends:
+        transfer = None if moved is None else TransferFailed(err, *moved)
+        if ends:
+            raise _TrackEndFailed(err, ends, transfer) from None
+        if transfer is not None:
+            raise transfer from None
+        raise
+    except PlanningError as err:
+        if moved is None:
             raise
-        raise _TrackEndFailed(err, ends) from None
+        raise TransferFailed(err, *moved) from None
 
 
 def _build_plan(ctx: Context, seam_plans: list[SeamPlan], progress: Progress | None = None) -> Plan:
@@ -825,7 +1269,18 @@ def _build_plan(ctx: Context, seam_plans: list[SeamPlan], progress: Progress | N
     q0, T0, at0 = end(tracks[0][0], tracks[0][1])
     say("bridges: approach")
     where = f"approach from home to {at0[0]} s={at0[1]:.4f} m"
-    b, note = _air_ends(_robust, approach, ctx.home, q0, T0, ctx=ctx, k=0, where=where, to=tracks[0])
+    b, note = _air_ends(
+        _robust,
+        approach,
+        ctx.home,
+        q0,
+        T0,
+        ctx=ctx,
+        k=0,
+        where=where,
+        to=tracks[0],
+        moved=(None, _position(seam_plans, tracks[0][0])),
+    )
     segments += _bridge_segments(b, where + note, (None, math.nan), at0, ctx)
     head: _Point | None = None  # where the current track lands (None: at its first waypoint)
     for k, (sp, i0, i1) in enumerate(tracks):
@@ -862,40 +1317,73 @@ def _build_plan(ctx: Context, seam_plans: list[SeamPlan], progress: Progress | N
                 q_b, T_b, at_b = end(nsp, n0)
                 if nsp is sp:
                     reason = f"unreachable gap s={at_a[1]:.4f}..{at_b[1]:.4f} m on {at_a[0]}"
+                    b, note = _air_ends(
+                        _robust,
+                        bridge,
+                        q_a,
+                        T_a,
+                        q_b,
+                        T_b,
+                        ctx=ctx,
+                        k=k + 1,
+                        where=reason,
+                        frm=(sp, i0, i1),
+                        to=tracks[k + 1],
+                    )
                 else:
                     reason = f"transfer from {at_a[0]} to {at_b[0]}"
-                b, note = _air_ends(
-                    _robust,
-                    bridge,
-                    q_a,
-                    T_a,
-                    q_b,
-                    T_b,
-                    ctx=ctx,
-                    k=k + 1,
-                    where=reason,
-                    frm=(sp, i0, i1),
-                    to=tracks[k + 1],
-                )
+                    b, note = _air_ends(
+                        _robust,
+                        bridge,
+                        q_a,
+                        T_a,
+                        q_b,
+                        T_b,
+                        ctx=ctx,
+                        k=k + 1,
+                        where=reason,
+                        frm=(sp, i0, i1),
+                        to=tracks[k + 1],
+                        moved=(_position(seam_plans, sp), _position(seam_plans, nsp)),
+                    )
             bridge_segs = _bridge_segments(b, reason + note, at_a, at_b, ctx)
         segments += _tracks(sp, i0, i1, head, tail)
         segments += bridge_segs
         head = next_head
     where = f"return to home from {at_a[0]} s={at_a[1]:.4f} m"
     b, note = _air_ends(
-        _robust, retreat, q_a, T_a, ctx.home, ctx=ctx, k=len(tracks), where=where, frm=tracks[-1]
+        _robust,
+        retreat,
+        q_a,
+        T_a,
+        ctx.home,
+        ctx=ctx,
+        k=len(tracks),
+        where=where,
+        frm=tracks[-1],
+        moved=(_position(seam_plans, tracks[-1][0]), None),
     )
     segments += _bridge_segments(b, where + note, at_a, (None, math.nan), ctx)
     return Plan(tuple(segments), ctx.robot.joint_names, robot=ctx.robot.name)
 
 
 __all__ = [
+    "LOOP_STARTS",
+    "MAX_ORDER_RETRIES",
+    "TransferFailed",
     "cycle_time_model",
     "Context",
     "SeamPlan",
+    "Weld",
+    "WeldOrder",
     "build_plan",
     "compute_baselines",
+    "listed_order",
     "load_context",
+    "order_problem",
+    "order_seams",
+    "plan_in_order",
     "plan_seam",
     "reselect_switches",
+    "seam_variants",
 ]

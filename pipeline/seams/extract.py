@@ -163,6 +163,44 @@ class Seam:
         s = np.atleast_1d(np.asarray(s_query, dtype=float))
         return self._curve.evaluate(s)
 
+    def reoriented(self, reverse: bool = False, start_fraction: float = 0.0) -> Seam:
+        """The same seam welded the other way and/or (a loop) from another start, same sampling.
+
+        Args:
+            reverse: travel the other way (x_tcp flips, and so does the push/drag of a travel angle).
+            start_fraction: where the weld starts, as a fraction in [0, 1) of the length along this
+                seam's own direction (loops only; an open seam starts at an end: 0, and reversed it
+                starts at its other end).
+
+        Returns:
+            A seam with the same name, the same arc lengths ``s`` (so the same spacing) and the curve's
+            frame rule evaluated along the new orientation; ``(False, 0.0)`` gives this seam's poses.
+            A seam with corner pivots is sampled again (its pivots' ends stay waypoints).
+        """
+        where = f"pipeline.seams.extract.Seam.reoriented {self.name}"
+        if self._curve is None or self.kind == "waypoints":
+            raise ValueError(f"{where}: only a seam of a part (with its curve) can be reoriented")
+        f = float(start_fraction)
+        if not (0.0 <= f < 1.0) or (f != 0.0 and not self.closed):
+            raise ValueError(f"{where}: start_fraction must be in [0, 1) on a loop and 0 on an open seam")
+        cv = self._curve.reoriented(bool(reverse), f * self.length)
+        s = cv.sample_s(cv.spacing) if cv.pivots else self.s  # pivots move: their ends are waypoints
+        T, P, N = cv.evaluate(s)
+        return Seam(
+            self.name,
+            s,
+            T,
+            P,
+            N,
+            self.closed,
+            self.kind,
+            self.spec_name,
+            cv,
+            self.solids,
+            cv.pivots,
+            self.source,
+        )
+
 
 # ----------------------------------------------------------------------------------------------
 # analytic surfaces (signed distance + gradient), world frame
@@ -541,6 +579,20 @@ class _Curve:
 
     pivots: tuple[tuple[float, float, float], ...] = ()
 
+    def reoriented(self, reverse: bool, start: float) -> _Curve:
+        """The same curve from arc length ``start`` [m] of its current orientation, reversed if ``reverse``.
+
+        Only the orientation changes (``sign``, ``s0``; an open curve's start stays at an end: reversed,
+        it starts at the other one); spline, normals and arc-length table are shared.
+        """
+        cv = copy.copy(self)
+        if self.closed:
+            cv.s0 = float(self.raw(np.array([start]))[0])
+        elif reverse:
+            cv.s0 = self.L - self.s0
+        cv.sign = -self.sign if reverse else self.sign
+        return cv
+
     def moved(self, T: np.ndarray, spec: SeamSpec) -> _Curve:
         """The same curve moved rigidly by T (4, 4), re-oriented by the start/direction rules.
 
@@ -644,10 +696,26 @@ class _CornerCurve:
     nearest ``spec.start``.
     """
 
-    def __init__(self, pc: _Piece, surfaces: list, process, spec: SeamSpec) -> None:
+    def __init__(
+        self,
+        pc: _Piece,
+        surfaces: list,
+        process,
+        spec: SeamSpec,
+        *,
+        order: tuple[np.ndarray, np.ndarray] | None = None,
+        start_point: np.ndarray | None = None,
+    ) -> None:
+        """Sections and pivots of piece ``pc``.
+
+        ``order``: node and segment order (default: the rules); ``start_point``: a loop starts at the
+        section point nearest it (default: ``spec.start``, else the rule's).
+        """
         self._args = (pc, surfaces, process, spec)
         self.closed = pc.closed
-        nodes, segs = _rule_order(pc.P, pc.closed, spec)
+        self.spacing = process.spacing
+        nodes, segs = order if order is not None else _rule_order(pc.P, pc.closed, spec)
+        self._order = (nodes, segs)
         P, N = pc.P[nodes], pc.N[nodes]
         S = None if pc.S is None else pc.S[segs]
         m = len(P)
@@ -686,14 +754,15 @@ class _CornerCurve:
             Slerp(np.array([0.0, 1.0]), np.stack(it[1][:2])) if it[0] == "pivot" else None for it in items
         ]
         self.s0 = 0.0
+        target = start_point if start_point is not None else spec.start
         if self.closed:
-            if spec.start is not None:
+            if target is not None:
                 best = min(
-                    (float(np.min(np.linalg.norm(sec.P_dense - spec.start, axis=1))), k)
+                    (float(np.min(np.linalg.norm(sec.P_dense - target, axis=1))), k)
                     for k, sec in enumerate(self.sections)
                 )[1]
                 sec = self.sections[best]
-                j = int(np.argmin(np.linalg.norm(sec.P_dense - spec.start, axis=1)))
+                j = int(np.argmin(np.linalg.norm(sec.P_dense - target, axis=1)))
                 self.s0 = float(self.B[self._item_of_section(best)] + sec.s_dense[j])
             else:  # the middle of the section holding the rule's start node
                 k = int(np.searchsorted(np.asarray(bounds), i0, side="right")) - 1
@@ -758,6 +827,7 @@ class _CornerCurve:
         Sections are sampled at most ``spacing`` apart (+0.1 %), pivots at most :data:`PIVOT_STEP` of
         rotation.
         """
+        self.spacing = spacing
         starts = (self.B - self.s0) % self.L if self.closed else self.B
         cuts = np.unique(
             np.concatenate([[0.0, self.L], starts[(starts > 1e-12) & (starts < self.L - 1e-12)]])
@@ -775,6 +845,26 @@ class _CornerCurve:
                 n = max(1, math.ceil(obj[5] * (b - a) / length / PIVOT_STEP - 1e-9))
             out.append(np.linspace(a, b, n + 1)[1:])
         return np.concatenate(out)
+
+    def reoriented(self, reverse: bool, start: float) -> _CornerCurve:
+        """The same seam from path parameter ``start`` [m] of this orientation, reversed if ``reverse``.
+
+        A loop starts at the section point nearest the point at ``start`` (a start inside a pivot:
+        its corner); an open seam reversed starts at its other end.
+        """
+        pc, surfaces, process, spec = self._args
+        nodes, segs = self._order
+        m = len(nodes)
+        if reverse and self.closed:
+            nodes = np.r_[nodes[:1], nodes[1:][::-1]]
+            forward = (nodes[1] - nodes[0]) % m == 1  # along the piece's own node numbering
+            segs = nodes if forward else np.roll(nodes, -1)
+        elif reverse:
+            nodes, segs = nodes[::-1], segs[::-1]
+        point = self.evaluate(np.array([start]))[1][0] if self.closed else None
+        cv = _CornerCurve(pc, surfaces, process, spec, order=(nodes, segs), start_point=point)
+        cv.spacing = self.spacing
+        return cv
 
     def moved(self, T: np.ndarray, spec: SeamSpec) -> _CornerCurve:
         """The same seam moved rigidly by T (4, 4), oriented again by the rules with ``spec``."""
