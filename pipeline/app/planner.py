@@ -1315,37 +1315,16 @@ def _build_plan(ctx: Context, seam_plans: list[SeamPlan], progress: Progress | N
                         raise _SwitchFailed(err, sp, qs) from None
             else:
                 q_b, T_b, at_b = end(nsp, n0)
+                moved = None  # an unreachable gap inside a seam is no move between seams
                 if nsp is sp:
                     reason = f"unreachable gap s={at_a[1]:.4f}..{at_b[1]:.4f} m on {at_a[0]}"
-                    b, note = _air_ends(
-                        _robust,
-                        bridge,
-                        q_a,
-                        T_a,
-                        q_b,
-                        T_b,
-                        ctx=ctx,
-                        k=k + 1,
-                        where=reason,
-                        frm=(sp, i0, i1),
-                        to=tracks[k + 1],
-                    )
                 else:
                     reason = f"transfer from {at_a[0]} to {at_b[0]}"
-                    b, note = _air_ends(
-                        _robust,
-                        bridge,
-                        q_a,
-                        T_a,
-                        q_b,
-                        T_b,
-                        ctx=ctx,
-                        k=k + 1,
-                        where=reason,
-                        frm=(sp, i0, i1),
-                        to=tracks[k + 1],
-                        moved=(_position(seam_plans, sp), _position(seam_plans, nsp)),
-                    )
+                    moved = (_position(seam_plans, sp), _position(seam_plans, nsp))
+                b, note = _air_ends(
+                    _robust, bridge, q_a, T_a, q_b, T_b, ctx=ctx, k=k + 1, where=reason,
+                    frm=(sp, i0, i1), to=tracks[k + 1], moved=moved,
+                )  # fmt: skip
             bridge_segs = _bridge_segments(b, reason + note, at_a, at_b, ctx)
         segments += _tracks(sp, i0, i1, head, tail)
         segments += bridge_segs

@@ -54,7 +54,7 @@ from pipeline.errors import SpecError
 from pipeline.geometry.arrays import readonly
 from pipeline.geometry.edges import chain_segments, paired_edges
 from pipeline.geometry.spline import CubicSpline, PchipInterpolator, Slerp, linear_spline
-from pipeline.geometry.transforms import rot_x, rot_y
+from pipeline.geometry.transforms import rot_x, rot_y, rotation_angle
 from pipeline.seams.detect import SOURCES, detect_joints, solid_bodies
 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(3)
@@ -458,6 +458,41 @@ class _RigidRotations:
         return self.R @ self.f(t)
 
 
+def _forward(a: np.ndarray, b: np.ndarray, spec: SeamSpec) -> bool:
+    """Whether an open curve from ``a`` to ``b`` (3,) runs as the start/direction rules say.
+
+    Its start is the end nearest ``spec.start``, else it runs along ``spec.direction`` (end to end),
+    else it starts at the end of larger (x, y, z) (rounded to 0.1 um).
+    """
+    if spec.start is not None:
+        return bool(np.linalg.norm(a - spec.start) <= np.linalg.norm(b - spec.start))
+    if spec.direction is not None:
+        return float((b - a) @ spec.direction) >= 0
+    return tuple(np.round(a, 7)) >= tuple(np.round(b, 7))
+
+
+def _loop_sign(P: np.ndarray) -> float:
+    """+1 if the loop through P (m, 3) (last point not repeated) runs counter-clockwise, else -1.
+
+    Counter-clockwise about the first world axis among +z, +x, +y that carries >= 10 % of the loop's
+    area vector.
+    """
+    c = P.mean(0)
+    A = 0.5 * np.sum(np.cross(P - c, np.roll(P, -1, axis=0) - c), axis=0)
+    for e in (2, 0, 1):
+        if abs(A[e]) >= 0.1 * np.linalg.norm(A):
+            return 1.0 if A[e] > 0 else -1.0
+    return 1.0
+
+
+def _rule_start(P: np.ndarray, spec: SeamSpec) -> int:
+    """Index of a loop's start point in P (m, 3): nearest ``spec.start``, else the largest (x, y, z)."""
+    if spec.start is not None:
+        return int(np.argmin(np.linalg.norm(P - spec.start, axis=1)))
+    r = np.round(P, 7)
+    return int(np.lexsort((r[:, 2], r[:, 1], r[:, 0]))[-1])
+
+
 class _Curve:
     """Spline through snapped seam points with analytic or smoothed mesh normals, oriented."""
 
@@ -514,34 +549,15 @@ class _Curve:
         Pd, L = self.P_dense, self.L
         self.sign, self.s0 = 1.0, 0.0
         if self.closed:
-            c = Pd.mean(0)
-            A = 0.5 * np.sum(np.cross(Pd[:-1] - c, Pd[1:] - c), axis=0)
-            for e in (2, 0, 1):
-                if abs(A[e]) >= 0.1 * np.linalg.norm(A):
-                    self.sign = 1.0 if A[e] > 0 else -1.0
-                    break
-            if spec.start is not None:
-                i = int(np.argmin(np.linalg.norm(Pd - spec.start, axis=1)))
-            else:
-                r = np.round(Pd[:-1], 7)
-                i = int(np.lexsort((r[:, 2], r[:, 1], r[:, 0]))[-1])
-            self.s0 = float(self.s_dense[i])
+            self.sign = _loop_sign(Pd[:-1])
+            self.s0 = float(self.s_dense[_rule_start(Pd[:-1], spec)])
             if spec.direction is not None:
                 t = self.spl(float(self.U(self.s0)), 1) * self.sign
                 dot = float(t @ spec.direction)
                 if abs(dot) > 1e-9 * np.linalg.norm(t):
                     self.sign *= 1.0 if dot > 0 else -1.0
-        else:
-            a, b = Pd[0], Pd[-1]
-            if spec.start is not None:
-                forward = np.linalg.norm(a - spec.start) <= np.linalg.norm(b - spec.start)
-            elif spec.direction is not None:
-                forward = float((b - a) @ spec.direction) >= 0
-            else:
-                ra, rb = tuple(np.round(a, 7)), tuple(np.round(b, 7))
-                forward = ra >= rb
-            if not forward:
-                self.sign, self.s0 = -1.0, L
+        elif not _forward(Pd[0], Pd[-1], spec):
+            self.sign, self.s0 = -1.0, L
 
     def raw(self, s: np.ndarray) -> np.ndarray:
         """Arc length in the spline's own parametrisation for seam arc lengths ``s`` (K,) [m]."""
@@ -645,38 +661,16 @@ def _rule_order(P: np.ndarray, closed: bool, spec: SeamSpec) -> tuple[np.ndarray
     """
     m = len(P)
     if not closed:
-        a, b = P[0], P[-1]
-        if spec.start is not None:
-            forward = np.linalg.norm(a - spec.start) <= np.linalg.norm(b - spec.start)
-        elif spec.direction is not None:
-            forward = float((b - a) @ spec.direction) >= 0
-        else:
-            forward = tuple(np.round(a, 7)) >= tuple(np.round(b, 7))
+        forward = _forward(P[0], P[-1], spec)
         nodes = np.arange(m) if forward else np.arange(m)[::-1]
         return nodes, (np.arange(m - 1) if forward else np.arange(m - 1)[::-1])
-    c = P.mean(0)
-    A = 0.5 * np.sum(np.cross(P - c, np.roll(P, -1, axis=0) - c), axis=0)
-    sign = 1
-    for e in (2, 0, 1):
-        if abs(A[e]) >= 0.1 * np.linalg.norm(A):
-            sign = 1 if A[e] > 0 else -1
-            break
-    if spec.start is not None:
-        i = int(np.argmin(np.linalg.norm(P - spec.start, axis=1)))
-    else:
-        r = np.round(P, 7)
-        i = int(np.lexsort((r[:, 2], r[:, 1], r[:, 0]))[-1])
+    sign, i = int(_loop_sign(P)), _rule_start(P, spec)
     if spec.direction is not None:
         t = P[(i + 1) % m] - P[i] if sign > 0 else P[i - 1] - P[i]
         if float(t @ spec.direction) < 0:
             sign = -sign
     nodes = (i + sign * np.arange(m)) % m
     return nodes, (nodes if sign > 0 else np.roll(nodes, -1))
-
-
-def _rotation_angle(Ra: np.ndarray, Rb: np.ndarray) -> float:
-    """Angle [rad] of the rotation Ra^T Rb (3, 3)."""
-    return float(np.arccos(np.clip((np.trace(Ra.T @ Rb) - 1.0) / 2.0, -1.0, 1.0)))
 
 
 class _CornerCurve:
@@ -743,7 +737,7 @@ class _CornerCurve:
                 nxt = self.sections[(k + 1) % len(self.sections)]
                 Ta, Pa, Na = sec.evaluate(np.array([sec.L]))
                 Tb, _Pb, Nb = nxt.evaluate(np.zeros(1))
-                theta = _rotation_angle(Ta[0, :3, :3], Tb[0, :3, :3])
+                theta = float(rotation_angle(Ta[:1, :3, :3], Tb[:1, :3, :3])[0])
                 if theta > 1e-9:
                     pv = (Ta[0, :3, :3], Tb[0, :3, :3], Na[0], Nb[0], Pa[0], theta)
                     items.append(("pivot", pv, theta * rate))
