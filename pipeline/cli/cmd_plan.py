@@ -76,15 +76,16 @@ def plan_cmd(
     at: Annotated[
         str | None,
         typer.Option(
-            "--at", help="With a CAD part: x,y,z[,yaw] [mm, deg] of its footprint centre's lowest point."
+            "--at", help="With a CAD part: x,y,z[,yaw] (mm, deg) of its footprint centre's lowest point."
         ),
     ] = None,
 ) -> None:
     """Plan SPEC or a CAD part: fewest reconfigurations, then shortest cycle time; OUT.mcap + OUT.plan.json.
 
-    SPEC may be a CAD file (STEP/STP, GLB/glTF, 3MF): it is planned with every weld joint found
-    automatically, in the default cell (UR5 + torch22, a table at z = 0, the part on it 450 mm in front
-    of the robot) or in --cell's, placed by --at; the generated spec is written as OUT.spec.yaml.
+    SPEC may be a CAD file (STEP/STP, GLB/glTF, 3MF; OBJ/STL/PLY with a --cell whose workpiece.units
+    gives their unit): it is planned with every weld joint found automatically, in the default cell
+    (UR5 + torch22, a table at z = 0, the part on it 450 mm in front of the robot) or in --cell's,
+    placed by --at; the generated spec is written as OUT.spec.yaml.
     """
     from pipeline.app.cadcell import is_cad_file, part_spec_text, write_part_spec
     from pipeline.app.job import NOTHING_REACHABLE_EXIT, run_plan
@@ -99,7 +100,8 @@ def plan_cmd(
         spec = part_spec
     elif cell is not None or at is not None:
         raise SpecError(
-            f"{spec}: --cell and --at are for a CAD part (valid: a .step/.stp/.glb/.gltf/.3mf file)"
+            f"{spec}: --cell and --at are for a CAD part "
+            "(valid: a .step/.stp/.glb/.gltf/.3mf/.obj/.stl/.ply file)"
         )
     err = Console(stderr=True)
     try:
