@@ -200,3 +200,27 @@ def test_3mf_declared_millimetres_come_out_in_metres(tmp_path):
     part = load_cad(path)
     assert part.names == ("block",) and part.units == "mm"
     np.testing.assert_allclose(np.ptp(part.bodies[0].vertices, axis=0), [0.1, 0.05, 0.02], atol=1e-9)
+
+
+def test_connected_components_equal_trimesh_split_without_a_graph_engine():
+    """load_cad's own components (no networkx/scipy at run time) = trimesh's split (scipy, test-only)."""
+    from pipeline.cell.cad import _components
+
+    rng = np.random.default_rng(3)
+    meshes = []
+    for k in range(6):  # boxes, spheres and cylinders, apart (box 1 then moved onto a corner of box 0)
+        shape = (
+            trimesh.creation.box((10, 10, 10)),
+            trimesh.creation.icosphere(2, 4.0),
+            trimesh.creation.cylinder(3.0, 12.0, sections=12),
+        )[k % 3]
+        shape.apply_translation(rng.uniform(-100, 100, 3))
+        meshes.append(shape)
+    meshes[1] = trimesh.creation.box((10, 10, 10))
+    meshes[1].apply_translation(meshes[0].vertices.max(0) + 5.0)  # shares one vertex with box 0
+    m = trimesh.util.concatenate(meshes)
+    m.merge_vertices()
+    ours = sorted(sorted(map(tuple, np.round(c.vertices, 9).tolist())) for c in _components(m))
+    ref = sorted(sorted(map(tuple, np.round(c.vertices, 9).tolist())) for c in m.split(only_watertight=False))
+    assert len(ours) == len(ref) == 6
+    assert ours == ref

@@ -121,3 +121,13 @@ def test_commands_run_without_the_test_extras(tmp_path):
         "--ros2-goal", out / "tee.goal.yaml")  # fmt: skip
     run("report", out / "tee.mcap", "-o", out / "report")
     run("inspect", out / "tee.mcap")
+    # CAD parts: STEP (cascadio), a fused STL split into bodies (no graph engine: networkx and scipy
+    # come only with the test extras), joint detection and its picture
+    from pipeline.resources import workpieces_dir
+
+    cad = workpieces_dir() / "cad"
+    assert "networkx" in blocked and "scipy" in blocked
+    run("seams", cad / "cube_plate.step", "--json", "--png", out / "seams.png")
+    run("plan", cad / "tube_plate.step", "-o", out / "tube.mcap", "-q")
+    run("plan", cad / "lap_fused.stl", "--cell", cad / "cell.yaml", "-o", out / "lap.mcap", "-q")
+    run("verify", out / "lap.mcap")

@@ -273,7 +273,7 @@ def load_cad(path, *, units: str | None = None, scale: float | None = None) -> C
             raise _fail(p, "no triangles in the file (empty mesh)", "valid: a mesh with triangles")
         m = loaded.copy()
         m.merge_vertices()
-        parts = m.split(only_watertight=False) if len(m.faces) else []
+        parts = _components(m)
         parts = sorted(parts, key=lambda c: tuple(np.round(c.vertices.min(0), 9)))
         bodies = [("", c) for c in parts]
     if not bodies:
@@ -281,6 +281,35 @@ def load_cad(path, *, units: str | None = None, scale: float | None = None) -> C
     names = _unique([b[0] for b in bodies])
     out = tuple(_mesh_body(nm, mesh, factor) for nm, (_, mesh) in zip(names, bodies, strict=True))
     return CadPart(out, p, used, 1.0 if scale is None else float(scale))
+
+
+def _components(m):
+    """The connected components of the ``trimesh.Trimesh`` ``m`` (faces sharing an edge), as meshes.
+
+    trimesh's ``split`` needs a graph engine (networkx or scipy), neither a runtime dependency here:
+    labels are propagated over shared edges (minimum label, then pointer jumping) until stable.
+    """
+    F = np.asarray(m.faces, dtype=np.int64)
+    if not len(F):
+        return []
+    e = np.sort(F[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
+    face = np.repeat(np.arange(len(F)), 3)
+    order = np.lexsort((e[:, 1], e[:, 0]))
+    e, face = e[order], face[order]
+    same = np.all(e[1:] == e[:-1], axis=1)
+    a, b = face[:-1][same], face[1:][same]  # face pairs sharing an edge
+    label = np.arange(len(F))
+    while True:
+        low = np.minimum(label[a], label[b])
+        new = label.copy()
+        np.minimum.at(new, a, low)
+        np.minimum.at(new, b, low)
+        new = new[new]  # pointer jumping
+        if np.array_equal(new, label):
+            break
+        label = new
+    _, comp = np.unique(label, return_inverse=True)
+    return [m.submesh([np.flatnonzero(comp == k)], append=True) for k in range(comp.max() + 1)]
 
 
 __all__ = ["CAD_SUFFIXES", "UNITS", "CadBody", "CadPart", "load_cad", "sanitize_name"]
