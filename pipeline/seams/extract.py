@@ -673,6 +673,21 @@ def _rule_order(P: np.ndarray, closed: bool, spec: SeamSpec) -> tuple[np.ndarray
     return nodes, (nodes if sign > 0 else np.roll(nodes, -1))
 
 
+@dataclass(frozen=True, eq=False)
+class _Pivot:
+    """A corner pivot: the TCP on ``point`` (3,) [m] while the frame turns by ``angle`` [rad].
+
+    ``rot``: the rotation from the arriving side's frame to the leaving side's (a ``Slerp`` over
+    [0, 1]); ``n_a``/``n_b``: the surface normals at either end ((k, 3) or (3,)), blended along it.
+    """
+
+    rot: Slerp
+    n_a: np.ndarray
+    n_b: np.ndarray
+    point: np.ndarray
+    angle: float
+
+
 class _CornerCurve:
     """A seam with sharp corners: smooth sections (each a :class:`_Curve`) joined by corner pivots.
 
@@ -706,8 +721,9 @@ class _CornerCurve:
         section point nearest it (default: ``spec.start``, else the rule's).
         """
         self._args = (pc, surfaces, process, spec)
+        self.process = process
         self.closed = pc.closed
-        self.spacing = process.spacing
+        self.spacing = process.spacing  # what Seam.reoriented samples a reoriented copy with
         nodes, segs = order if order is not None else _rule_order(pc.P, pc.closed, spec)
         self._order = (nodes, segs)
         P, N = pc.P[nodes], pc.N[nodes]
@@ -729,7 +745,7 @@ class _CornerCurve:
             sec = _Piece(P[a : b + 1], Nk, False)
             L = float(np.linalg.norm(np.diff(sec.P, axis=0), axis=1).sum())
             self.sections.append(_Curve(sec, surfaces, process, spec, orient=False, inset=min(1e-5, L / 4)))
-        items: list[tuple] = []  # ("track", section) or ("pivot", (T_a, T_b, n_a, n_b, point, theta))
+        items: list[tuple] = []  # ("track", section, length) or ("pivot", _Pivot, length)
         rate = process.travel_speed / process.pivot_speed  # path length per radian of pivot [m/rad]
         for k, sec in enumerate(self.sections):
             items.append(("track", sec, sec.L))
@@ -739,14 +755,11 @@ class _CornerCurve:
                 Tb, _Pb, Nb = nxt.evaluate(np.zeros(1))
                 theta = float(rotation_angle(Ta[:1, :3, :3], Tb[:1, :3, :3])[0])
                 if theta > 1e-9:
-                    pv = (Ta[0, :3, :3], Tb[0, :3, :3], Na[0], Nb[0], Pa[0], theta)
-                    items.append(("pivot", pv, theta * rate))
+                    rot = Slerp(np.array([0.0, 1.0]), np.stack([Ta[0, :3, :3], Tb[0, :3, :3]]))
+                    items.append(("pivot", _Pivot(rot, Na[0], Nb[0], Pa[0], theta), theta * rate))
         self.items = items
         self.B = np.concatenate([[0.0], np.cumsum([it[2] for it in items])])
         self.L = float(self.B[-1])
-        self.rots = [
-            Slerp(np.array([0.0, 1.0]), np.stack(it[1][:2])) if it[0] == "pivot" else None for it in items
-        ]
         self.s0 = 0.0
         target = start_point if start_point is not None else spec.start
         if self.closed:
@@ -771,7 +784,7 @@ class _CornerCurve:
         for i, it in enumerate(self.items):
             if it[0] == "pivot":
                 a = (self.B[i] - self.s0) % self.L if self.closed else self.B[i]
-                out.append((float(a), float(a + it[2]), float(it[1][5])))
+                out.append((float(a), float(a + it[2]), float(it[1].angle)))
         return tuple(sorted(out))
 
     def raw(self, s: np.ndarray) -> np.ndarray:
@@ -795,17 +808,14 @@ class _CornerCurve:
             if kind == "track":
                 Ti, Pi, Ni = obj.evaluate(local)
             else:
-                _Ra, _Rb, na, nb, corner, _theta = obj
                 f = local / length
                 Ti = np.zeros((sel.sum(), 4, 4))
-                Ti[:, :3, :3] = self.rots[i](f)
-                Ti[:, :3, 3] = corner - self._args[2].standoff * Ti[:, :3, 2]
+                Ti[:, :3, :3] = obj.rot(f)
+                Ti[:, :3, 3] = obj.point - self.process.standoff * Ti[:, :3, 2]
                 Ti[:, 3, 3] = 1.0
-                Pi = np.broadcast_to(corner, (sel.sum(), 3))
-                Ni = (
-                    na[None] * (1.0 - f)[(...,) + (None,) * na.ndim]
-                    + nb[None] * f[(...,) + (None,) * na.ndim]
-                )
+                Pi = np.broadcast_to(obj.point, (sel.sum(), 3))
+                w = f[(...,) + (None,) * obj.n_a.ndim]
+                Ni = obj.n_a[None] * (1.0 - w) + obj.n_b[None] * w
                 Ni = Ni / np.linalg.norm(Ni, axis=-1, keepdims=True)
             if N is None:
                 N = np.zeros((k, *Ni.shape[1:]))
@@ -821,7 +831,6 @@ class _CornerCurve:
         Sections are sampled at most ``spacing`` apart (+0.1 %), pivots at most :data:`PIVOT_STEP` of
         rotation.
         """
-        self.spacing = spacing
         starts = (self.B - self.s0) % self.L if self.closed else self.B
         cuts = np.unique(
             np.concatenate([[0.0, self.L], starts[(starts > 1e-12) & (starts < self.L - 1e-12)]])
@@ -836,7 +845,7 @@ class _CornerCurve:
                 # must not get one more waypoint than its 60 mm twin at another pose
                 n = max(1, math.ceil((b - a) / spacing - 1e-3))
             else:
-                n = max(1, math.ceil(obj[5] * (b - a) / length / PIVOT_STEP - 1e-9))
+                n = max(1, math.ceil(obj.angle * (b - a) / length / PIVOT_STEP - 1e-9))
             out.append(np.linspace(a, b, n + 1)[1:])
         return np.concatenate(out)
 
@@ -856,9 +865,7 @@ class _CornerCurve:
         elif reverse:
             nodes, segs = nodes[::-1], segs[::-1]
         point = self.evaluate(np.array([start]))[1][0] if self.closed else None
-        cv = _CornerCurve(pc, surfaces, process, spec, order=(nodes, segs), start_point=point)
-        cv.spacing = self.spacing
-        return cv
+        return _CornerCurve(pc, surfaces, process, spec, order=(nodes, segs), start_point=point)
 
     def moved(self, T: np.ndarray, spec: SeamSpec) -> _CornerCurve:
         """The same seam moved rigidly by T (4, 4), oriented again by the rules with ``spec``."""
