@@ -20,6 +20,7 @@ import numpy as np
 from pipeline.cell.model import Cell
 from pipeline.cell.workpiece import Workpiece, build_workpiece, solid_meshes
 from pipeline.errors import PlanningError, SpecError
+from pipeline.geometry.arrays import inner_hits
 from pipeline.geometry.transforms import inv_T, rot_z
 from pipeline.motion.bridge import Bridge, approach, bridge, retreat
 from pipeline.motion.lift import check_lift, landing_path, liftoff_path
@@ -1097,8 +1098,7 @@ def _tracks(sp: SeamPlan, i0: int, i1: int, head: _Point | None, tail: _Point | 
     on the corner (a fine point), pivots, stops and goes on: exact at every waypoint, no spline
     overshoot. The pieces share their end waypoints; no bridge between them.
     """
-    ends, s = np.asarray(sp.seam.breaks), sp.states.s
-    cuts = [k for k in range(i0 + 1, i1) if np.any(np.abs(ends - s[k]) <= 1e-12)]
+    cuts = [i0 + k for k in inner_hits(sp.states.s[i0 : i1 + 1], sp.seam.breaks)]
     bounds = [i0, *cuts, i1]
     out = []
     for j, (a, b) in enumerate(zip(bounds[:-1], bounds[1:], strict=True)):
@@ -1190,7 +1190,7 @@ def build_plan(ctx: Context, seam_plans: list[SeamPlan], progress: Progress | No
         try:
             return _build_plan(ctx, seam_plans, progress)
         except _SwitchFailed as fail:
-            k = next(i for i, sp in enumerate(seam_plans) if sp is fail.seam_plan)
+            k = _position(seam_plans, fail.seam_plan)
             banned.setdefault(k, []).extend(fail.qs)
             new = reselect_switches(ctx, seam_plans[k], np.array(banned[k]))
             switches += 1
@@ -1200,15 +1200,15 @@ def build_plan(ctx: Context, seam_plans: list[SeamPlan], progress: Progress | No
         except _TrackEndFailed as fail:  # the torch cannot land on / lift off a track's end: move it
             trims += 1
             for sp, i, step in fail.ends:
-                k = next(n for n, x in enumerate(seam_plans) if x is sp)
+                k = _position(seam_plans, sp)
                 new = trim_track_end(ctx, seam_plans[k], i, step)
                 if new is None or trims > MAX_END_TRIMS:  # a move between seams: another order may do
                     raise (fail.transfer or fail.error) from None
                 seam_plans[k] = new
 
 
-def _air_ends(robust, fn, *args, frm=None, to=None, moved=None, **kw):
-    """``robust(fn, *args, **kw)`` for a bridge from the track ``frm`` and/or to the track ``to``.
+def _air_ends(fn, *args, frm=None, to=None, moved=None, **kw):
+    """``_robust(fn, *args, **kw)`` for a bridge from the track ``frm`` and/or to the track ``to``.
 
     ``frm``/``to``: (seam plan, i0, i1), or None for home. ``moved``: for a move between seams (or
     from / to home), the positions of the seams it joins (:class:`TransferFailed`), else None.
@@ -1217,7 +1217,7 @@ def _air_ends(robust, fn, *args, frm=None, to=None, moved=None, **kw):
     TransferFailed for any other failure of a move between seams.
     """
     try:
-        return robust(fn, *args, **kw)
+        return _robust(fn, *args, **kw)
     except _EndsFailed as err:
         ends = []
         if err.liftoff and frm is not None:
@@ -1270,7 +1270,6 @@ def _build_plan(ctx: Context, seam_plans: list[SeamPlan], progress: Progress | N
     say("bridges: approach")
     where = f"approach from home to {at0[0]} s={at0[1]:.4f} m"
     b, note = _air_ends(
-        _robust,
         approach,
         ctx.home,
         q0,
@@ -1322,7 +1321,7 @@ def _build_plan(ctx: Context, seam_plans: list[SeamPlan], progress: Progress | N
                     reason = f"transfer from {at_a[0]} to {at_b[0]}"
                     moved = (_position(seam_plans, sp), _position(seam_plans, nsp))
                 b, note = _air_ends(
-                    _robust, bridge, q_a, T_a, q_b, T_b, ctx=ctx, k=k + 1, where=reason,
+                    bridge, q_a, T_a, q_b, T_b, ctx=ctx, k=k + 1, where=reason,
                     frm=(sp, i0, i1), to=tracks[k + 1], moved=moved,
                 )  # fmt: skip
             bridge_segs = _bridge_segments(b, reason + note, at_a, at_b, ctx)
@@ -1331,7 +1330,6 @@ def _build_plan(ctx: Context, seam_plans: list[SeamPlan], progress: Progress | N
         head = next_head
     where = f"return to home from {at_a[0]} s={at_a[1]:.4f} m"
     b, note = _air_ends(
-        _robust,
         retreat,
         q_a,
         T_a,

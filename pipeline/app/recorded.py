@@ -26,6 +26,7 @@ from pipeline.cell.load import load_spec
 from pipeline.cell.model import Cell
 from pipeline.cell.workpiece import solid_meshes
 from pipeline.errors import SpecError
+from pipeline.geometry.arrays import inner_hits
 from pipeline.geometry.quaternions import matrix_from_quat, quat_from_matrix
 from pipeline.geometry.shapes import Shape
 from pipeline.geometry.spline import CubicSpline, linear_spline
@@ -72,10 +73,7 @@ class SeamView:
         q[1:] *= sign[:, None]  # one hemisphere along the seam: a smooth curve of unit quaternions
         Y = np.concatenate([r.Ts_world_tcp[:, :3, 3], q], axis=1)  # (N, 7)
         # piecewise between the breaks (corner pivots: continuous, not smooth), each piece its own spline
-        cut = [
-            k for k in range(1, r.s.shape[0] - 1) if np.any(np.abs(np.asarray(r.breaks) - r.s[k]) <= 1e-12)
-        ]
-        bounds = [0, *cut, r.s.shape[0] - 1]
+        bounds = [0, *inner_hits(r.s, r.breaks), r.s.shape[0] - 1]
         y = np.zeros((s.shape[0], 7))
         piece = np.clip(np.searchsorted(r.s[bounds], sq, side="right") - 1, 0, len(bounds) - 2)
         for j in np.unique(piece):
@@ -253,7 +251,8 @@ def record_of_plan(ctx: Context, seam_plans: list[SeamPlan] | tuple[SeamPlan, ..
             for sp in seam_plans
         ),
         charts=charts,
-        solids=solid_meshes(cell),
+        # the planner's body meshes (load_context made them for the collision reasons), else made here
+        solids=ctx.bodies.shapes if ctx.bodies is not None else solid_meshes(cell),
         standoff=cell.process.standoff,
         air_speed_scale=cell.process.air_speed_scale,
     )

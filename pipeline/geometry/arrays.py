@@ -36,4 +36,16 @@ def freeze(*arrays: np.ndarray) -> None:
         arr.setflags(write=False)
 
 
-__all__ = ["freeze", "readonly"]
+def inner_hits(s: np.ndarray, values, tol: float = 1e-12) -> list[int]:
+    """Indices k of the inner samples of ``s`` (N,) (0 < k < N - 1) lying within ``tol`` of a value.
+
+    E.g. the waypoints (arc lengths ``s`` [m]) that sit on a seam's pivot ends (``values`` [m]).
+    """
+    s, v = np.asarray(s, dtype=float), np.asarray(values, dtype=float).reshape(-1)
+    if len(s) < 3 or not len(v):
+        return []
+    hit = np.any(np.abs(s[1:-1, None] - v[None]) <= tol, axis=1)
+    return (np.flatnonzero(hit) + 1).tolist()
+
+
+__all__ = ["freeze", "inner_hits", "readonly"]
