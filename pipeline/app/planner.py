@@ -21,18 +21,20 @@ from pipeline.cell.model import Cell
 from pipeline.cell.workpiece import Workpiece, build_workpiece, solid_meshes
 from pipeline.errors import PlanningError, SpecError
 from pipeline.geometry.arrays import inner_hits
-from pipeline.geometry.transforms import inv_T, rot_z
+from pipeline.geometry.transforms import inv_T
 from pipeline.motion.bridge import Bridge, approach, bridge, retreat
 from pipeline.motion.lift import check_lift, landing_path, liftoff_path
 from pipeline.motion.paths import DEFAULT_MAX_STEP, DEFAULT_RESOLUTION, first_invalid_segment
 from pipeline.motion.plan import BridgeSegment, Plan, TrackSegment
 from pipeline.planning.baselines import min_distance_ladder, nearest_ik_greedy, random_greedy_stats
 from pipeline.planning.candidates import Candidates, compute_candidates, tool_spins
-from pipeline.planning.cost import CandidatePath, CycleTimeModel, best_by_cost, lift_displacement
+from pipeline.planning.cost import CandidatePath, CycleTimeModel, best_by_cost, evaluate_path, lift_displacement
+from pipeline.planning.orientations import Orientations, sample_orientations
 from pipeline.planning.order import OrderProblem, best_variants, solve_order, tour_cost
 from pipeline.planning.physical import PhysicalBranches, physical_branches
 from pipeline.planning.states import States, assign_states
 from pipeline.planning.tntp import Solution, solve_tntp
+from pipeline.planning.window import best_windowed, relabel
 from pipeline.robot.collision import CollisionWorld
 from pipeline.robot.description import Tool, load_tool
 from pipeline.robot.model import Robot, load_robot
@@ -152,10 +154,9 @@ class SeamPlan:
         """TCP poses (K, 4, 4) of the chosen candidates at waypoints i0..i1, tool spin applied."""
         c = self.states.candidates
         Ts = self.states.Ts_world_tcp[i0 : i1 + 1].copy()
-        spin = c.spin[self.chosen[i0 : i1 + 1]]
-        if np.any(np.asarray(c.spins)[spin] != 0.0):
-            Rz = np.stack([rot_z(phi) for phi in c.spins])  # the same rotations compute_candidates applied
-            Ts[:, :3, :3] = Ts[:, :3, :3] @ Rz[spin]
+        idx = self.chosen[i0 : i1 + 1]
+        if c.orientations is not None or np.any(np.asarray(c.spins)[c.spin[idx]] != 0.0):
+            Ts[:, :3, :3] = Ts[:, :3, :3] @ c.rotations(idx)  # the rotations compute_candidates applied
         return Ts
 
     def runs(self) -> list[tuple[int, int]]:
@@ -181,6 +182,7 @@ class SeamPlan:
 
 def _candidates_fn(ctx: Context) -> Callable[[np.ndarray], Candidates]:
     spins = tool_spins(ctx.cell.planner.tool_spin)
+    orientations = orientation_samples(ctx.cell)
 
     def compute(Ts: np.ndarray) -> Candidates:
         return compute_candidates(
@@ -191,6 +193,7 @@ def _candidates_fn(ctx: Context) -> Callable[[np.ndarray], Candidates]:
             eps_sing=ctx.cell.planner.eps_sing,
             spins=spins,
             bodies=ctx.bodies,
+            orientations=orientations,
         )
 
     return compute
@@ -310,6 +313,11 @@ def plan_seam(ctx: Context, seam: Seam, *, fast: bool = False) -> SeamPlan:
         seam_name=seam.name,
     )
     timings["candidates+states"] = time.perf_counter() - t0
+    windowed = None
+    if states.candidates.orientations is not None and states.candidates.q.shape[0]:
+        t0 = time.perf_counter()
+        states, windowed = _windowed(ctx, seam, states)  # each chosen track one state (relabelled)
+        timings["window"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     solution = solve_tntp(states.state_sets())
     timings["tntp"] = time.perf_counter() - t0
@@ -325,8 +333,14 @@ def plan_seam(ctx: Context, seam: Seam, *, fast: bool = False) -> SeamPlan:
         n = c.n_waypoints
         best = CandidatePath(np.full(n, -1), 0, 0, 0, 0.0, 0.0, 0.0, 0.0, ())
         return SeamPlan(seam, states, solution, best, {}, timings, physical)
-    best = None
-    if _lifts_free_the_tip(ctx, seam):  # the tip on a joint must be lifted free: switch where
+    best = windowed
+    if best is not None:
+        if best.reconfigurations != solution.reconfigurations:
+            raise PlanningError(
+                f"{seam.name}: internal inconsistency: the window's graph gives {best.reconfigurations} "
+                f"reconfigurations, the DP on its states {solution.reconfigurations}"
+            )
+    elif _lifts_free_the_tip(ctx, seam):  # the tip on a joint must be lifted free: switch where
         # the lift reaches a nonzero clearance (a waypoint path has no part: its tip is in the air)
         strict = cycle_time_model(ctx, states, strict_lifts=True)
         try:
@@ -356,6 +370,51 @@ def plan_seam(ctx: Context, seam: Seam, *, fast: bool = False) -> SeamPlan:
     baselines = compute_baselines(ctx, states, model)
     timings["baselines"] = time.perf_counter() - t0
     return SeamPlan(seam, states, solution, best, baselines, timings, physical)
+
+
+def orientation_samples(cell: Cell) -> Orientations | None:
+    """The torch orientations the planner samples (angle windows x tool spins), None for one only."""
+    pr, pl = cell.process, cell.planner
+    ori = sample_orientations(
+        tool_spins(pl.tool_spin),
+        work_angle=pr.work_angle,
+        travel_angle=pr.travel_angle,
+        work_tolerance=pr.work_angle_tolerance,
+        travel_tolerance=pr.travel_angle_tolerance,
+        step=pl.angle_step,
+    )
+    return ori if len(ori) > 1 else None
+
+
+def _windowed(ctx: Context, seam: Seam, states: States) -> tuple[States, CandidatePath]:
+    """The window's optimum (:func:`~pipeline.planning.window.best_windowed`) and states relabelled so
+    that each of its tracks is one state (the DP on them then finds its count, the plan builds on them).
+
+    As the plain second cost: with a tool tip on a part, the lifts must free the tip
+    (``strict_lifts``); if no optimal path can be timed so, the plain model decides.
+    """
+    c, pl = states.candidates, ctx.cell.planner
+    ori = c.orientations
+    kw = {
+        "orientations": ori,
+        "max_rate": ctx.cell.process.max_angle_rate,
+        "angle_weight": pl.angle_weight,
+        "q_home": ctx.home,
+    }
+    model = cycle_time_model(ctx, states)
+    path = None
+    if _lifts_free_the_tip(ctx, seam):
+        strict = cycle_time_model(ctx, states, strict_lifts=True)
+        path = best_windowed(c, pl.eps_cont, strict, **kw)
+        if not math.isfinite(path.cost):
+            path = None
+        else:
+            model = strict
+    if path is None:
+        path = best_windowed(c, pl.eps_cont, model, **kw)
+    state, n_states = relabel(states.state, path.candidate, path.linked)
+    states = replace(states, state=state, n_states=n_states)
+    return states, evaluate_path(c.waypoint, state, c.q, model, path.candidate)
 
 
 def compute_baselines(ctx: Context, states: States, model: CycleTimeModel) -> dict:
@@ -958,11 +1017,11 @@ class _Point:
     T: np.ndarray
 
 
-def _spun(T: np.ndarray, spins: tuple[float, ...], spin: int) -> np.ndarray:
-    """TCP pose ``T`` (4, 4) rotated by the tool spin ``spins[spin]`` about z_tcp (as compute_candidates)."""
+def _spun(T: np.ndarray, c: Candidates, j: int) -> np.ndarray:
+    """TCP pose ``T`` (4, 4) of candidate j: rotated by its orientation sample (as compute_candidates)."""
     out = np.array(T, dtype=float)
-    if spins[spin] != 0.0:
-        out[:3, :3] = out[:3, :3] @ rot_z(spins[spin])
+    if c.orientations is not None or c.spins[int(c.spin[j])] != 0.0:
+        out[:3, :3] = out[:3, :3] @ c.rotations([j])[0]
     return out
 
 
@@ -1006,7 +1065,7 @@ def _common_point(
         return T[0], compute(T)
 
     def point(s: float, T: np.ndarray, c: Candidates, j: int) -> _Point:
-        return _Point(float(s), np.array(c.q[j]), _spun(T, c.spins, int(c.spin[j])))
+        return _Point(float(s), np.array(c.q[j]), _spun(T, c, j))
 
     def reach(s0: float, q0: np.ndarray, s1: float, best: _Point | None) -> _Point | None:
         """The farthest point from s0 towards s1 that continues q0 (q0 reaches s0, not s1)."""
@@ -1057,7 +1116,7 @@ def _junction(
         hit = np.flatnonzero(st.state[sl] == want)
         if hit.size:  # a state has at most one candidate per waypoint
             j = sl.start + int(hit[0])
-            p = _Point(float(st.s[k]), np.array(c.q[j]), _spun(st.Ts_world_tcp[k], c.spins, int(c.spin[j])))
+            p = _Point(float(st.s[k]), np.array(c.q[j]), _spun(st.Ts_world_tcp[k], c, j))
             return (None, p) if k == i else (p, None)
     return _common_point(
         (float(st.s[i]), c.q[a]), (float(st.s[i + 1]), c.q[b]), sp.seam.poses_at, compute, eps

@@ -477,6 +477,9 @@ def _convert(m: SpecM, source: Path, rep: Reporter) -> Cell:
         overlap=d("process", "overlap", pr.overlap, L),
         air_speed_scale=d("process", "air_speed_scale", pr.air_speed_scale),
         pivot_speed=d("process", "pivot_speed", pr.pivot_speed, A),
+        work_angle_tolerance=d("process", "work_angle_tolerance", pr.work_angle_tolerance, A),
+        travel_angle_tolerance=d("process", "travel_angle_tolerance", pr.travel_angle_tolerance, A),
+        max_angle_rate=d("process", "max_angle_rate", pr.max_angle_rate, A),
     )
     units = {"length": m.units.length, "angle": m.units.angle}
     for k in ("travel_speed", "spacing", "path_acc", "path_jerk"):
@@ -484,6 +487,14 @@ def _convert(m: SpecM, source: Path, rep: Reporter) -> Cell:
     if abs(process.work_angle) >= math.pi / 2 or abs(process.travel_angle) >= math.pi / 2:
         which = "work_angle" if abs(process.work_angle) >= math.pi / 2 else "travel_angle"
         raise rep.error(("process", which), "must be strictly between -90 and 90 deg", "|angle| < 90 deg")
+    for which in ("work_angle", "travel_angle"):
+        tol = getattr(process, f"{which}_tolerance")
+        if abs(getattr(process, which)) + tol >= math.pi / 2:
+            raise rep.error(
+                ("process", f"{which}_tolerance"),
+                f"the window {which} ± {which}_tolerance must stay strictly between -90 and 90 deg",
+                f"|{which}| + {which}_tolerance < 90 deg",
+            )
     pl = m.planner
     spin = None
     if pl.tool_spin is not None:
@@ -498,6 +509,8 @@ def _convert(m: SpecM, source: Path, rep: Reporter) -> Cell:
         bridge_time=d("planner", "bridge_time", pl.bridge_time),
         home=None if pl.home is None else np.asarray(pl.home) * A,
         order=_order(pl.order, seam_names, rep),
+        angle_step=d("planner", "angle_step", pl.angle_step, A),
+        angle_weight=d("planner", "angle_weight", pl.angle_weight),
     )
     _check_plausible("planner.eps_cont", pl.eps_cont, planner.eps_cont, units, rep)
     output = Output(rate=m.output.rate)

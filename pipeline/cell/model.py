@@ -165,6 +165,11 @@ class Process:
             and the return); tracks (welding) use the full limits.
         pivot_speed: angular speed [rad/s] of the torch frame while it turns about a sharp corner of a
             seam, the TCP staying on the corner (spec: angle units per second).
+        work_angle_tolerance: half-width [rad] of the work-angle window: the planner may weld at any
+            work angle in ``work_angle ± work_angle_tolerance`` (sampled at ``planner.angle_step``).
+        travel_angle_tolerance: half-width [rad] of the travel-angle window around ``travel_angle``.
+        max_angle_rate: largest angular speed [rad/s] of the torch's orientation change while welding
+            inside the windows (and of a tool-spin change); spec: angle units per second.
     """
 
     travel_speed: float = 0.01
@@ -179,6 +184,9 @@ class Process:
     overlap: float = 0.0
     air_speed_scale: float = 0.5
     pivot_speed: float = math.radians(60.0)
+    work_angle_tolerance: float = 0.0
+    travel_angle_tolerance: float = 0.0
+    max_angle_rate: float = math.radians(60.0)
 
 
 @dataclass(frozen=True)
@@ -197,6 +205,11 @@ class Planner:
         order: the weld sequence: ``optimize`` (order, directions and loop starts for the least
             estimated cycle time), ``given`` (the spec's seam order and orientations) or a tuple of
             seam / piece names (that order; directions and loop starts optimised).
+        angle_step: sampling step [rad] of the work/travel angle windows
+            (``process.work_angle_tolerance``, ``process.travel_angle_tolerance``).
+        angle_weight: weight [1/rad] of the torch-angle penalty in the second cost: every second welded
+            at a deviation θ [rad] from the nominal work/travel angles costs ``angle_weight·θ`` seconds,
+            every radian the orientation turns along a track ``angle_weight`` seconds.
     """
 
     eps_cont: float = 0.1
@@ -208,6 +221,8 @@ class Planner:
     bridge_time: float = 5.0
     home: np.ndarray | None = None
     order: str | tuple[str, ...] = "optimize"
+    angle_step: float = math.radians(5.0)
+    angle_weight: float = 1.0
 
     def __post_init__(self) -> None:
         if self.home is not None:

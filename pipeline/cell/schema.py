@@ -172,6 +172,9 @@ class ProcessM(_M):
     overlap: NonNeg | None = None
     air_speed_scale: float | None = None
     pivot_speed: Pos | None = None
+    work_angle_tolerance: NonNeg | None = None
+    travel_angle_tolerance: NonNeg | None = None
+    max_angle_rate: Pos | None = None
 
     @field_validator("air_speed_scale", mode="before")
     @classmethod
@@ -211,6 +214,8 @@ class PlannerM(_M):
     bridge_time: Pos | None = None
     home: Annotated[list[Fin], Field(min_length=6, max_length=6)] | None = None
     order: str | list[str] | None = None
+    angle_step: Pos | None = None
+    angle_weight: NonNeg | None = None
 
     @field_validator("order", mode="before")
     @classmethod

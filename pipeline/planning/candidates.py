@@ -30,6 +30,7 @@ from pipeline.geometry.transforms import inv_T, rot_z
 from pipeline.robot.ik import expand_shifts
 
 if TYPE_CHECKING:  # only types: keeps Candidates importable without the collision stack
+    from pipeline.planning.orientations import Orientations
     from pipeline.robot.collision import CollisionWorld
     from pipeline.robot.description import Tool
     from pipeline.robot.model import Robot
@@ -45,12 +46,15 @@ class Candidates:
         q: every valid configuration (M, 6) [rad], grouped by waypoint (ascending).
         waypoint: waypoint index of each configuration (M,), non-decreasing.
         branch: closed-form branch id 0..7 of each configuration (M,).
-        spin: tool-spin index of each configuration (M,) (0 when the tool does not spin).
+        spin: orientation-sample index of each configuration (M,) (0 when the tool neither spins nor
+            has angle windows; the tool-spin index when it only spins).
         manipulability: √det(JJᵀ) of each configuration (M,) (Yoshikawa; mixed units, m³).
         n_waypoints: number of waypoints N.
-        spins: tool spin angles about z_tcp [rad] (S,); ``(0.0,)`` without spin.
+        spins: tool spin angle about z_tcp of each orientation sample [rad] (S,); ``(0.0,)`` without.
         reasons: names of the rejection buckets (R,), ``valid`` last.
         counts: physical branches per waypoint and bucket (N, R); rows sum to 8·S.
+        orientations: the orientation samples (:mod:`pipeline.planning.orientations`) when the torch
+            angles have windows; None: the samples are the spins ``Rz(spins[k])``.
     """
 
     q: np.ndarray
@@ -62,6 +66,7 @@ class Candidates:
     spins: tuple[float, ...]
     reasons: tuple[str, ...]
     counts: np.ndarray
+    orientations: Orientations | None = None
     _starts: np.ndarray = field(repr=False, default=None)  # type: ignore[assignment]
 
     def __post_init__(self) -> None:
@@ -76,6 +81,13 @@ class Candidates:
         starts = np.searchsorted(self.waypoint, np.arange(self.n_waypoints + 1))
         object.__setattr__(self, "_starts", starts)
         freeze(self.q, self.waypoint, self.branch, self.spin, self.manipulability, self.counts, starts)
+
+    def rotations(self, idx) -> np.ndarray:
+        """(K, 3, 3) rotation ``D`` of the orientation sample of candidates idx (K,) in the nominal TCP frame."""
+        k = self.spin[np.asarray(idx, dtype=np.int64)]
+        if self.orientations is not None:
+            return self.orientations.D[k]
+        return np.stack([rot_z(phi) for phi in self.spins])[k] if len(k) else np.zeros((0, 3, 3))
 
     def slice_of(self, i: int) -> slice:
         """Index range of waypoint ``i``'s candidates in the flat arrays."""
@@ -109,6 +121,7 @@ def compute_candidates(
     eps_sing: float,
     spins: tuple[float, ...] = (0.0,),
     bodies: CollisionWorld | None = None,
+    orientations: Orientations | None = None,
 ) -> Candidates:
     """Valid configurations for waypoint poses Ts_world_tcp (N, 4, 4) [m].
 
@@ -119,6 +132,7 @@ def compute_candidates(
         Ts_world_tcp: TCP target poses (N, 4, 4) in the world (= ``base_link``) frame [m].
         eps_sing: manipulability threshold on |det J| (same units as the Jacobian determinant).
         spins: tool spin angles about z_tcp [rad]; every angle multiplies the candidates.
+        orientations: orientation samples (angle windows and spins); replaces ``spins`` when given.
         bodies: a collision world whose environment is the part's bodies, one mesh each (same robot,
             tool and margin): a configuration that hits the united part (``world``'s shape
             ``part``) is checked against them to name the body (reporting only; nothing else
@@ -129,10 +143,12 @@ def compute_candidates(
     """
     Ts = np.asarray(Ts_world_tcp, dtype=float)
     n = Ts.shape[0]
+    if orientations is not None:
+        spins = orientations.spins
     n_spin = len(spins)
     Rz = np.stack([np.eye(4) for _ in spins])
     for k, phi in enumerate(spins):
-        Rz[k, :3, :3] = rot_z(phi)
+        Rz[k, :3, :3] = rot_z(phi) if orientations is None else orientations.D[k]
     # (N, S, 4, 4) TCP targets -> tool0 targets in the IK's `base` frame
     T_base_world = inv_T(robot.T_world_base)
     T_tcp_tool0 = inv_T(tool.T_tool0_tcp)
@@ -203,6 +219,7 @@ def compute_candidates(
         spins=tuple(spins),
         reasons=reasons,
         counts=counts,
+        orientations=orientations,
     )
 
 
@@ -239,6 +256,7 @@ def reject(cands: Candidates, mask: np.ndarray, reason: str = "singular") -> Can
         spins=cands.spins,
         reasons=cands.reasons,
         counts=counts,
+        orientations=cands.orientations,
     )
 
 
@@ -266,6 +284,7 @@ def merge_candidates(parts: list[Candidates], order: np.ndarray) -> Candidates:
         spins=parts[0].spins,
         reasons=reasons,
         counts=counts,
+        orientations=parts[0].orientations,
         **cat,
     )
 

@@ -1,7 +1,11 @@
 """Continuity states (paper §III-A) with automatic local resampling.
 
-Two candidates at consecutive waypoints are *connectable* when ``max_j |Δq_j| < ε_cont`` — no
-angle wrapping: a 2π shift of a joint is a different configuration (cables, limits).
+Two candidates at consecutive waypoints are *connectable* when they belong to the same orientation
+sample (tool spin / torch-angle sample, :mod:`pipeline.planning.orientations`) and ``max_j |Δq_j| <
+ε_cont`` — no angle wrapping: a 2π shift of a joint is a different configuration (cables, limits). A
+state therefore keeps its torch orientation; continuous changes between neighbouring samples are the
+window's free transitions (:mod:`pipeline.planning.window`), never a reason to bisect: two samples a
+few degrees apart stay a few degrees apart at any spacing.
 
 Rules (paper §III-A):
 
@@ -95,16 +99,22 @@ class Links:
     suspicious: np.ndarray
 
 
-def _consecutive_pairs(group_wp: np.ndarray, n: int, lo: int = 0, hi: int | None = None):
-    """All (g, h) with group_wp[h] == group_wp[g] + 1, for g in lo..hi-1; group_wp (G,) sorted."""
-    cnt = np.bincount(group_wp, minlength=n + 1)
+def _consecutive_pairs(group_wp: np.ndarray, n: int, lo: int = 0, hi: int | None = None, step: int = 1):
+    """All (g, h) with group_wp[h] == group_wp[g] + step, for g in lo..hi-1; group_wp (G,) sorted, < n."""
+    cnt = np.bincount(group_wp, minlength=n + step)
     start = np.concatenate([[0], np.cumsum(cnt)])
     gs = np.arange(lo, len(group_wp) if hi is None else hi)
-    nxt = cnt[group_wp[gs] + 1]
+    nxt = cnt[group_wp[gs] + step]
     g = np.repeat(gs, nxt)
     within = np.arange(len(g)) - np.repeat(np.cumsum(nxt) - nxt, nxt)
-    h = start[group_wp[g] + 1] + within
+    h = start[group_wp[g] + step] + within
     return g, h
+
+
+def _sample_key(cands: Candidates, idx: np.ndarray) -> np.ndarray:
+    """(K,) key waypoint · S + orientation sample of candidates idx: consecutive waypoints of one sample
+    differ by S (states link only configurations of the same orientation sample)."""
+    return cands.waypoint[idx] * len(cands.spins) + cands.spin[idx]
 
 
 PAIR_CHUNK = 1 << 19
@@ -184,16 +194,17 @@ def _wrapped_phys_pairs(
     in blocks of about ``PAIR_CHUNK`` so memory stays bounded even with many tool-spin angles.
     """
     th_p = ph.theta[ph.first]
-    wp_p = cands.waypoint[ph.first]
-    per = np.bincount(wp_p, minlength=cands.n_waypoints + 1)
-    out_pairs = per[wp_p + 1]  # pairs each physical solution starts
+    ns = len(cands.spins)
+    key_p = _sample_key(cands, ph.first)  # pairs only within one orientation sample
+    per = np.bincount(key_p, minlength=(cands.n_waypoints + 1) * ns)
+    out_pairs = per[key_p + ns]  # pairs each physical solution starts
     bounds = np.searchsorted(
         np.cumsum(out_pairs), np.arange(PAIR_CHUNK, out_pairs.sum() + PAIR_CHUNK, PAIR_CHUNK)
     )
     parts = []
     lo = 0
-    for hi in np.unique(np.minimum(bounds + 1, len(wp_p))):
-        pa, pb = _consecutive_pairs(wp_p, cands.n_waypoints, lo, int(hi))
+    for hi in np.unique(np.minimum(bounds + 1, len(key_p))):
+        pa, pb = _consecutive_pairs(key_p, cands.n_waypoints * ns, lo, int(hi), step=ns)
         raw = th_p[pb] - th_p[pa]
         delta = np.mod(raw + np.pi, 2 * np.pi) - np.pi
         keep = np.abs(delta).max(axis=1) < r
@@ -279,9 +290,9 @@ def link_candidates(cands: Candidates, eps_cont: float) -> Links:
     dead[ph.phys[(out_deg == 0) & (wp < cands.n_waypoints - 1)]] = True
     born = np.zeros(n_phys, dtype=bool)
     born[ph.phys[(in_deg == 0) & (wp > 0)]] = True
-    wp_p = wp[ph.first]
-    pa, pb = _consecutive_pairs(wp_p, cands.n_waypoints)
-    same = ph.group[ph.first[pa]] % (8 * len(cands.spins)) == ph.group[ph.first[pb]] % (8 * len(cands.spins))
+    ns = len(cands.spins)
+    pa, pb = _consecutive_pairs(_sample_key(cands, ph.first), cands.n_waypoints * ns, step=ns)
+    same = cands.branch[ph.first[pa]] == cands.branch[ph.first[pb]]  # the sample is the same already
     sel = same & dead[pa] & born[pb]
     suspicious = empty
     if sel.any():
@@ -355,6 +366,8 @@ def _touching(cands: Candidates, involved: np.ndarray, eps_cont: float) -> np.nd
     for w in np.unique(wp):
         sel = idx[wp == w]
         d = np.abs(cands.q[sel][:, None, :] - cands.q[sel][None, :, :]).max(axis=2)
+        sp = cands.spin[sel]
+        d[sp[:, None] != sp[None, :]] = np.inf  # other orientation samples are not linked by states
         np.fill_diagonal(d, np.inf)
         out[sel[(d < eps_cont).any(axis=1)]] = True
     return out
