@@ -313,7 +313,7 @@ def plan_seam(ctx: Context, seam: Seam, *, fast: bool = False) -> SeamPlan:
         seam_name=seam.name,
     )
     timings["candidates+states"] = time.perf_counter() - t0
-    windowed = None
+    windowed, sampled = None, states
     if states.candidates.orientations is not None and states.candidates.q.shape[0]:
         t0 = time.perf_counter()
         states, windowed = _windowed(ctx, seam, states)  # each chosen track one state (relabelled)
@@ -367,7 +367,7 @@ def plan_seam(ctx: Context, seam: Seam, *, fast: bool = False) -> SeamPlan:
     if fast:
         return SeamPlan(seam, states, solution, best, {}, timings, None)
     t0 = time.perf_counter()
-    baselines = compute_baselines(ctx, states, model)
+    baselines = compute_baselines(ctx, nominal_states(sampled), model)
     timings["baselines"] = time.perf_counter() - t0
     return SeamPlan(seam, states, solution, best, baselines, timings, physical)
 
@@ -384,6 +384,32 @@ def orientation_samples(cell: Cell) -> Orientations | None:
         step=pl.angle_step,
     )
     return ori if len(ori) > 1 else None
+
+
+def nominal_states(states: States) -> States:
+    """The states restricted to the candidates at the nominal work and travel angles (every tool spin).
+
+    What the paper's baselines are run on: a window multiplies the candidates by its samples, and the
+    baselines (random greedy, nearest IK, ladder) compare branch choices, not torch angles. ``counts``
+    stay those of the whole set. States without windows are returned as they are.
+    """
+    c = states.candidates
+    if c.orientations is None or not c.orientations.windowed:
+        return states
+    keep = c.orientations.deviation[c.spin] == 0.0
+    sub = Candidates(
+        q=c.q[keep],
+        waypoint=c.waypoint[keep],
+        branch=c.branch[keep],
+        spin=c.spin[keep],
+        manipulability=c.manipulability[keep],
+        n_waypoints=c.n_waypoints,
+        spins=c.spins,
+        reasons=c.reasons,
+        counts=c.counts,
+        orientations=c.orientations,
+    )
+    return replace(states, candidates=sub, state=states.state[keep])
 
 
 def _windowed(ctx: Context, seam: Seam, states: States) -> tuple[States, CandidatePath]:
