@@ -333,6 +333,7 @@ def build_summary(
                 "num_optimal_physical": str(sp.physical.num_optimal),
                 "estimated_time": float(sp.best.time),
                 "unreachable": ranges[sp.seam.name],
+                "torch_angles": sp.torch_angles(ctx.cell),
                 "rejections": st.candidates.reason_totals(),
                 "baselines": _baselines(sp),
                 "timings": {k: round(v, 6) for k, v in sp.timings.items()},
@@ -463,9 +464,14 @@ def write_candidates(path: Path, ctx: Context, seam_plans: list[SeamPlan]) -> Pa
     Keys: ``T_world_tcp`` (N,4,4), ``T_tool0_tcp`` (4,4), ``T_world_base`` (4,4), ``waypoint`` (M,),
     ``q`` (M,6) [rad], ``state`` (M,), ``chosen`` (N,) candidate index or -1; plus ``s`` (N,) [m],
     ``seam`` (N,) seam index, ``seam_names``, ``branch`` (M,), ``reasons`` and ``counts`` (N, R).
+    ``T_world_tcp`` is the **nominal** frame of each waypoint; each candidate's torch orientation is
+    its sample's: ``orientation`` (M,) sample index, ``work_angle``, ``travel_angle``, ``spin`` (M,)
+    [rad] (the sampled angles, nominal + deviation), so the candidate's TCP pose is
+    ``T_world_tcp[waypoint] · (Rx(w0) Ry(t0))ᵀ · Rx(work_angle) Ry(travel_angle) Rz(spin)``.
     Waypoints of all seams are concatenated in order; states are offset so labels are unique.
     """
     Ts, wps, qs, sts, chosen, s, seam_idx, branch, counts = [], [], [], [], [], [], [], [], []
+    orient, angles = [], []
     n_off = m_off = st_off = 0
     for k, sp in enumerate(seam_plans):
         st, c = sp.states, sp.states.candidates
@@ -478,6 +484,8 @@ def write_candidates(path: Path, ctx: Context, seam_plans: list[SeamPlan]) -> Pa
         seam_idx.append(np.full(c.n_waypoints, k))
         branch.append(c.branch)
         counts.append(c.counts)
+        orient.append(c.spin)
+        angles.append(sp.sampled_angles(ctx.cell))
         n_off += c.n_waypoints
         m_off += c.q.shape[0]
         st_off += st.n_states
@@ -502,6 +510,10 @@ def write_candidates(path: Path, ctx: Context, seam_plans: list[SeamPlan]) -> Pa
         "branch": np.concatenate(branch),
         "reasons": np.array(reasons),
         "counts": np.concatenate(full),
+        "orientation": np.concatenate(orient),
+        "work_angle": np.concatenate(angles)[:, 0],
+        "travel_angle": np.concatenate(angles)[:, 1],
+        "spin": np.concatenate(angles)[:, 2],
     }
 
     return write_npz(path, arrays)

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field, replace
 from functools import partial
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from pipeline.cell.model import Cell
 from pipeline.cell.workpiece import Workpiece, build_workpiece, solid_meshes
@@ -159,6 +160,51 @@ class SeamPlan:
             Ts[:, :3, :3] = Ts[:, :3, :3] @ c.rotations(idx)  # the rotations compute_candidates applied
         return Ts
 
+    def sampled_angles(self, cell: Cell) -> np.ndarray:
+        """(M, 3) work angle, travel angle and spin [rad] of every candidate's orientation sample."""
+        c = self.states.candidates
+        dev = (
+            c.orientations.angles[c.spin]
+            if c.orientations is not None
+            else np.stack([np.zeros(c.spin.size), np.zeros(c.spin.size), np.asarray(c.spins)[c.spin]], axis=1)
+        )
+        return dev + np.array([cell.process.work_angle, cell.process.travel_angle, 0.0])
+
+    def torch_angles(self, cell: Cell) -> dict:
+        """Per seam plan.json ``torch_angles``: the windows and how far the chosen torch deviates [rad].
+
+        ``deviated_waypoints``: reachable waypoints whose chosen orientation is not at the nominal
+        work and travel angles; ``max_deviation``: the largest ``hypot(dw, dt)``; ``max_work_deviation``
+        and ``max_travel_deviation``: the largest |dw|, |dt|; ``max_turn_rate``: the fastest orientation
+        change between consecutive welded waypoints [rad/s] (≤ ``process.max_angle_rate``).
+        """
+        pr = cell.process
+        ch = self.chosen
+        ok = ch >= 0
+        ang = self.sampled_angles(cell)[ch[ok]] - np.array([pr.work_angle, pr.travel_angle, 0.0])
+        dev = np.hypot(ang[:, 0], ang[:, 1])
+        c = self.states.candidates
+        rate = 0.0
+        if c.orientations is not None and ok.sum() > 1:
+            i = np.flatnonzero(ok[:-1] & ok[1:])
+            turn = c.orientations.turn(c.spin[ch[i]], c.spin[ch[i + 1]])
+            dt = np.diff(self.states.s)[i] / pr.travel_speed
+            moving = turn > 0
+            rate = float(np.max(turn[moving] / dt[moving])) if moving.any() else 0.0
+        return {
+            "work_window": [pr.work_angle - pr.work_angle_tolerance, pr.work_angle + pr.work_angle_tolerance],
+            "travel_window": [
+                pr.travel_angle - pr.travel_angle_tolerance,
+                pr.travel_angle + pr.travel_angle_tolerance,
+            ],
+            "samples": 1 if c.orientations is None else len(c.orientations),
+            "deviated_waypoints": int(np.count_nonzero(dev > 0)),
+            "max_deviation": float(dev.max(initial=0.0)),
+            "max_work_deviation": float(np.abs(ang[:, 0]).max(initial=0.0)),
+            "max_travel_deviation": float(np.abs(ang[:, 1]).max(initial=0.0)),
+            "max_turn_rate": rate,
+        }
+
     def runs(self) -> list[tuple[int, int]]:
         """Tracking runs (i0, i1) inclusive: consecutive waypoints on the same chosen state."""
         st = self.states.state
@@ -199,7 +245,9 @@ def _candidates_fn(ctx: Context) -> Callable[[np.ndarray], Candidates]:
     return compute
 
 
-def cycle_time_model(ctx: Context, states: States, *, strict_lifts: bool = False) -> CycleTimeModel:
+def cycle_time_model(
+    ctx: Context, states: States, *, strict_lifts: bool = False, twins: bool = False
+) -> CycleTimeModel:
     """The cycle-time model of a seam's (refined) waypoints, with the limits the timing stage uses.
 
     Travel speed and the process's path acceleration/jerk (track ramps), the robot's joint speed,
@@ -214,6 +262,9 @@ def cycle_time_model(ctx: Context, states: States, *, strict_lifts: bool = False
     start with the tip on the joint — and so is one whose lifted configuration collides in the air or
     whose midpoint collides (:func:`_checked_lift`), so the second cost picks a switch point where the
     torch lifts.
+
+    ``twins``: lifts of 2π twins share their Jacobian estimate and collision checks (the window's many
+    candidates; ``lift_displacement(twins=True)``).
     """
     pr, robot = ctx.cell.process, ctx.robot
     rate = ctx.cell.output.rate or robot.controller_rate
@@ -226,13 +277,14 @@ def cycle_time_model(ctx: Context, states: States, *, strict_lifts: bool = False
         upper=robot.upper,
         max_step=DEFAULT_MAX_STEP,
         zero_ok=not (strict_lifts and ctx.tool.tip),
+        twins=twins,
     )
     return CycleTimeModel(
         track_dt=np.diff(states.s) / pr.travel_speed,
         vmax=robot.vel,
         amax=robot.acc,
         jmax=robot.jerk,
-        lift=_checked_lift(ctx, lift) if strict_lifts and ctx.tool.tip else lift,
+        lift=_checked_lift(ctx, lift, twins) if strict_lifts and ctx.tool.tip else lift,
         travel_speed=pr.travel_speed,
         path_acc=pr.path_acc,
         path_jerk=pr.path_jerk,
@@ -253,13 +305,14 @@ def _lifts_free_the_tip(ctx: Context, seam: Seam) -> bool:
     return bool(ctx.tool.tip) and seam.kind != "waypoints"
 
 
-def _checked_lift(ctx: Context, lift: LiftFn) -> LiftFn:
+def _checked_lift(ctx: Context, lift: LiftFn, twins: bool = False) -> LiftFn:
     """``lift`` (Q (K, 6) -> dq (K, 6), NaN rows: no lift), NaN also where the lift visibly collides.
 
     The lifted configuration Q + dq (where the transfer starts, or a landing begins) must be free in
     the air (the tool's tip included) and the lift's midpoint free with the welding model; two
     collision checks per candidate that can switch, so the second cost does not pick a switch point
-    whose bridge is bound to fail (e.g. the elbow against a wall above the seam).
+    whose bridge is bound to fail (e.g. the elbow against a wall above the seam). ``twins``: rows equal
+    modulo 2π are checked once (collisions are 2π-periodic).
     """
 
     def checked(Q: np.ndarray) -> np.ndarray:
@@ -267,7 +320,14 @@ def _checked_lift(ctx: Context, lift: LiftFn) -> LiftFn:
         rows = np.flatnonzero(~np.isnan(dq).any(axis=1) & np.any(dq != 0.0, axis=1))
         if rows.size:
             top, mid = Q[rows] + dq[rows], Q[rows] + 0.5 * dq[rows]
-            dq[rows[ctx.world.check(top, air=True) | ctx.world.check(mid)]] = np.nan
+            if twins:
+                wt = np.rint((top - (2 * np.pi) * np.rint(top * (0.5 / np.pi))) * 1e9)
+                _u, first, inv = np.unique(np.hstack([wt, np.rint(dq[rows] * 1e9)]), axis=0, return_index=True, return_inverse=True)
+                inv = inv.ravel()
+                hit = (ctx.world.check(top[first], air=True) | ctx.world.check(mid[first]))[inv]
+            else:
+                hit = ctx.world.check(top, air=True) | ctx.world.check(mid)
+            dq[rows[hit]] = np.nan
         return dq
 
     return checked
@@ -427,10 +487,10 @@ def _windowed(ctx: Context, seam: Seam, states: States) -> tuple[States, Candida
         "angle_weight": pl.angle_weight,
         "q_home": ctx.home,
     }
-    model = cycle_time_model(ctx, states)
+    model = cycle_time_model(ctx, states, twins=True)
     path = None
     if _lifts_free_the_tip(ctx, seam):
-        strict = cycle_time_model(ctx, states, strict_lifts=True)
+        strict = cycle_time_model(ctx, states, strict_lifts=True, twins=True)
         path = best_windowed(c, pl.eps_cont, strict, **kw)
         if not math.isfinite(path.cost):
             path = None
@@ -1149,8 +1209,13 @@ def _junction(
     )
 
 
-def _track(sp: SeamPlan, i0: int, i1: int, head: _Point | None, tail: _Point | None) -> TrackSegment:
+def _track(
+    sp: SeamPlan, i0: int, i1: int, head: _Point | None, tail: _Point | None, ctx: Context | None = None
+) -> TrackSegment:
     """The track of run i0..i1 with the optional extra points before and after it.
+
+    With ``ctx``, steps on which the torch turns from one orientation sample to the next get inner
+    points (:func:`_with_turns`).
 
     ``i0``/``i1`` of the segment are the waypoints bracketing it: an extra point at or after waypoint
     i0 - 1 (before i0) makes the segment start at i0 - 1, one after i1 makes it end at i1 + 1.
@@ -1159,6 +1224,8 @@ def _track(sp: SeamPlan, i0: int, i1: int, head: _Point | None, tail: _Point | N
     s = list(st.s[i0 : i1 + 1])
     q = list(st.candidates.q[sp.chosen[i0 : i1 + 1]])
     T = list(sp.tcp_poses(i0, i1))
+    if ctx is not None and st.candidates.orientations is not None:  # the torch turns between samples
+        s, q, T = _with_turns(ctx, sp, i0, s, q, T)
     if head is not None:
         s, q, T = [head.s, *s], [head.q, *q], [head.T, *T]
     if tail is not None:
@@ -1174,7 +1241,62 @@ def _track(sp: SeamPlan, i0: int, i1: int, head: _Point | None, tail: _Point | N
     )
 
 
-def _tracks(sp: SeamPlan, i0: int, i1: int, head: _Point | None, tail: _Point | None) -> list[TrackSegment]:
+TURN_STEP = math.radians(1.25)
+"""Largest rotation [rad] between consecutive track points while the torch turns between orientation
+samples: a turn of θ on one seam step gets ceil(θ / TURN_STEP) - 1 inner points."""
+
+
+def _with_turns(ctx: Context, sp: SeamPlan, i0: int, s: list, q: list, T: list) -> tuple[list, list, list]:
+    """Track points (s, q, T lists of waypoints i0..) with inner points on the steps where the torch turns.
+
+    A step between two orientation samples welds while the torch turns; the joint spline through its
+    two ends alone would move the TCP off the seam (the error grows with the square of the turn: up to
+    0.8 mm for 5° on the tee). Inner points at equal fractions f of the step: the seam pose at
+    ``s + f·Δs`` with the orientation slerped between the two samples, solved on the same closed-form
+    branch at the 2π shift nearest the joint interpolation. A point whose IK fails, lands farther than
+    ``eps_cont`` from the interpolation, leaves the limits or collides is left out (the step keeps
+    its plain spline there).
+    """
+    c = sp.states.candidates
+    ch = sp.chosen[i0 : i0 + len(s)]
+    ori = c.orientations
+    turn = ori.turn(c.spin[ch[:-1]], c.spin[ch[1:]])
+    steps = np.flatnonzero(turn > 0.0)
+    if steps.size == 0:
+        return s, q, T
+    out_s, out_q, out_T = [s[0]], [q[0]], [T[0]]
+    eps = ctx.cell.planner.eps_cont
+    for k in range(len(s) - 1):
+        if turn[k] > 0.0:
+            m = math.ceil(turn[k] / TURN_STEP - 1e-9)
+            f = np.arange(1, m) / m
+            a, b = int(ch[k]), int(ch[k + 1])
+            Ra, Rb = ori.D[c.spin[a]], ori.D[c.spin[b]]
+            rel = Rotation.from_matrix(Ra.T @ Rb).as_rotvec()
+            D = Ra @ Rotation.from_rotvec(f[:, None] * rel[None]).as_matrix()
+            sf = s[k] + f * (s[k + 1] - s[k])
+            Tf = sp.seam.poses_at(sf)
+            Tf[:, :3, :3] = Tf[:, :3, :3] @ D
+            qi = q[k][None] + f[:, None] * (q[k + 1] - q[k])[None]
+            qs, ok = ctx.robot.ik_branches(ctx.T_base_world @ Tf @ inv_T(ctx.tool.T_tool0_tcp))
+            br = int(c.branch[a])
+            sol = qs[:, br]
+            sol = sol + (2 * np.pi) * np.rint((qi - sol) / (2 * np.pi))
+            good = ok[:, br] & (np.abs(sol - qi).max(axis=1) < eps)
+            good &= np.all((sol >= ctx.robot.lower) & (sol <= ctx.robot.upper), axis=1)
+            if good.all() and ctx.are_free(sol).all():
+                out_s += list(sf)
+                out_q += list(sol)
+                out_T += list(Tf)
+        out_s.append(s[k + 1])
+        out_q.append(q[k + 1])
+        out_T.append(T[k + 1])
+    return out_s, out_q, out_T
+
+
+def _tracks(
+    sp: SeamPlan, i0: int, i1: int, head: _Point | None, tail: _Point | None, ctx: Context | None = None
+) -> list[TrackSegment]:
     """The track of run i0..i1 (:func:`_track`), cut at the ends of the seam's corner pivots.
 
     A pivot (TCP on the corner, the frame turning) meets the sections on either side with a kink in
@@ -1188,7 +1310,7 @@ def _tracks(sp: SeamPlan, i0: int, i1: int, head: _Point | None, tail: _Point | 
     out = []
     for j, (a, b) in enumerate(zip(bounds[:-1], bounds[1:], strict=True)):
         first, last = j == 0, j == len(bounds) - 2
-        out.append(_track(sp, a, b, head if first else None, tail if last else None))
+        out.append(_track(sp, a, b, head if first else None, tail if last else None, ctx))
     return out
 
 
@@ -1410,7 +1532,7 @@ def _build_plan(ctx: Context, seam_plans: list[SeamPlan], progress: Progress | N
                     frm=(sp, i0, i1), to=tracks[k + 1], moved=moved,
                 )  # fmt: skip
             bridge_segs = _bridge_segments(b, reason + note, at_a, at_b, ctx)
-        segments += _tracks(sp, i0, i1, head, tail)
+        segments += _tracks(sp, i0, i1, head, tail, ctx)
         segments += bridge_segs
         head = next_head
     where = f"return to home from {at_a[0]} s={at_a[1]:.4f} m"

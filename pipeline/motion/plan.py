@@ -43,7 +43,8 @@ class TrackSegment:
     Attributes:
         seam: Seam id the waypoints belong to.
         i0: First waypoint index (into that seam's waypoints).
-        i1: Last waypoint index, inclusive; ``K = i1 - i0 + 1``.
+        i1: Last waypoint index, inclusive; ``K >= i1 - i0 + 1`` points (more where the torch turns
+            between orientation samples: inner points of a seam step, see ``pipeline.app.planner``).
         s: Arc length [m] of each waypoint from the seam start, strictly increasing. Shape: (K,).
         q: Joint configuration [rad] of the branch at each waypoint. Shape: (K, n_dof).
         T_world_tcp: Target TCP pose of each waypoint [m]. Shape: (K, 4, 4).
@@ -63,7 +64,9 @@ class TrackSegment:
         i0, i1 = int(self.i0), int(self.i1)
         if i0 < 0 or i1 < i0:
             raise PlanningError(f"{what}.i0/i1: need 0 <= i0 <= i1, got i0={i0}, i1={i1}")
-        k = i1 - i0 + 1
+        k = len(np.atleast_1d(self.s))
+        if k < i1 - i0 + 1:
+            raise PlanningError(f"{what}.s: {k} points for waypoints {i0}..{i1} (need at least one each)")
         object.__setattr__(self, "i0", i0)
         object.__setattr__(self, "i1", i1)
         object.__setattr__(self, "state", int(self.state))

@@ -109,6 +109,7 @@ def lift_displacement(
     step: float = 1e-3,
     substep: float = 2.5e-3,
     zero_ok: bool = True,
+    twins: bool = False,
 ) -> np.ndarray:
     """Joint displacement (K, D) [rad] of a lift-off by ``clearance`` [m] along -z_tcp from Q (K, D).
 
@@ -139,10 +140,32 @@ def lift_displacement(
             False (a torch, whose tip must be lifted free before any transfer): a row where no
             nonzero level passes is NaN, a lift the bridge planner cannot make
             (:meth:`CycleTimeModel.lifts` times it as infinite, so the second cost switches elsewhere).
+        twins: rows that are 2π twins of one another (equal modulo 2π per joint) share the Jacobian
+            estimate (FK and J are 2π-periodic), computed once on their wrapped configuration; only
+            the limit checks and the stepwise integration stay per row. Equal to the per-row result
+            up to rounding (the angles differ by 2π); used where many twins are lifted at once.
     """
     Q = np.asarray(Q, dtype=float).reshape(-1, 6)
     if clearance == 0.0 or Q.shape[0] == 0:
         return np.zeros_like(Q)
+    if twins:
+        theta = Q - (2 * np.pi) * np.rint(Q * (0.5 / np.pi))
+        _u, first, inv = np.unique(np.rint(theta * 1e9), axis=0, return_index=True, return_inverse=True)
+        inv = inv.ravel()
+        if first.size < Q.shape[0]:
+            dq_u, d0u = _jacobian_lift(robot, tool, theta[first], clearance)
+            dq = dq_u[inv]
+            lo = np.full(6, -np.inf) if lower is None else np.asarray(lower, dtype=float)
+            hi = np.full(6, np.inf) if upper is None else np.asarray(upper, dtype=float)
+            change = np.abs(dq_u - clearance * d0u).max(axis=1)
+            rough_u = change > _LIFT_NONLINEAR * np.abs(clearance * d0u).max(axis=1)
+            rough = rough_u[inv] | np.any((Q + dq < lo) | (Q + dq > hi), axis=1)
+            if rough.any():  # as the rows alone (their own integration and limits)
+                dq[rough] = lift_displacement(
+                    robot, tool, Q[rough], clearance, lower=lower, upper=upper, max_step=max_step,
+                    step=step, substep=substep, zero_ok=zero_ok,
+                )
+            return dq
     unit = np.zeros((Q.shape[0], 6, 1))
     unit[:, :3, 0] = -robot.fk_tcp_batch(Q, tool)[:, :3, 2]  # TCP velocity per metre of lift
 
@@ -190,6 +213,22 @@ def lift_displacement(
         done |= take
     dq[rough] = out
     return dq
+
+
+def _jacobian_lift(robot, tool, Q: np.ndarray, clearance: float) -> tuple[np.ndarray, np.ndarray]:
+    """Midpoint-rule lift displacement (K, D) and its first-order estimate (K, D) [rad] from Q (K, D)."""
+    unit = np.zeros((Q.shape[0], 6, 1))
+    unit[:, :3, 0] = -robot.fk_tcp_batch(Q, tool)[:, :3, 2]
+
+    def rate(Qs):
+        Js = robot.jacobian_batch(Qs, tool)
+        try:
+            return np.linalg.solve(Js, unit)[:, :, 0]
+        except np.linalg.LinAlgError:
+            return (np.linalg.pinv(Js) @ unit)[:, :, 0]
+
+    d0 = rate(Q)
+    return clearance * rate(Q + 0.5 * clearance * d0), d0
 
 
 # ----------------------------------------------------------------------------------------------------------
