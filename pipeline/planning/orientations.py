@@ -86,7 +86,9 @@ def _axis(tol: float, step: float) -> np.ndarray:
     if tol <= 0.0:
         return np.zeros(1)
     n = max(1, math.ceil(tol / step - 1e-9))
-    return np.linspace(-tol, tol, 2 * n + 1)
+    out = np.linspace(-tol, tol, 2 * n + 1)
+    out[n] = 0.0  # exactly: the nominal angle is a sample
+    return out
 
 
 def sample_orientations(
