@@ -45,6 +45,23 @@ of IK solutions, so its unweighted statistics over the leaves of the choice tree
 against the paper's Table II ("Mean", "chance of optimal"). Its ``optimum`` is the minimum on physical
 labels, where a switch between twins is free: it can be lower than ``optimum``.
 
+**Torch-angle windows** (``process.work_angle_tolerance`` / ``travel_angle_tolerance`` > 0, docs/spec.md
+"Torch-angle windows"): :func:`compare_spec` also plans the same cell with the windows removed (both
+tolerances 0, every other key as in the spec) and puts the two side by side (:class:`WindowComparison`):
+each column is the whole cell as ``seamplan plan`` plans it before its bridges (``planner.order``'s
+sequence, :func:`~pipeline.app.planner.order_seams`), with ``plan.json``'s own definitions:
+``reconfigurations`` and ``gaps`` summed over the seams, ``estimated_cycle_time`` home to home
+(:func:`~pipeline.planning.cost.cycle_time_estimate` of the sequence), ``seam_length`` and
+``unreachable_length`` (joint lengths), and ``welded_length``: what the tracks cover if every bridge
+lands where it lifted off (no holes; the seam without its unreachable ranges widened to the reachable
+waypoints next to them), so it equals ``plan.json``'s ``welded_length`` unless a bridge of the real
+plan leaves a hole. Per column also the torch's deviation from the nominal angles on the reachable
+waypoints of the chosen candidates (``Orientations.angles`` of their samples): ``max_deviation``
+(``hypot(dw, dt)``), ``max_work_deviation``, ``max_travel_deviation`` [rad], ``deviating_waypoints``
+(deviation > :data:`DEVIATION_EPS`) of ``reachable_waypoints``, and ``samples`` (orientation samples
+per waypoint). The nominal column's deviations are 0 by construction, and the windowed column never
+has more reconfigurations (the nominal samples are part of its graph).
+
 JSON (:meth:`Comparison.to_dict`): ``{name, spec, robot, tool, max_step, seams: [{seam, length,
 waypoints, candidates, states, optimum, num_optimal, num_optimal_physical, unreachable, methods: {ours,
 nearest_ik, ladder,
@@ -56,24 +73,30 @@ distribution, distribution_exact, mean, mean_exact, p_optimal, p_optimal_exact, 
 leaf_distribution, leaves_optimal, unweighted_mean, unweighted_p_optimal, unweighted_p_optimal_exact},
 random_greedy_physical: {the same keys}}]}`` (the random-greedy entries are null when nothing is reachable);
 a box is ``{min: [x,y,z], max: [x,y,z], size: [dx,dy,dz], volume}`` [m, m^3]; huge integers (leaf
-counts) and exact fractions are strings.
+counts) and exact fractions are strings. Only for a windowed spec, a top-level ``window``:
+``{work_angle_tolerance, travel_angle_tolerance, angle_step, max_angle_rate, angle_weight, nominal,
+windowed}`` (tolerances and step [rad], rate [rad/s], weight [1/rad]); ``nominal`` and ``windowed``
+each ``{reconfigurations, gaps, seam_length, welded_length, unreachable_length, estimated_cycle_time,
+reachable_waypoints, deviating_waypoints, max_deviation, max_work_deviation, max_travel_deviation,
+samples}`` [m, s, rad]. A spec without windows has no ``window`` key (its output is as before).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from fractions import Fraction
 from pathlib import Path
 
 import numpy as np
 
-from pipeline.app.planner import cycle_time_model, load_context, plan_seam
+from pipeline.app.planner import Context, SeamPlan, cycle_time_model, load_context, order_seams, plan_seam
 from pipeline.cell.load import load_spec
+from pipeline.cell.model import Cell
 from pipeline.errors import PlanningError
 from pipeline.geometry.arrays import readonly
 from pipeline.planning.baselines import RandomGreedyStats, random_greedy_stats
-from pipeline.planning.cost import CandidatePath, CycleTimeModel, evaluate_path
+from pipeline.planning.cost import CandidatePath, CycleTimeModel, cycle_time_estimate, evaluate_path
 
 METHODS = ("ours", "nearest_ik", "ladder", "random_greedy_sample")
 """Method keys, in table order."""
@@ -87,6 +110,9 @@ METHOD_TITLES = {
 
 DEFAULT_MAX_STEP = 0.02
 """Largest joint step [rad] between samples of a reconfiguration move."""
+
+DEVIATION_EPS = 1e-9
+"""A chosen candidate deviates from the nominal torch angles if ``hypot(dw, dt)`` exceeds this [rad]."""
 
 Progress = Callable[[str], None]
 
@@ -289,6 +315,80 @@ class SeamComparison:
 
 
 @dataclass(frozen=True)
+class WindowRow:
+    """One column of the window comparison: the whole cell as ``seamplan plan`` plans it, before bridges.
+
+    Attributes:
+        reconfigurations: state switches + unreachable gaps, summed over the seams.
+        gaps: unreachable gaps crossed, summed over the seams.
+        seam_length: joint length of every seam [m].
+        welded_length: joint length the tracks cover if no bridge leaves a hole [m].
+        unreachable_length: joint length of the unreachable ranges [m].
+        estimated_cycle_time: home-to-home estimate of the weld sequence [s] (``plan.json``'s
+            ``estimated_cycle_time``).
+        reachable_waypoints: waypoints with a chosen candidate, over every seam.
+        deviating_waypoints: those whose chosen orientation deviates from the nominal work/travel angles
+            by more than :data:`DEVIATION_EPS`.
+        max_deviation: largest ``hypot(dw, dt)`` of a chosen candidate [rad] (0 with nothing reachable).
+        max_work_deviation: largest ``|dw|`` [rad].
+        max_travel_deviation: largest ``|dt|`` [rad].
+        samples: torch orientation samples per waypoint (windows × tool spins).
+    """
+
+    reconfigurations: int
+    gaps: int
+    seam_length: float
+    welded_length: float
+    unreachable_length: float
+    estimated_cycle_time: float
+    reachable_waypoints: int
+    deviating_waypoints: int
+    max_deviation: float
+    max_work_deviation: float
+    max_travel_deviation: float
+    samples: int
+
+    def to_dict(self) -> dict:
+        """JSON-ready dict (keys = attribute names; m, s, rad)."""
+        return {k: getattr(self, k) for k in self.__dataclass_fields__}
+
+
+@dataclass(frozen=True)
+class WindowComparison:
+    """Nominal-only vs windowed plans of one cell (module docstring, *Torch-angle windows*).
+
+    Attributes:
+        work_angle_tolerance: the spec's work-angle half-width [rad].
+        travel_angle_tolerance: the spec's travel-angle half-width [rad].
+        angle_step: window sampling step [rad].
+        max_angle_rate: largest turn rate of the torch while welding [rad/s].
+        angle_weight: weight of the angle penalty in the second cost [1/rad].
+        nominal: the cell with both tolerances 0.
+        windowed: the cell as the spec gives it.
+    """
+
+    work_angle_tolerance: float
+    travel_angle_tolerance: float
+    angle_step: float
+    max_angle_rate: float
+    angle_weight: float
+    nominal: WindowRow
+    windowed: WindowRow
+
+    def to_dict(self) -> dict:
+        """JSON-ready dict (schema in the module docstring)."""
+        return {
+            "work_angle_tolerance": self.work_angle_tolerance,
+            "travel_angle_tolerance": self.travel_angle_tolerance,
+            "angle_step": self.angle_step,
+            "max_angle_rate": self.max_angle_rate,
+            "angle_weight": self.angle_weight,
+            "nominal": self.nominal.to_dict(),
+            "windowed": self.windowed.to_dict(),
+        }
+
+
+@dataclass(frozen=True)
 class Comparison:
     """Table II of every seam of a cell.
 
@@ -299,6 +399,7 @@ class Comparison:
         tool: tool name.
         max_step: joint sampling step of reconfiguration moves [rad].
         seams: one comparison per seam, in spec order.
+        window: nominal-only vs windowed plans (None unless the spec has a torch-angle window).
     """
 
     name: str
@@ -307,10 +408,11 @@ class Comparison:
     tool: str
     max_step: float
     seams: tuple[SeamComparison, ...]
+    window: WindowComparison | None = None
 
     def to_dict(self) -> dict:
         """JSON-ready dict (schema in the module docstring)."""
-        return {
+        d = {
             "name": self.name,
             "spec": self.spec,
             "robot": self.robot,
@@ -318,6 +420,9 @@ class Comparison:
             "max_step": self.max_step,
             "seams": [s.to_dict() for s in self.seams],
         }
+        if self.window is not None:
+            d["window"] = self.window.to_dict()
+        return d
 
 
 def box_dict(box: np.ndarray) -> dict:
@@ -562,6 +667,133 @@ def compare_seam(
     return SeamComparison(**common, methods=methods, random_greedy=rg, random_greedy_physical=rg_phys)
 
 
+# ----------------------------------------------------------------------------------------------
+# torch-angle windows: nominal-only vs windowed
+
+
+def is_windowed(cell: Cell) -> bool:
+    """True if the spec has a torch-angle window (either tolerance > 0)."""
+    pr = cell.process
+    return pr.work_angle_tolerance > 0.0 or pr.travel_angle_tolerance > 0.0
+
+
+def nominal_cell(cell: Cell) -> Cell:
+    """The same cell with the windows removed (both tolerances 0; every other key unchanged)."""
+    return replace(cell, process=replace(cell.process, work_angle_tolerance=0.0, travel_angle_tolerance=0.0))
+
+
+def _union_measure(seam, spans: list[tuple[float, float]]) -> float:
+    """Joint length [m] of the union of the path-parameter intervals ``spans`` (pivots weld none)."""
+    out, cur = 0.0, None
+    for a, b in sorted(spans):
+        if cur is not None and a <= cur[1]:
+            cur[1] = max(cur[1], b)
+            continue
+        if cur is not None:
+            out += seam.weld_measure(cur[0], cur[1])
+        cur = [a, b]
+    if cur is not None:
+        out += seam.weld_measure(cur[0], cur[1])
+    return out
+
+
+def window_row(ctx: Context, seam_plans) -> WindowRow:
+    """The :class:`WindowRow` of a cell's seam plans in weld order (``plan.json``'s definitions).
+
+    Args:
+        ctx: the cell's :class:`~pipeline.app.planner.Context`.
+        seam_plans: its :class:`~pipeline.app.planner.SeamPlan` s in weld order.
+    """
+    seam_length = welded = unreachable = 0.0
+    reach = deviating = 0
+    dev = dw = dt = 0.0
+    samples = 1
+    for sp in seam_plans:
+        seam, s = sp.seam, sp.states.s
+        length = float(seam.length)
+        ranges = [(i0, i1) for i0, i1 in sp.states.unreachable if s[i0] < length]  # not past a loop's end
+        seam_length += float(seam.weld_length)
+        unreachable += sum(seam.weld_measure(float(s[i0]), min(float(s[i1]), length)) for i0, i1 in ranges)
+        widened = [  # the unreachable ranges and the intervals up to the reachable waypoints next to them
+            (float(s[max(i0 - 1, 0)]), min(float(s[min(i1 + 1, len(s) - 1)]), length)) for i0, i1 in ranges
+        ]
+        welded += float(seam.weld_length) - _union_measure(seam, widened)
+        c = sp.states.candidates
+        chosen = np.asarray(sp.chosen)
+        idx = chosen[chosen >= 0]
+        reach += int(idx.size)
+        ori = c.orientations
+        if ori is not None:
+            samples = max(samples, len(ori))
+        elif c.spins:
+            samples = max(samples, len(c.spins))
+        if ori is None or idx.size == 0:
+            continue
+        o = c.spin[idx]  # the orientation sample of each chosen candidate
+        d = ori.deviation[o]
+        deviating += int(np.count_nonzero(d > DEVIATION_EPS))
+        dev = max(dev, float(d.max()))
+        dw = max(dw, float(np.abs(ori.angles[o, 0]).max()))
+        dt = max(dt, float(np.abs(ori.angles[o, 1]).max()))
+    welds = [sp for sp in seam_plans if np.any(sp.chosen >= 0)]
+    estimated = 0.0
+    if welds:  # as build_summary: the second cost's estimate of the sequence, home to home
+        ends = [sp.states.candidates.q[sp.chosen[sp.chosen >= 0][[0, -1]]] for sp in welds]
+        estimated = cycle_time_estimate(
+            cycle_time_model(ctx, welds[0].states),
+            ctx.home,
+            [(sp.best.time, e[0], e[1]) for sp, e in zip(welds, ends, strict=True)],
+        )
+    return WindowRow(
+        reconfigurations=sum(int(sp.solution.reconfigurations) for sp in seam_plans),
+        gaps=sum(int(sp.solution.gaps) for sp in seam_plans),
+        seam_length=seam_length,
+        welded_length=welded,
+        unreachable_length=unreachable,
+        estimated_cycle_time=float(estimated),
+        reachable_waypoints=reach,
+        deviating_waypoints=deviating,
+        max_deviation=dev,
+        max_work_deviation=dw,
+        max_travel_deviation=dt,
+        samples=samples,
+    )
+
+
+def compare_windows(
+    ctx: Context, own_plans: list[SeamPlan] | None = None, *, progress: Progress | None = None
+) -> WindowComparison:
+    """Plan a windowed cell as ``seamplan plan`` does, and again without its windows; both columns.
+
+    Args:
+        ctx: the windowed cell's :class:`~pipeline.app.planner.Context`.
+        own_plans: ``plan_seam(ctx, seam)`` of every seam in spec order, if already made (reused when
+            the order is fixed: one seam, or ``planner.order: given``).
+        progress: called with a short stage name.
+
+    Raises:
+        SeamplanError: a planning failure (one-line message).
+    """
+    say = progress or (lambda _m: None)
+    cell = ctx.cell
+    fixed = cell.planner.order == "given" or len(ctx.seams) == 1
+    reuse = [[sp] for sp in own_plans] if fixed and own_plans is not None else None
+    say("window: windowed weld order")
+    windowed = order_seams(ctx, lambda m: say(f"window: {m}"), plans=reuse)
+    nom = replace(ctx, cell=nominal_cell(cell), timings={})  # same robot, part, world, seams
+    nominal = order_seams(nom, lambda m: say(f"window: nominal, {m}"))
+    pr, pl = cell.process, cell.planner
+    return WindowComparison(
+        work_angle_tolerance=float(pr.work_angle_tolerance),
+        travel_angle_tolerance=float(pr.travel_angle_tolerance),
+        angle_step=float(pl.angle_step),
+        max_angle_rate=float(pr.max_angle_rate),
+        angle_weight=float(pl.angle_weight),
+        nominal=window_row(nom, nominal.seam_plans),
+        windowed=window_row(ctx, windowed.seam_plans),
+    )
+
+
 def compare_spec(
     spec: str | Path,
     *,
@@ -570,6 +802,8 @@ def compare_spec(
     progress: Progress | None = None,
 ) -> Comparison:
     """Load a spec, plan every seam (no bridges, no timing) and compare the methods on each.
+
+    With a torch-angle window also the nominal-only vs windowed columns (:func:`compare_windows`).
 
     Args:
         spec: spec file [path].
@@ -584,12 +818,14 @@ def compare_spec(
     say("spec")
     cell = load_spec(spec)
     ctx = load_context(cell, progress=say)
-    seams = []
+    seams, plans = [], []
     for seam in ctx.seams:
         say(f"plan seam {seam.name}")
         sp = plan_seam(ctx, seam)
+        plans.append(sp)
         say(f"compare seam {seam.name}")
         seams.append(compare_seam(ctx, sp, seed=seed, max_step=max_step))
+    window = compare_windows(ctx, plans, progress=say) if is_windowed(cell) else None
     return Comparison(
         name=cell.name,
         spec=str(cell.source),
@@ -597,22 +833,30 @@ def compare_spec(
         tool=ctx.tool.name,
         max_step=float(max_step),
         seams=tuple(seams),
+        window=window,
     )
 
 
 __all__ = [
     "DEFAULT_MAX_STEP",
+    "DEVIATION_EPS",
     "METHODS",
     "METHOD_TITLES",
     "Comparison",
     "PathMetrics",
     "RandomGreedySummary",
     "SeamComparison",
+    "WindowComparison",
+    "WindowRow",
     "box_dict",
     "compare_seam",
     "compare_spec",
+    "compare_windows",
     "home_moves_time",
+    "is_windowed",
+    "nominal_cell",
     "path_metrics",
     "random_greedy_path",
     "straight_moves",
+    "window_row",
 ]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 from typing import Annotated
 
@@ -26,8 +27,47 @@ def _frac(f) -> str:
     return f"{s} ({tail})" if len(s) <= 24 else tail
 
 
+def _deg(rad: float) -> str:
+    return f"{math.degrees(rad):.1f}°"
+
+
+def print_window(w, console: Console) -> None:
+    """Nominal-only vs windowed columns of a :class:`~pipeline.app.compare.WindowComparison`."""
+    title = (
+        f"torch-angle windows: work ±{_deg(w.work_angle_tolerance)}, "
+        f"travel ±{_deg(w.travel_angle_tolerance)} (step {_deg(w.angle_step)}, max rate "
+        f"{_deg(w.max_angle_rate)}/s, angle_weight {w.angle_weight:g}/rad); whole cell in weld order, "
+        "before bridges"
+    )
+    t = Table(title=title, title_justify="left")
+    t.add_column("")
+    t.add_column("nominal only (tolerances 0)", justify="right")
+    t.add_column("windowed", justify="right")
+    n, x = w.nominal, w.windowed
+
+    def mm(v: float) -> str:
+        return f"{v * 1000:.1f} mm"
+
+    def dev(r) -> str:
+        return f"{_deg(r.max_deviation)} ({_deg(r.max_work_deviation)} / {_deg(r.max_travel_deviation)})"
+
+    rows = (
+        ("reconfigurations", lambda r: str(r.reconfigurations)),
+        ("gaps", lambda r: str(r.gaps)),
+        ("welded (no holes) / seam", lambda r: f"{mm(r.welded_length)} / {mm(r.seam_length)}"),
+        ("unreachable", lambda r: mm(r.unreachable_length)),
+        ("est. cycle time home to home", lambda r: f"{r.estimated_cycle_time:.2f} s"),
+        ("orientation samples per waypoint", lambda r: str(r.samples)),
+        ("largest deviation (work / travel)", dev),
+        ("waypoints off nominal", lambda r: f"{r.deviating_waypoints} of {r.reachable_waypoints}"),
+    )
+    for label, f in rows:
+        t.add_row(label, escape(f(n)), escape(f(x)))
+    console.print(t)
+
+
 def print_comparison(comp, console: Console) -> None:
-    """Rich tables of a :class:`~pipeline.app.compare.Comparison`, one per seam."""
+    """Rich tables of a :class:`~pipeline.app.compare.Comparison`, one per seam (and the windows')."""
     from pipeline.app.compare import METHOD_TITLES
 
     console.print(f"[bold]{comp.name}[/bold]  robot {comp.robot} + {comp.tool}   ({shown(comp.spec)})")
@@ -110,6 +150,8 @@ def print_comparison(comp, console: Console) -> None:
                 bar + mark,
             )
         console.print(h)
+    if comp.window is not None:
+        print_window(comp.window, console)
 
 
 @app.command("compare")
@@ -126,7 +168,9 @@ def compare_cmd(
     Metrics per method: reconfigurations, estimated cycle time (home to home: approach, seam, return;
     the same model for every method), TCP and joint path lengths with the
     tracking share (efficiency T and J), and the workspace bounding boxes; plus the exact distribution
-    of the random-greedy policy. See `pipeline/app/compare.py` for the precise definitions.
+    of the random-greedy policy. With a torch-angle window (process.work_angle_tolerance or
+    travel_angle_tolerance > 0) also the whole cell planned with and without its windows, side by
+    side (JSON: "window"). See `pipeline/app/compare.py` for the precise definitions.
     """
     from pipeline.app.compare import compare_spec
 
