@@ -29,9 +29,15 @@ from pipeline.motion.paths import DEFAULT_MAX_STEP, DEFAULT_RESOLUTION, first_in
 from pipeline.motion.plan import BridgeSegment, Plan, TrackSegment
 from pipeline.planning.baselines import min_distance_ladder, nearest_ik_greedy, random_greedy_stats
 from pipeline.planning.candidates import Candidates, compute_candidates, tool_spins
-from pipeline.planning.cost import CandidatePath, CycleTimeModel, best_by_cost, evaluate_path, lift_displacement
-from pipeline.planning.orientations import Orientations, sample_orientations
+from pipeline.planning.cost import (
+    CandidatePath,
+    CycleTimeModel,
+    best_by_cost,
+    evaluate_path,
+    lift_displacement,
+)
 from pipeline.planning.order import OrderProblem, best_variants, solve_order, tour_cost
+from pipeline.planning.orientations import Orientations, sample_orientations
 from pipeline.planning.physical import PhysicalBranches, physical_branches
 from pipeline.planning.states import States, assign_states
 from pipeline.planning.tntp import Solution, solve_tntp
@@ -322,7 +328,9 @@ def _checked_lift(ctx: Context, lift: LiftFn, twins: bool = False) -> LiftFn:
             top, mid = Q[rows] + dq[rows], Q[rows] + 0.5 * dq[rows]
             if twins:
                 wt = np.rint((top - (2 * np.pi) * np.rint(top * (0.5 / np.pi))) * 1e9)
-                _u, first, inv = np.unique(np.hstack([wt, np.rint(dq[rows] * 1e9)]), axis=0, return_index=True, return_inverse=True)
+                _u, first, inv = np.unique(
+                    np.hstack([wt, np.rint(dq[rows] * 1e9)]), axis=0, return_index=True, return_inverse=True
+                )
                 inv = inv.ravel()
                 hit = (ctx.world.check(top[first], air=True) | ctx.world.check(mid[first]))[inv]
             else:

@@ -141,9 +141,11 @@ def lift_displacement(
             nonzero level passes is NaN, a lift the bridge planner cannot make
             (:meth:`CycleTimeModel.lifts` times it as infinite, so the second cost switches elsewhere).
         twins: rows that are 2π twins of one another (equal modulo 2π per joint) share the Jacobian
-            estimate (FK and J are 2π-periodic), computed once on their wrapped configuration; only
-            the limit checks and the stepwise integration stay per row. Equal to the per-row result
-            up to rounding (the angles differ by 2π); used where many twins are lifted at once.
+            estimate (FK and J are 2π-periodic), computed once on their wrapped configuration;
+            nonlinear lifts are integrated per row as without ``twins``, while a near-linear lift
+            that leaves the limits takes the first :data:`LIFT_FALLBACK` level whose straight
+            estimate stays inside (not integrated: an estimate for the second cost). Used where many
+            twins are lifted at once (torch-angle windows).
     """
     Q = np.asarray(Q, dtype=float).reshape(-1, 6)
     if clearance == 0.0 or Q.shape[0] == 0:
@@ -159,12 +161,32 @@ def lift_displacement(
             hi = np.full(6, np.inf) if upper is None else np.asarray(upper, dtype=float)
             change = np.abs(dq_u - clearance * d0u).max(axis=1)
             rough_u = change > _LIFT_NONLINEAR * np.abs(clearance * d0u).max(axis=1)
-            rough = rough_u[inv] | np.any((Q + dq < lo) | (Q + dq > hi), axis=1)
+            rough = rough_u[inv]
             if rough.any():  # as the rows alone (their own integration and limits)
                 dq[rough] = lift_displacement(
-                    robot, tool, Q[rough], clearance, lower=lower, upper=upper, max_step=max_step,
-                    step=step, substep=substep, zero_ok=zero_ok,
+                    robot,
+                    tool,
+                    Q[rough],
+                    clearance,
+                    lower=lower,
+                    upper=upper,
+                    max_step=max_step,
+                    step=step,
+                    substep=substep,
+                    zero_ok=zero_ok,
                 )
+            # a near-linear lift that leaves the limits: the first fallback level whose straight
+            # estimate stays inside (2π twins near the ±2π limits are many; not integrated one by one)
+            out = np.flatnonzero(~rough & np.any((Q + dq < lo) | (Q + dq > hi), axis=1))
+            if out.size:
+                res = np.zeros((out.size, 6)) if zero_ok else np.full((out.size, 6), np.nan)
+                done = np.zeros(out.size, dtype=bool)
+                for fr in (f for f in LIFT_FALLBACK if f > 0.0):
+                    end = Q[out] + fr * dq[out]
+                    take = ~done & np.all((end >= lo) & (end <= hi), axis=1)
+                    res[take] = fr * dq[out][take]
+                    done |= take
+                dq[out] = res
             return dq
     unit = np.zeros((Q.shape[0], 6, 1))
     unit[:, :3, 0] = -robot.fk_tcp_batch(Q, tool)[:, :3, 2]  # TCP velocity per metre of lift

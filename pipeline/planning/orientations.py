@@ -65,7 +65,8 @@ class Orientations:
     @property
     def deviation(self) -> np.ndarray:
         """(S,) deviation [rad] of each sample from the nominal work and travel angles: ``hypot(dw, dt)``
-        (the spin of a round torch is free, not a deviation)."""
+        (the spin of a round torch is free, not a deviation).
+        """
         return np.hypot(self.angles[:, 0], self.angles[:, 1])
 
     def turn(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -117,9 +118,7 @@ def sample_orientations(
     grid = np.stack([iw.ravel(), it.ravel(), isp.ravel()], axis=1).astype(np.int64)
     angles = np.stack([dw[grid[:, 0]], dt[grid[:, 1]], ph[grid[:, 2]]], axis=1)
     R0 = rot_x(work_angle) @ rot_y(travel_angle)
-    D = np.stack(
-        [R0.T @ rot_x(work_angle + a) @ rot_y(travel_angle + b) @ rot_z(c) for a, b, c in angles]
-    )
+    D = np.stack([R0.T @ rot_x(work_angle + a) @ rot_y(travel_angle + b) @ rot_z(c) for a, b, c in angles])
     if dw.size == 1 and dt.size == 1:  # spin only: exactly the rotations the planner always applied
         D = np.stack([rot_z(c) for c in angles[:, 2]])
     return Orientations(angles, D, grid, float(work_angle), float(travel_angle))

@@ -33,9 +33,12 @@ graph, by counting and then a Viterbi sweep:
 Because the nominal sample's states are part of the graph, a windowed plan never has more
 reconfigurations than the nominal one on the same waypoints.
 
-Reconfiguration moves into the candidates of step i+1 are evaluated from the :data:`SOURCES` lift-off
-candidates of step i with the least value + lift-off time (all of them when there are fewer): the
-count is exact regardless, the cost of a reconfiguration is the best of those.
+A window multiplies the candidates (25 samples x up to 8 branches x their 2π twins: ~2,000 per
+waypoint on the tee), so reconfiguration moves are evaluated from the :data:`SOURCES` lift-off
+candidates of step i with the least value + lift-off time (among the 4·SOURCES of least value) into the :data:`TARGETS` landing
+candidates of step i+1 nearest to them (value + joint-speed time of the straight move), all of them
+when there are fewer. Every useful landing at a step has the same number of reconfigurations still
+to go, so the count stays exact; the cost of a reconfiguration is the best of those pairs.
 """
 
 from __future__ import annotations
@@ -52,6 +55,9 @@ from pipeline.planning.states import _candidate_pairs, _physical, link_candidate
 
 SOURCES = 24
 """Lift-off candidates per step from which :func:`best_windowed` evaluates the reconfiguration moves."""
+
+TARGETS = 64
+"""Landing candidates per step into which :func:`best_windowed` evaluates the reconfiguration moves."""
 
 
 @dataclass(frozen=True)
@@ -194,7 +200,9 @@ def best_windowed(
     e_ok = useful[src] & useful[dst] & (f[src] == f[dst])
     src, dst = src[e_ok], dst[e_ok]
     step = wp[src]
-    e_cost = model.track_time(step, q[src], q[dst]) + w * (dt[step] * dev[dst] + orientations.turn(spin[src], spin[dst]))
+    e_cost = model.track_time(step, q[src], q[dst]) + w * (
+        dt[step] * dev[dst] + orientations.turn(spin[src], spin[dst])
+    )
     e_at = np.searchsorted(wp[dst], np.arange(n + 1))
     lift = _LiftCache(model, q) if model.lift is not None else None
     home = None if q_home is None else np.asarray(q_home, dtype=float)
@@ -209,13 +217,25 @@ def best_windowed(
             prev_j = int(j)
             continue
         i = prev_j
-        xs = np.arange(starts[i], starts[i + 1])[useful[starts[i] : starts[i + 1]] & np.isfinite(V[starts[i] : starts[i + 1]])]
+        xs = np.arange(starts[i], starts[i + 1])[
+            useful[starts[i] : starts[i + 1]] & np.isfinite(V[starts[i] : starts[i + 1]])
+        ]
         # reconfigurations into ys from the best SOURCES lift-offs at i
+        if xs.size > 4 * SOURCES:  # lift-offs are costly: only of the best-valued ones
+            xs = np.sort(xs[np.lexsort((xs, V[xs]))[: 4 * SOURCES]])
         lx = lift(xs) if lift is not None else LiftRows(np.zeros((xs.size, q.shape[1])), np.zeros(xs.size))
         if xs.size > SOURCES:
             keep = np.lexsort((xs, V[xs] + lx.time))[:SOURCES]
             xs, lx = xs[keep], LiftRows(lx.dq[keep], lx.time[keep])
         pair = f[ys][:, None] == f[xs][None, :] + 1  # (Y, X)
+        if ys.size > TARGETS and xs.size:  # the landings nearest (joint time) to a lift-off
+            near = np.full(ys.size, np.inf)
+            for k, x in enumerate(xs):
+                jt = model.joint_time(np.broadcast_to(q[x], (ys.size, q.shape[1])), q[ys]) + V[x]
+                near = np.minimum(near, np.where(pair[:, k], jt, np.inf))
+            pick = np.zeros(ys.size, dtype=bool)
+            pick[np.lexsort((ys, near))[:TARGETS]] = True
+            pair &= pick[:, None]
         yy, xx = np.nonzero(pair)
         best_r = np.full(ys.size, np.inf)
         arg_r = np.full(ys.size, -1, dtype=np.int64)
@@ -244,7 +264,9 @@ def best_windowed(
 
     ends = np.arange(starts[last], starts[last + 1])
     ends = ends[useful[ends]]
-    tot = V[ends] + (0.0 if home is None else model.home_time(home, q[ends], None if lift is None else lift(ends)))
+    tot = V[ends] + (
+        0.0 if home is None else model.home_time(home, q[ends], None if lift is None else lift(ends))
+    )
     k = int(ends[np.lexsort((ends, tot))[0]])
     cost = float(tot[np.searchsorted(ends, k)])
     cand = np.full(n, -1, dtype=np.int64)
@@ -254,7 +276,9 @@ def best_windowed(
         if free[k]:
             linked[wp[k] - 1] = True
         k = int(back[k])
-    return WindowPath(cand, linked, r_star, cost, path_penalty(cands, orientations, cand, linked, dt, w), cross)
+    return WindowPath(
+        cand, linked, r_star, cost, path_penalty(cands, orientations, cand, linked, dt, w), cross
+    )
 
 
 def path_penalty(cands, orientations, cand, linked, dt, weight: float) -> float:
