@@ -481,8 +481,9 @@ def nominal_states(states: States) -> States:
 
 
 def _windowed(ctx: Context, seam: Seam, states: States) -> tuple[States, CandidatePath]:
-    """The window's optimum (:func:`~pipeline.planning.window.best_windowed`) and states relabelled so
-    that each of its tracks is one state (the DP on them then finds its count, the plan builds on them).
+    """The window's optimum (:func:`~pipeline.planning.window.best_windowed`), states relabelled to fit.
+
+    Each of its tracks becomes one state: the DP on them then finds its count, the plan builds on them.
 
     As the plain second cost: with a tool tip on a part, the lifts must free the tip
     (``strict_lifts``); if no optimal path can be timed so, the plain model decides.

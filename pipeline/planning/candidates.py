@@ -83,7 +83,7 @@ class Candidates:
         freeze(self.q, self.waypoint, self.branch, self.spin, self.manipulability, self.counts, starts)
 
     def rotations(self, idx) -> np.ndarray:
-        """(K, 3, 3) rotation ``D`` of the orientation sample of candidates idx (K,) in the nominal TCP frame."""
+        """(K, 3, 3) rotation ``D`` of candidates idx (K,)'s orientation samples in the nominal TCP frame."""
         k = self.spin[np.asarray(idx, dtype=np.int64)]
         if self.orientations is not None:
             return self.orientations.D[k]

@@ -64,8 +64,9 @@ class Orientations:
 
     @property
     def deviation(self) -> np.ndarray:
-        """(S,) deviation [rad] of each sample from the nominal work and travel angles: ``hypot(dw, dt)``
-        (the spin of a round torch is free, not a deviation).
+        """(S,) deviation [rad] of each sample from the nominal work and travel angles.
+
+        ``hypot(dw, dt)``: the spin of a round torch is free, not a deviation.
         """
         return np.hypot(self.angles[:, 0], self.angles[:, 1])
 

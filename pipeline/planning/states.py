@@ -112,8 +112,9 @@ def _consecutive_pairs(group_wp: np.ndarray, n: int, lo: int = 0, hi: int | None
 
 
 def _sample_key(cands: Candidates, idx: np.ndarray) -> np.ndarray:
-    """(K,) key waypoint · S + orientation sample of candidates idx: consecutive waypoints of one sample
-    differ by S (states link only configurations of the same orientation sample).
+    """(K,) key waypoint · S + orientation sample of candidates idx.
+
+    Consecutive waypoints of one sample differ by S (states link only configurations of one sample).
     """
     return cands.waypoint[idx] * len(cands.spins) + cands.spin[idx]
 

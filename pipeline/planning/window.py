@@ -35,10 +35,11 @@ reconfigurations than the nominal one on the same waypoints.
 
 A window multiplies the candidates (25 samples x up to 8 branches x their 2π twins: ~2,000 per
 waypoint on the tee), so reconfiguration moves are evaluated from the :data:`SOURCES` lift-off
-candidates of step i with the least value + lift-off time (among the 4·SOURCES of least value) into the :data:`TARGETS` landing
-candidates of step i+1 nearest to them (value + joint-speed time of the straight move), all of them
-when there are fewer. Every useful landing at a step has the same number of reconfigurations still
-to go, so the count stays exact; the cost of a reconfiguration is the best of those pairs.
+candidates of step i with the least value + lift-off time (among the 4·SOURCES of least value)
+into the :data:`TARGETS` landing candidates of step i+1 nearest to them (value + joint-speed time
+of the straight move), all of them when there are fewer. Every useful landing at a step has the
+same number of reconfigurations still to go, so the count stays exact; the cost of a
+reconfiguration is the best of those pairs.
 """
 
 from __future__ import annotations
@@ -85,8 +86,9 @@ class WindowPath:
 def cross_links(
     cands: Candidates, orientations: Orientations, eps_cont: float, max_turn: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Candidate pairs (a, b) at consecutive waypoints of neighbouring orientation samples, same branch,
-    ``max_j |q_a - q_b| < eps_cont`` and turn ≤ ``max_turn[waypoint of a]`` [rad] (N-1,).
+    """Cross links: candidate pairs (a, b) at consecutive waypoints of neighbouring orientation samples.
+
+    Same branch, ``max_j |q_a - q_b| < eps_cont`` and turn ≤ ``max_turn[waypoint of a]`` [rad] (N-1,).
 
     Physical solutions (2π twins merged) are paired first, by wrapped joint distance; the twins then
     pair by their exact shift offset (:func:`pipeline.planning.states._candidate_pairs`).
@@ -282,7 +284,7 @@ def best_windowed(
 
 
 def path_penalty(cands, orientations, cand, linked, dt, weight: float) -> float:
-    """The angle penalty [s] of a candidate path (module doc): deviation per welded second, turn per track step."""
+    """The angle penalty [s] of a candidate path (module doc): deviation per welded second, turns."""
     n = cand.size
     if n < 2 or weight == 0.0:
         return 0.0
