@@ -197,3 +197,43 @@ def test_fine_tool_spin_steps_plan():
     _c, plans = _plan_all(spun)
     assert len(plans[0].states.candidates.spins) == 5
     assert plans[0].best.reconfigurations <= nominal[0].best.reconfigurations
+
+
+def test_windowed_tee_files(tmp_path):
+    """plan.json ``torch_angles`` and the ``--candidates`` angles against FK of the chosen configurations."""
+    import json
+
+    from pipeline.app.job import run_plan
+    from pipeline.robot.description import load_tool
+    from pipeline.robot.model import load_robot
+
+    text = (
+        open("workpieces/tee.yaml")
+        .read()
+        .replace("  spacing: 1\n", "  spacing: 1\n  work_angle_tolerance: 10\n  travel_angle_tolerance: 10\n")
+    )
+    spec = tmp_path / "tee_win.yaml"
+    spec.write_text(text)
+    run_plan(spec, tmp_path / "tee.mcap", candidates=tmp_path / "tee.npz")
+    doc = json.loads((tmp_path / "tee.plan.json").read_text())
+    z = np.load(tmp_path / "tee.npz")
+    assert doc["reconfigurations"] == 0  # the nominal tee needs 1 (tee.yaml)
+    ch = z["chosen"][z["chosen"] >= 0]
+    cell = load_spec(spec)
+    robot, tool = load_robot(cell.robot), load_tool(cell.tool)
+    T_fk = robot.fk_tcp_batch(z["q"][ch], tool)
+    w, t, phi = z["work_angle"][ch], z["travel_angle"][ch], z["spin"][ch]
+    R0 = rot_x(cell.process.work_angle) @ rot_y(cell.process.travel_angle)
+    R_s = np.stack(
+        [Rotation.from_euler("XYZ", [a, b, c]).as_matrix() for a, b, c in zip(w, t, phi, strict=True)]
+    )
+    T_nom = z["T_world_tcp"][z["waypoint"][ch]]  # the nominal frame per waypoint
+    np.testing.assert_allclose(T_fk[:, :3, :3], T_nom[:, :3, :3] @ R0.T @ R_s, atol=1e-6)
+    np.testing.assert_allclose(T_fk[:, :3, 3], T_nom[:, :3, 3], atol=1e-6)
+    dev = np.hypot(w - cell.process.work_angle, t - cell.process.travel_angle)
+    ta = doc["seams"][0]["torch_angles"]
+    assert ta["deviated_waypoints"] == int(np.count_nonzero(dev > 1e-12)) > 0
+    assert ta["max_deviation"] == pytest.approx(dev.max())
+    assert ta["max_deviation"] <= math.hypot(10, 10) * D2R + 1e-9
+    assert ta["max_turn_rate"] <= cell.process.max_angle_rate * (1 + 1e-9)
+    assert ta["samples"] == 25 and np.unique(z["orientation"]).size == 25
