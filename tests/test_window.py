@@ -235,5 +235,6 @@ def test_windowed_tee_files(tmp_path):
     assert ta["deviated_waypoints"] == int(np.count_nonzero(dev > 1e-12)) > 0
     assert ta["max_deviation"] == pytest.approx(dev.max())
     assert ta["max_deviation"] <= math.hypot(10, 10) * D2R + 1e-9
-    assert ta["max_turn_rate"] <= cell.process.max_angle_rate * (1 + 1e-9)
+    assert ta["max_sample_turn_rate"] <= cell.process.max_angle_rate * (1 + 1e-9)
+    assert 0 < ta["max_turn_rate"] < ta["max_sample_turn_rate"]  # the tracks smooth the turns
     assert ta["samples"] == 25 and np.unique(z["orientation"]).size == 25

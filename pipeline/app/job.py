@@ -22,12 +22,13 @@ from pipeline.app.recorded import record_of_plan
 from pipeline.cell.load import load_spec
 from pipeline.cell.model import Cell
 from pipeline.errors import ExitCode, ExportError, SeamplanError, SpecError
+from pipeline.geometry.transforms import rotation_angle
 from pipeline.io.atomic import check_writable, output_set
 from pipeline.io.mcap_write import urdf_tf_frames, write_mcap
 from pipeline.io.npz import write_npz
 from pipeline.io.plan_json import plan_json_path, without_timings, write_json
 from pipeline.io.scene import scene_box, scene_cylinder, scene_line, scene_mesh, scene_sphere
-from pipeline.motion.plan import Plan
+from pipeline.motion.plan import Plan, TrackSegment
 from pipeline.motion.timing import build_trajectory
 from pipeline.motion.trajectory import SegmentInfo, Trajectory
 from pipeline.planning.cost import cycle_time_estimate
@@ -293,6 +294,23 @@ def _air_between_seams(plan: Plan | None, traj: Trajectory) -> float:
     )
 
 
+def _turn_rate(ctx: Context, plan: Plan | None, seam: str) -> dict:
+    """``max_turn_rate``: the fastest torch rotation between a seam's track points [rad/s].
+
+    At travel speed, what the tracks weld (smoothed samples, inner points); {} without the plan.
+    """
+    if plan is None:
+        return {}
+    rate = 0.0
+    for seg in plan.segments:
+        if isinstance(seg, TrackSegment) and seg.seam == seam and len(seg.s) > 1:
+            R = seg.T_world_tcp[:, :3, :3]
+            ang = rotation_angle(R[:-1], R[1:])
+            dt = np.diff(seg.s) / ctx.cell.process.travel_speed
+            rate = max(rate, float(np.max(ang / dt)))
+    return {"max_turn_rate": rate}
+
+
 def build_summary(
     ctx: Context,
     seam_plans: list[SeamPlan],
@@ -333,7 +351,7 @@ def build_summary(
                 "num_optimal_physical": str(sp.physical.num_optimal),
                 "estimated_time": float(sp.best.time),
                 "unreachable": ranges[sp.seam.name],
-                "torch_angles": sp.torch_angles(ctx.cell),
+                "torch_angles": {**sp.torch_angles(ctx.cell), **_turn_rate(ctx, plan, sp.seam.name)},
                 "rejections": st.candidates.reason_totals(),
                 "baselines": _baselines(sp),
                 "timings": {k: round(v, 6) for k, v in sp.timings.items()},

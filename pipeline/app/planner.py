@@ -22,7 +22,7 @@ from pipeline.cell.model import Cell
 from pipeline.cell.workpiece import Workpiece, build_workpiece, solid_meshes
 from pipeline.errors import PlanningError, SpecError
 from pipeline.geometry.arrays import inner_hits
-from pipeline.geometry.transforms import inv_T
+from pipeline.geometry.transforms import inv_T, rot_x, rot_y, rot_z
 from pipeline.motion.bridge import Bridge, approach, bridge, retreat
 from pipeline.motion.lift import check_lift, landing_path, liftoff_path
 from pipeline.motion.paths import DEFAULT_MAX_STEP, DEFAULT_RESOLUTION, first_invalid_segment
@@ -181,8 +181,9 @@ class SeamPlan:
 
         ``deviated_waypoints``: reachable waypoints whose chosen orientation is not at the nominal
         work and travel angles; ``max_deviation``: the largest ``hypot(dw, dt)``; ``max_work_deviation``
-        and ``max_travel_deviation``: the largest |dw|, |dt|; ``max_turn_rate``: the fastest orientation
-        change between consecutive welded waypoints [rad/s] (≤ ``process.max_angle_rate``).
+        and ``max_travel_deviation``: the largest |dw|, |dt|; ``max_sample_turn_rate``: the fastest
+        change of the chosen orientation sample between consecutive welded waypoints [rad/s]
+        (≤ ``process.max_angle_rate``; the tracks smooth it, see :func:`_smoothed`).
         """
         pr = cell.process
         ch = self.chosen
@@ -208,7 +209,7 @@ class SeamPlan:
             "max_deviation": float(dev.max(initial=0.0)),
             "max_work_deviation": float(np.abs(ang[:, 0]).max(initial=0.0)),
             "max_travel_deviation": float(np.abs(ang[:, 1]).max(initial=0.0)),
-            "max_turn_rate": rate,
+            "max_sample_turn_rate": rate,
         }
 
     def runs(self) -> list[tuple[int, int]]:
@@ -1255,6 +1256,80 @@ TURN_STEP = math.radians(1.25)
 samples: a turn of θ on one seam step gets ceil(θ / TURN_STEP) - 1 inner points."""
 
 
+TURN_TIME = 0.5
+"""Width [s] of the box filter (applied twice) that smooths the torch angles of a track: a step
+between two orientation samples becomes an S-shaped turn over 2·TURN_TIME (5° at no more than 10°/s)."""
+
+
+def _track_ik(ctx: Context, branch: int, T_world_tcp: np.ndarray, q_ref: np.ndarray) -> np.ndarray | None:
+    """Configurations (K, 6) of TCP poses (K, 4, 4) on one branch, at the 2π shift nearest q_ref (K, 6).
+
+    None unless every one exists, lies within the limits, is not singular, is free and stays within
+    ``eps_cont`` of its reference and of its neighbour (a continuous track).
+    """
+    rb = ctx.robot
+    qs, ok = rb.ik_branches(ctx.T_base_world @ T_world_tcp @ inv_T(ctx.tool.T_tool0_tcp))
+    sol = qs[:, branch]
+    sol = sol + (2 * np.pi) * np.rint((q_ref - sol) / (2 * np.pi))
+    eps = ctx.cell.planner.eps_cont
+    good = ok[:, branch] & (np.abs(sol - q_ref).max(axis=1) < eps)
+    good &= np.all((sol >= rb.lower) & (sol <= rb.upper), axis=1)
+    if not good.all() or (len(sol) > 1 and np.abs(np.diff(sol, axis=0)).max() >= eps):
+        return None
+    if np.any(rb.manipulability_batch(sol) < ctx.cell.planner.eps_sing) or not ctx.are_free(sol).all():
+        return None
+    return sol
+
+
+def _smoothed(ctx: Context, sp: SeamPlan, i0: int, s: list, q: list) -> tuple[list, list, list] | None:
+    """The track's torch angles smoothed (box filter of :data:`TURN_TIME`, twice) and solved again.
+
+    The chosen orientation samples step from one to the next; welding through such a step turns the
+    torch at up to ``process.max_angle_rate`` and jerks the wrist (the timing stage then slows the
+    weld down). Smoothed in the angles (work, travel, spin: the window is a box, an average of angles
+    inside it stays inside), each waypoint is solved again on its branch; the first and last points
+    keep their configurations (bridges and track ends meet them). Tried at TURN_TIME, 1/2 and 1/4 of
+    it; None if no width gives a valid continuous track (then the steps stay, with inner points).
+    """
+    c = sp.states.candidates
+    ch = sp.chosen[i0 : i0 + len(s)]
+    ang = sp.sampled_angles(ctx.cell)[ch]
+    if len(s) < 3 or np.all(ang == ang[0]):
+        return None
+    pr = ctx.cell.process
+    R0 = rot_x(pr.work_angle) @ rot_y(pr.travel_angle)
+    T_nom = sp.states.Ts_world_tcp[i0 : i0 + len(s)]
+    dt = float(np.median(np.diff(s))) / pr.travel_speed
+    branch = c.branch[ch]
+    for width in (TURN_TIME, TURN_TIME / 2, TURN_TIME / 4):
+        k = int(round(0.5 * width / dt))
+        if k < 1:
+            break
+        sm = ang
+        for _ in range(2):
+            pad = np.concatenate([np.repeat(sm[:1], k, axis=0), sm, np.repeat(sm[-1:], k, axis=0)])
+            cs = np.concatenate([np.zeros((1, 3)), np.cumsum(pad, axis=0)])
+            sm = (cs[2 * k + 1 :] - cs[: -2 * k - 1]) / (2 * k + 1)
+        sm[0], sm[-1] = ang[0], ang[-1]
+        D = np.stack([rot_x(a) @ rot_y(b) @ rot_z(g) for a, b, g in sm])
+        Ts = T_nom.copy()
+        Ts[:, :3, :3] = T_nom[:, :3, :3] @ R0.T @ D
+        sol = np.array(q, dtype=float)
+        ok = True
+        for b in np.unique(branch):  # a track may change branch only at a singular touch: per branch
+            rows = np.flatnonzero(branch == b)
+            got = _track_ik(ctx, int(b), Ts[rows], sol[rows])
+            if got is None:
+                ok = False
+                break
+            sol[rows] = got
+        if ok and np.abs(np.diff(sol, axis=0)).max() < ctx.cell.planner.eps_cont:
+            sol[0], sol[-1] = q[0], q[-1]
+            Ts[0], Ts[-1] = sp.tcp_poses(i0, i0)[0], sp.tcp_poses(i0 + len(s) - 1, i0 + len(s) - 1)[0]
+            return list(s), list(sol), list(Ts)
+    return None
+
+
 def _with_turns(ctx: Context, sp: SeamPlan, i0: int, s: list, q: list, T: list) -> tuple[list, list, list]:
     """Track points (s, q, T lists of waypoints i0..) with inner points on the steps where the torch turns.
 
@@ -1273,6 +1348,9 @@ def _with_turns(ctx: Context, sp: SeamPlan, i0: int, s: list, q: list, T: list) 
     steps = np.flatnonzero(turn > 0.0)
     if steps.size == 0:
         return s, q, T
+    smooth = _smoothed(ctx, sp, i0, s, q)
+    if smooth is not None:
+        return smooth
     out_s, out_q, out_T = [s[0]], [q[0]], [T[0]]
     eps = ctx.cell.planner.eps_cont
     for k in range(len(s) - 1):
