@@ -30,6 +30,7 @@ from pipeline.geometry.arrays import inner_hits
 from pipeline.geometry.quaternions import matrix_from_quat, quat_from_matrix
 from pipeline.geometry.shapes import Shape
 from pipeline.geometry.spline import CubicSpline, linear_spline
+from pipeline.geometry.transforms import rot_x, rot_y
 from pipeline.io.mcap_read import LoadedPlan
 from pipeline.io.record import PlanRecord, SeamRecord
 from pipeline.planning.chart import StateChart, state_chart
@@ -84,6 +85,39 @@ class SeamView:
         out[:, :3, :3] = matrix_from_quat(y[:, 3:])  # normalises
         out[:, :3, 3] = y[:, :3]
         return out
+
+
+@dataclass(frozen=True)
+class TorchWindow:
+    """The torch angles a plan may weld at, in the seam frame F (x along travel, z into the joint).
+
+    The torch frame is ``R_F_tcp = Rx(w) · Ry(t) · Rz(φ)`` (:mod:`pipeline.planning.orientations`) with
+    ``|w - work_angle| <= work_tolerance``, ``|t - travel_angle| <= travel_tolerance`` and φ in
+    ``spin`` (or 0 without one).
+
+    Attributes:
+        work_angle: nominal work angle w0 [rad].
+        travel_angle: nominal travel angle t0 [rad].
+        work_tolerance: half-width of the work-angle window [rad], >= 0.
+        travel_tolerance: half-width of the travel-angle window [rad], >= 0.
+        spin: (min, max) tool spin φ [rad] (``planner.tool_spin``), or None: the torch does not spin.
+    """
+
+    work_angle: float = 0.0
+    travel_angle: float = 0.0
+    work_tolerance: float = 0.0
+    travel_tolerance: float = 0.0
+    spin: tuple[float, float] | None = None
+
+    @property
+    def windowed(self) -> bool:
+        """True if the work or the travel angle may deviate from the nominal one."""
+        return self.work_tolerance > 0.0 or self.travel_tolerance > 0.0
+
+    def seam_frames(self, Rs_world_nominal: np.ndarray) -> np.ndarray:
+        """Seam frames F (K, 3, 3) of nominal torch frames (K, 3, 3): ``F = R_nominal · (Rx(w0) Ry(t0))ᵀ``."""
+        R0 = rot_x(self.work_angle) @ rot_y(self.travel_angle)
+        return np.asarray(Rs_world_nominal, dtype=float) @ R0.T
 
 
 @dataclass(frozen=True, eq=False)
@@ -156,6 +190,18 @@ class PlannedCell:
     def air_speed_scale(self) -> float | None:
         """``process.air_speed_scale`` of the plan (None: a record written before it was stored)."""
         return self.record.air_speed_scale
+
+    @property
+    def window(self) -> TorchWindow:
+        """The plan's torch-angle window (nominal angles, tolerances, tool spin range)."""
+        r = self.record
+        return TorchWindow(
+            r.work_angle,
+            r.travel_angle,
+            r.work_angle_tolerance,
+            r.travel_angle_tolerance,
+            None if r.tool_spin is None else (r.tool_spin[0], r.tool_spin[1]),
+        )
 
     @property
     def has_joints(self) -> bool:
@@ -255,6 +301,11 @@ def record_of_plan(ctx: Context, seam_plans: list[SeamPlan] | tuple[SeamPlan, ..
         solids=ctx.bodies.shapes if ctx.bodies is not None else solid_meshes(cell),
         standoff=cell.process.standoff,
         air_speed_scale=cell.process.air_speed_scale,
+        work_angle=cell.process.work_angle,
+        travel_angle=cell.process.travel_angle,
+        work_angle_tolerance=cell.process.work_angle_tolerance,
+        travel_angle_tolerance=cell.process.travel_angle_tolerance,
+        tool_spin=cell.planner.tool_spin,
     )
 
 
@@ -321,4 +372,12 @@ def planned_cell(loaded: LoadedPlan, mcap: str | Path, spec: str | Path | None =
     )
 
 
-__all__ = ["PlannedCell", "SeamView", "cell_from_record", "cell_from_spec", "planned_cell", "record_of_plan"]
+__all__ = [
+    "PlannedCell",
+    "SeamView",
+    "TorchWindow",
+    "cell_from_record",
+    "cell_from_spec",
+    "planned_cell",
+    "record_of_plan",
+]

@@ -18,7 +18,11 @@ SI units throughout (m, rad); poses are ``T_world_*`` (4, 4) in the world frame 
 Format versions: ``2`` added the solids' meshes, the stand-off and each seam's kind and solids (what
 ``verify`` needs to check the TCP against the part's joint). A format ``1`` record (seamplan before
 that) still decodes, with no solids (``PlanRecord.format_version == "1"``): ``verify`` then leaves out
-the joint row and says so.
+the joint row and says so. Fields added later within a format are optional keys of ``record.json``,
+read with their defaults from a record written before them (an older seamplan ignores them):
+``air_speed_scale``, each seam's ``breaks``, and the torch-angle window (``work_angle``,
+``travel_angle``, ``work_angle_tolerance``, ``travel_angle_tolerance``, ``tool_spin``; absent: 0 and
+None, i.e. no window, and verify checks the nominal frames as before).
 """
 
 from __future__ import annotations
@@ -108,6 +112,13 @@ class PlanRecord:
             should lie on the joint (0 for a torch, whose TCP is the wire tip on the joint).
         air_speed_scale: ``process.air_speed_scale``, the fraction of the joint limits every move off
             the seam uses; None in records written before it was stored.
+        work_angle: ``process.work_angle`` w0 [rad]: the nominal torch frame on a seam is
+            ``F · Rx(w0) · Ry(t0)`` (F the seam frame, :mod:`pipeline.planning.orientations`).
+        travel_angle: ``process.travel_angle`` t0 [rad].
+        work_angle_tolerance: half-width [rad] of the work-angle window (0: none).
+        travel_angle_tolerance: half-width [rad] of the travel-angle window (0: none).
+        tool_spin: ``planner.tool_spin`` (min, max, step) [rad], or None (no spin, or a record written
+            before it was stored: see ``free_spin``).
         format_version: the record format the file was written with (``"1"``: no solids, no stand-off).
     """
 
@@ -129,6 +140,11 @@ class PlanRecord:
     solids: tuple[Shape, ...] = ()
     standoff: float = 0.0
     air_speed_scale: float | None = None
+    work_angle: float = 0.0
+    travel_angle: float = 0.0
+    work_angle_tolerance: float = 0.0
+    travel_angle_tolerance: float = 0.0
+    tool_spin: tuple[float, float, float] | None = None
     format_version: str = RECORD_VERSION
 
     def __post_init__(self) -> None:
@@ -138,6 +154,11 @@ class PlanRecord:
         object.__setattr__(self, "obstacles", tuple(self.obstacles))
         object.__setattr__(self, "seams", tuple(self.seams))
         object.__setattr__(self, "charts", tuple(self.charts))
+        if self.tool_spin is not None:
+            spin = tuple(map(float, self.tool_spin))
+            if len(spin) != 3:
+                raise ValueError(f"pipeline.io.record.PlanRecord: tool_spin is (min, max, step), got {spin}")
+            object.__setattr__(self, "tool_spin", spin)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -211,6 +232,11 @@ def encode_record(rec: PlanRecord) -> Iterator[tuple[str, str, bytes]]:
         "free_spin": bool(rec.free_spin),
         "standoff": float(rec.standoff),
         "air_speed_scale": None if rec.air_speed_scale is None else float(rec.air_speed_scale),
+        "work_angle": float(rec.work_angle),
+        "travel_angle": float(rec.travel_angle),
+        "work_angle_tolerance": float(rec.work_angle_tolerance),
+        "travel_angle_tolerance": float(rec.travel_angle_tolerance),
+        "tool_spin": None if rec.tool_spin is None else list(rec.tool_spin),
         "obstacles": obstacles,
         "solids": solids,
         "seams": seams,
@@ -300,6 +326,11 @@ def decode_record(attachments: Mapping[str, bytes], source: str) -> PlanRecord |
             solids=tuple(shape(d, f"solids/{k}") for k, d in enumerate(doc["solids"])) if new else (),
             standoff=float(doc["standoff"]) if new else 0.0,
             air_speed_scale=None if doc.get("air_speed_scale") is None else float(doc["air_speed_scale"]),
+            work_angle=float(doc.get("work_angle", 0.0)),
+            travel_angle=float(doc.get("travel_angle", 0.0)),
+            work_angle_tolerance=float(doc.get("work_angle_tolerance", 0.0)),
+            travel_angle_tolerance=float(doc.get("travel_angle_tolerance", 0.0)),
+            tool_spin=None if doc.get("tool_spin") is None else tuple(map(float, doc["tool_spin"])),
             format_version=str(version),
         )
     except Exception as err:  # noqa: BLE001 - any damage (missing key, bad npy, zstd) is one error
