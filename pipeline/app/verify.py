@@ -27,6 +27,16 @@ are the least clearance). Convex shapes: coal's signed capsule-primitive distanc
 capsule-mesh distance where the tip is clear, else (touching, or the tip's midpoint inside the mesh,
 trimesh's ray test) the tip's axis sampled every 0.5 mm, each point's signed distance to the mesh minus
 the radius.
+
+A plan with a torch-angle window (``process.work_angle_tolerance`` or ``travel_angle_tolerance`` > 0)
+may weld at any torch frame ``R_F_tcp = Rx(w) · Ry(t) · Rz(φ)`` in the seam frame F (see
+:mod:`pipeline.planning.orientations`), so its orientation row compares the MEASURED angles with the
+window instead of the nominal frame: F is recovered from the nominal torch frame at the sample's arc
+length (``F = R_nominal · (Rx(w0) Ry(t0))ᵀ``), (w, t, φ) = ``torch_angles(Fᵀ R_fk)`` of the FK
+orientation, and three rows (:data:`WORK_ROW`, :data:`TRAVEL_ROW`, :data:`SPIN_ROW`) hold how far each
+angle is outside its window [rad] (negative: inside by that much), within ``process.angle_tolerance``:
+``|w - w0| <= work tolerance + angle_tolerance``, the same for t, and φ within ``planner.tool_spin``'s
+[min, max] (or 0 without it) ± angle_tolerance. Plans without a window are checked as before.
 """
 
 from __future__ import annotations
@@ -41,14 +51,16 @@ import coal
 import numpy as np
 import trimesh
 
-from pipeline.app.recorded import PlannedCell, planned_cell
+from pipeline.app.recorded import PlannedCell, TorchWindow, planned_cell
 from pipeline.errors import SeamplanError
 from pipeline.geometry.quaternions import matrix_from_quat
 from pipeline.geometry.shapes import Shape
 from pipeline.geometry.transforms import rotation_angle
 from pipeline.io.mcap_read import Published, read_mcap
 from pipeline.io.plan_json import plan_json_path, without_timings
+from pipeline.planning.orientations import torch_angles
 from pipeline.robot.collision import environment_geometry, tip_geometry
+from pipeline.robot.ik import wrap_to_pi
 from pipeline.robot.urdf import TCP_LINK, urdf_joints
 
 # tolerances
@@ -133,6 +145,39 @@ def _ratio_row(
 
 
 JOINT_ROW = "TCP on the joint: distance to the part's surfaces"
+ORIENTATION_ROW = "TCP orientation off the seam"
+WORK_ROW = "torch work angle outside the window"
+TRAVEL_ROW = "torch travel angle outside the window"
+SPIN_ROW = "TCP spin about the torch axis"
+
+
+def seam_torch_angles(
+    window: TorchWindow, Rs_world_nominal: np.ndarray, Rs_world_tcp: np.ndarray
+) -> np.ndarray:
+    """(K, 3) work angle, travel angle and spin [rad] of TCP frames in their seam frames.
+
+    Args:
+        window: the plan's nominal angles (w0, t0) recover the seam frame from the nominal torch frame.
+        Rs_world_nominal: (K, 3, 3) nominal torch frames ``F · Rx(w0) · Ry(t0)`` at the samples.
+        Rs_world_tcp: (K, 3, 3) the TCP frames measured (FK).
+    """
+    F = window.seam_frames(Rs_world_nominal)
+    return torch_angles(np.swapaxes(F, -1, -2) @ np.asarray(Rs_world_tcp, dtype=float))
+
+
+def window_excess(window: TorchWindow, angles: np.ndarray) -> np.ndarray:
+    """(K, 3) how far [rad] work, travel and spin angles (K, 3) are outside the window (< 0: inside).
+
+    Work and travel: ``|w - w0| - work_tolerance`` (wrapped to (-π, π]); spin: its distance outside
+    the tool spin range on the circle (``|φ|`` without one).
+    """
+    a = np.asarray(angles, dtype=float).reshape(-1, 3)
+    out = np.empty_like(a)
+    out[:, 0] = np.abs(wrap_to_pi(a[:, 0] - window.work_angle)) - window.work_tolerance
+    out[:, 1] = np.abs(wrap_to_pi(a[:, 1] - window.travel_angle)) - window.travel_tolerance
+    lo, hi = window.spin if window.spin is not None else (0.0, 0.0)
+    out[:, 2] = np.abs(wrap_to_pi(a[:, 2] - 0.5 * (lo + hi))) - 0.5 * (hi - lo)
+    return out
 
 
 def surface_distance(mesh: Shape, points: np.ndarray) -> np.ndarray:
@@ -240,6 +285,7 @@ def verify_trajectory(
     air_speed_scale: float | None = None,
     joint_surfaces: Mapping[str, Sequence[Shape]] | None = None,
     standoff: float = 0.0,
+    window: TorchWindow | None = None,
 ) -> Verification:
     """Check a :class:`~pipeline.motion.trajectory.Trajectory` sample by sample.
 
@@ -260,6 +306,9 @@ def verify_trajectory(
             TCP + ``standoff`` * z_tcp to every one of them, within ``pos_tol``. None or no tracked
             sample of such a seam: no row.
         standoff: ``process.standoff`` [m]: how far the TCP is meant to be behind the joint along -z_tcp.
+        window: the plan's torch-angle window; when it is windowed (a tolerance > 0) the rows
+            :data:`WORK_ROW`, :data:`TRAVEL_ROW` and :data:`SPIN_ROW` replace :data:`ORIENTATION_ROW`
+            (``seam_poses`` are then the nominal torch frames; ``free_spin`` is ``window.spin``'s).
 
     Returns:
         The table of checks.
@@ -300,20 +349,29 @@ def verify_trajectory(
     if seam_poses is not None and on_track.any():
         idx = np.flatnonzero(on_track)
         T_fk = robot.fk_tcp_batch(q[idx], tool, method="pinocchio")
+        windowed = window is not None and window.windowed
         dpos = np.zeros(len(idx))
         dang = np.zeros(len(idx))
+        excess = np.zeros((len(idx), 3))
         seams = np.array([traj.segments[traj.segment[k]].seam for k in idx])
         for name in np.unique(seams):
             sel = seams == name
             T_ref = seam_poses[str(name)](traj.s[idx[sel]])
             dpos[sel] = np.linalg.norm(T_fk[sel, :3, 3] - T_ref[:, :3, 3], axis=1)
-            if free_spin:
+            if windowed:
+                angles = seam_torch_angles(window, T_ref[:, :3, :3], T_fk[sel, :3, :3])
+                excess[sel] = window_excess(window, angles)
+            elif free_spin:
                 cos = np.einsum("ij,ij->i", T_fk[sel, :3, 2], T_ref[:, :3, 2])
                 dang[sel] = np.arccos(np.clip(cos, -1.0, 1.0))
             else:
                 dang[sel] = rotation_angle(T_fk[sel, :3, :3], T_ref[:, :3, :3])
         checks.append(_row("TCP position off the seam", dpos, pos_tol, "m", t[idx]))
-        checks.append(_row("TCP orientation off the seam", dang, ang_tol, "rad", t[idx]))
+        if windowed:
+            for k, name in enumerate((WORK_ROW, TRAVEL_ROW, SPIN_ROW)):
+                checks.append(_row(name, excess[:, k], ang_tol, "rad", t[idx]))
+        else:
+            checks.append(_row(ORIENTATION_ROW, dang, ang_tol, "rad", t[idx]))
         on_part = np.isin(seams, list(joint_surfaces or {}))
         if on_part.any():
             # the point meant to lie on the joint, from FK alone (not the seam curve)
@@ -542,6 +600,7 @@ def verify_file(
         ),
         joint_surfaces=cell.joint_surfaces(),
         standoff=cell.standoff,
+        window=cell.window,
     )
     shown = verify_published(loaded.trajectory, cell.robot, loaded.published, cell.tool, loaded.urdf)
     res = Verification(res.checks + tuple(shown), res.samples, res.duration)
@@ -551,14 +610,20 @@ def verify_file(
 __all__ = [
     "AIR_LABELS",
     "JOINT_ROW",
+    "ORIENTATION_ROW",
+    "SPIN_ROW",
     "TIP_ROW",
+    "TRAVEL_ROW",
+    "WORK_ROW",
     "air_samples",
     "tip_penetration",
     "Check",
     "Verification",
     "plan_json_warning",
+    "seam_torch_angles",
     "surface_distance",
     "verify_file",
     "verify_published",
     "verify_trajectory",
+    "window_excess",
 ]
