@@ -3,7 +3,8 @@
 * :func:`state_chart_figure` (paper Fig. 4) from a seam's :class:`~pipeline.planning.chart.StateChart`;
 * :func:`joints_figure`: joint positions and velocities against their limits;
 * :func:`tcp_speed_figure`: TCP speed from FK and the seam speed ds/dt against the travel speed;
-* :func:`scene_figure`: part, obstacles, seams, TCP path and the robot at every segment start.
+* :func:`scene_figure`: part, obstacles, seams, TCP path and the robot at every segment start;
+* :func:`torch_angles_figure`: work and travel angle along each seam against its window (windowed plans).
 
 What each picture shows is described in :mod:`pipeline.app.report`.
 """
@@ -33,6 +34,10 @@ REASON_COLORS = {
     "self_collision": "#d9534f",
 }
 COLLISION_COLORS = ("#8c564b", "#c98b5a", "#6b3e26", "#e0a96d", "#a0522d")
+WINDOW_SHADE = "#d8ecd8"
+"""Colour of a torch-angle window band (nominal ± tolerance)."""
+LIMIT_COLOR = "#c53030"
+"""Colour of the limit lines (joint limits, the torch-angle windows ± ``process.angle_tolerance``)."""
 
 
 def _figure(w: float, h: float, **margins):
@@ -473,6 +478,63 @@ def scene_figure(cell, traj):
     return fig
 
 
+# ----------------------------------------------------------------------------------------------
+# torch angles
+
+
+def _broken(x: np.ndarray, y: np.ndarray, track: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """x, y with a NaN inserted wherever ``track`` changes (one line per track, no line across a gap)."""
+    cut = np.flatnonzero(np.diff(track) != 0) + 1
+    return np.insert(x, cut, np.nan), np.insert(y, cut, np.nan)
+
+
+def torch_angles_figure(seams, window, angle_tolerance: float):
+    """Work and travel angle [deg] vs arc length [mm] along every seam, against the window.
+
+    One row per seam, work angle left, travel angle right: the measured angles (FK of the tracked
+    samples, one black line per track), the window (nominal ± tolerance, shaded green), the nominal
+    angle (dashed) and the bounds verify allows (window ± ``angle_tolerance``, red dotted).
+
+    Args:
+        seams: per seam, its :class:`~pipeline.app.verify.SeamAngles`
+            (:func:`~pipeline.app.verify.tracked_torch_angles`).
+        window: :class:`~pipeline.app.recorded.TorchWindow` of the plan.
+        angle_tolerance: ``process.angle_tolerance`` [rad].
+
+    Returns:
+        A matplotlib ``Figure`` with (len(seams), 2) axes [mm, deg].
+    """
+    n = max(1, len(seams))
+    h = 2.4 * n + 0.9
+    fig = _figure(13.0, h, left=0.07, bottom=0.55 / h, top=1 - 0.45 / h, wspace=0.18, hspace=0.45)
+    axes = fig.subplots(n, 2, squeeze=False)
+    dims = (
+        ("work angle", window.work_angle, window.work_tolerance),
+        ("travel angle", window.travel_angle, window.travel_tolerance),
+    )
+    tol = math.degrees(angle_tolerance)
+    for row, sa in zip(axes, seams, strict=False):
+        for j, (ax, (what, nominal, half)) in enumerate(zip(row, dims, strict=True)):
+            c, w = math.degrees(nominal), math.degrees(half)
+            if w > 0.0:
+                ax.axhspan(c - w, c + w, color=WINDOW_SHADE, lw=0, zorder=0, label=f"window ±{w:g}°")
+            ax.axhline(c, color="black", ls="--", lw=0.8, label=f"nominal {c:g}°")
+            for sign in (-1.0, 1.0):
+                ax.axhline(c + sign * (w + tol), color=LIMIT_COLOR, ls=":", lw=0.8)
+            x, y = _broken(sa.s * 1000.0, np.degrees(sa.angles[:, j]), sa.track)
+            ax.plot(x, y, color="black", lw=1.0, label="measured (FK)")
+            ax.set_title(f"{sa.seam}: {what}", fontsize=10)
+            ax.set_ylabel("[deg]")
+            span = 1.3 * (w + tol)
+            lo, hi = float(np.nanmin(y, initial=c)), float(np.nanmax(y, initial=c))
+            pad = 0.1 * max(hi - lo, span)  # a measurement outside the window stays in view
+            ax.set_ylim(min(c - span, lo - pad), max(c + span, hi + pad))
+    for ax in axes[-1]:
+        ax.set_xlabel("arc length s [mm]")
+    axes[0, 1].legend(loc="upper right", fontsize=8)
+    return fig
+
+
 __all__ = [
     "MAX_FACES",
     "joints_figure",
@@ -482,4 +544,5 @@ __all__ = [
     "state_chart_figure",
     "tcp_speed",
     "tcp_speed_figure",
+    "torch_angles_figure",
 ]

@@ -13,6 +13,12 @@ instead, and a mismatch with the file's track segments is reported as a warning)
   stretches are hatched. Below it a stacked strip shows, per waypoint, how many of the 8 physical IK
   branches (x tool spins) are valid or rejected and why (no_ik, limits, singular, self_collision,
   collision:<object>).
+* ``torch_angles.png`` (plans with a torch-angle window only: ``process.work_angle_tolerance`` or
+  ``travel_angle_tolerance`` > 0): one row per seam, work angle (left) and travel angle (right) [deg]
+  vs arc length [mm], measured as ``seamplan verify`` measures them (pinocchio FK of the tracked
+  samples in the seam frames, :func:`pipeline.app.verify.tracked_torch_angles`), one line per track;
+  the window (nominal ± tolerance) shaded green, the nominal angle dashed, the bounds verify allows
+  (± ``process.angle_tolerance`` more) red dotted.
 * ``joints.png``: per joint, position (left column, with the joint limits) and velocity (right column,
   with +-the speed limit) vs time; track segments shaded green, bridges orange.
 * ``tcp_speed.png``: TCP speed from FK of every trajectory sample (``robot.fk_tcp_batch``, central
@@ -44,8 +50,10 @@ from pipeline.app.figures import (
     scene_figure,
     state_chart_figure,
     tcp_speed_figure,
+    torch_angles_figure,
 )
 from pipeline.app.recorded import planned_cell
+from pipeline.app.verify import tracked_torch_angles
 from pipeline.errors import ExportError
 from pipeline.io.atomic import one_line, output_set, write_atomic
 from pipeline.io.mcap_read import read_mcap
@@ -191,6 +199,20 @@ def make_report(
                 "chosen path (black), reconfigurations (red dashed), unreachable stretches (hatched); "
                 "below: valid and rejected IK branches per waypoint by reason.",
                 state_chart_figure(chart),
+            )
+        )
+    window = cell.window
+    if window.windowed:
+        say("torch angles")
+        angles = tracked_torch_angles(traj, cell.robot, cell.tool, cell.seam_poses(), window)
+        figures.append(
+            (
+                "Torch angles",
+                "torch_angles.png",
+                "Work and travel angle along each seam (FK of the tracked samples, as verify measures "
+                "them) against the window (green: nominal ± tolerance; dashed: nominal; red dotted: the "
+                "window ± the angle tolerance verify allows).",
+                torch_angles_figure(angles, window, cell.angle_tolerance),
             )
         )
     say("joints")

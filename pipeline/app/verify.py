@@ -272,6 +272,55 @@ def tip_penetration(robot, tool, Q: np.ndarray, shapes: Sequence[Shape]) -> np.n
     return out
 
 
+@dataclass(frozen=True, eq=False)
+class SeamAngles:
+    """The torch angles measured (FK) along one seam's tracked samples.
+
+    Attributes:
+        seam: seam name.
+        k: (K,) trajectory sample indices, in time order.
+        s: (K,) arc length of each sample [m].
+        track: (K,) index of each sample's track segment (``traj.segment``): a new value starts a track.
+        angles: (K, 3) work angle, travel angle and spin [rad] (:func:`seam_torch_angles`).
+    """
+
+    seam: str
+    k: np.ndarray
+    s: np.ndarray
+    track: np.ndarray
+    angles: np.ndarray
+
+
+def tracked_torch_angles(
+    traj, robot, tool, seam_poses: Mapping[str, Callable[[np.ndarray], np.ndarray]], window: TorchWindow
+) -> tuple[SeamAngles, ...]:
+    """Torch angles of every tracked sample, per seam (in order of first track), as verify measures them.
+
+    Args:
+        traj: the trajectory (t, q, segment, s, segments).
+        robot: :class:`~pipeline.robot.model.Robot` (pinocchio FK).
+        tool: :class:`~pipeline.robot.description.Tool` (``T_tool0_tcp``).
+        seam_poses: per seam name, arc length (K,) [m] -> nominal torch frames (K, 4, 4).
+        window: the plan's nominal angles (recover the seam frames).
+    """
+    on_track = np.array([traj.segments[i].kind == "track" for i in traj.segment], dtype=bool)
+    idx = np.flatnonzero(on_track & np.isfinite(traj.s))
+    if not idx.size:
+        return ()
+    T_fk = robot.fk_tcp_batch(traj.q[idx], tool, method="pinocchio")
+    seams = np.array([traj.segments[traj.segment[k]].seam for k in idx])
+    _, first = np.unique(seams, return_index=True)
+    out = []
+    for name in seams[np.sort(first)]:
+        sel = seams == name
+        T_ref = seam_poses[str(name)](traj.s[idx[sel]])
+        angles = seam_torch_angles(window, T_ref[:, :3, :3], T_fk[sel, :3, :3])
+        out.append(
+            SeamAngles(str(name), idx[sel], traj.s[idx[sel]], np.asarray(traj.segment)[idx[sel]], angles)
+        )
+    return tuple(out)
+
+
 def verify_trajectory(
     traj,
     robot,
@@ -618,10 +667,12 @@ __all__ = [
     "air_samples",
     "tip_penetration",
     "Check",
+    "SeamAngles",
     "Verification",
     "plan_json_warning",
     "seam_torch_angles",
     "surface_distance",
+    "tracked_torch_angles",
     "verify_file",
     "verify_published",
     "verify_trajectory",
