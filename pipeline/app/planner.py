@@ -16,12 +16,12 @@ from dataclasses import dataclass, field, replace
 from functools import partial
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from pipeline.cell.model import Cell
 from pipeline.cell.workpiece import Workpiece, build_workpiece, solid_meshes
 from pipeline.errors import PlanningError, SpecError
 from pipeline.geometry.arrays import inner_hits
+from pipeline.geometry.spline import Slerp
 from pipeline.geometry.transforms import inv_T, rot_x, rot_y, rot_z
 from pipeline.motion.bridge import Bridge, approach, bridge, retreat
 from pipeline.motion.lift import check_lift, landing_path, liftoff_path
@@ -1358,9 +1358,7 @@ def _with_turns(ctx: Context, sp: SeamPlan, i0: int, s: list, q: list, T: list) 
             m = math.ceil(turn[k] / TURN_STEP - 1e-9)
             f = np.arange(1, m) / m
             a, b = int(ch[k]), int(ch[k + 1])
-            Ra, Rb = ori.D[c.spin[a]], ori.D[c.spin[b]]
-            rel = Rotation.from_matrix(Ra.T @ Rb).as_rotvec()
-            D = Ra @ Rotation.from_rotvec(f[:, None] * rel[None]).as_matrix()
+            D = Slerp([0.0, 1.0], ori.D[[c.spin[a], c.spin[b]]])(f)
             sf = s[k] + f * (s[k + 1] - s[k])
             Tf = sp.seam.poses_at(sf)
             Tf[:, :3, :3] = Tf[:, :3, :3] @ D
