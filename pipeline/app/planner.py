@@ -436,7 +436,8 @@ def plan_seam(ctx: Context, seam: Seam, *, fast: bool = False) -> SeamPlan:
     if fast:
         return SeamPlan(seam, states, solution, best, {}, timings, None)
     t0 = time.perf_counter()
-    baselines = compute_baselines(ctx, nominal_states(sampled), model)
+    nominal = nominal_states(sampled)  # a window's baselines: at the nominal angles (if they reach)
+    baselines = compute_baselines(ctx, nominal, model) if nominal.candidates.q.shape[0] else {}
     timings["baselines"] = time.perf_counter() - t0
     return SeamPlan(seam, states, solution, best, baselines, timings, physical)
 

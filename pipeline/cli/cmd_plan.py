@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 from typing import Annotated
 
@@ -44,6 +45,17 @@ def print_summary(s: dict, console: Console) -> None:
             f"  slowdown {sd['seam']} s={sd['s0'] * 1000:.1f}..{sd['s1'] * 1000:.1f} mm to "
             f"{sd['v_min'] * 1000:.2f} mm/s (joint {sd['joint'] + 1} {sd['limit']})"
         )
+    for sm in s["seams"]:
+        ta = sm.get("torch_angles") or {}
+        (w0, w1), (t0, t1) = ta.get("work_window", (0, 0)), ta.get("travel_window", (0, 0))
+        if w0 != w1 or t0 != t1:  # a seam planned with torch-angle windows
+            console.print(
+                f"  torch angles {sm['name']}: {ta['deviated_waypoints']} of {sm['waypoints']} waypoints off "
+                f"nominal, largest {math.degrees(ta['max_deviation']):.1f} deg (work "
+                f"{math.degrees(ta['max_work_deviation']):.1f}, travel "
+                f"{math.degrees(ta['max_travel_deviation']):.1f}), turning at most "
+                f"{math.degrees(ta.get('max_turn_rate', ta['max_sample_turn_rate'])):.1f} deg/s"
+            )
     for name, b in s["baselines"].items():
         if b:
             rg = b["random_greedy"]
