@@ -204,16 +204,11 @@ def test_windowed_tee_files(tmp_path):
     import json
 
     from pipeline.app.job import run_plan
+    from pipeline.resources import workpieces_dir
     from pipeline.robot.description import load_tool
     from pipeline.robot.model import load_robot
 
-    text = (
-        open("workpieces/tee.yaml")
-        .read()
-        .replace("  spacing: 1\n", "  spacing: 1\n  work_angle_tolerance: 10\n  travel_angle_tolerance: 10\n")
-    )
-    spec = tmp_path / "tee_win.yaml"
-    spec.write_text(text)
+    spec = workpieces_dir() / "tee_window.yaml"  # the bundled tee with ±10° windows
     run_plan(spec, tmp_path / "tee.mcap", candidates=tmp_path / "tee.npz")
     doc = json.loads((tmp_path / "tee.plan.json").read_text())
     z = np.load(tmp_path / "tee.npz")
