@@ -97,6 +97,7 @@ from pipeline.errors import PlanningError
 from pipeline.geometry.arrays import readonly
 from pipeline.planning.baselines import RandomGreedyStats, random_greedy_stats
 from pipeline.planning.cost import CandidatePath, CycleTimeModel, cycle_time_estimate, evaluate_path
+from pipeline.planning.physical import physical_labels, physical_state_sets
 
 METHODS = ("ours", "nearest_ik", "ladder", "random_greedy_sample")
 """Method keys, in table order."""
@@ -639,19 +640,20 @@ def compare_seam(
         "unreachable": unreachable,
         "num_optimal_physical": int(sp.physical.num_optimal),
     }
-    if not sp.solution.parts:
+    if not sp.solution.parts or not sp.baselines:  # (windows: nothing reachable at the nominal angles)
         return SeamComparison(**common, methods={}, random_greedy=None, random_greedy_physical=None)
     model = cycle_time_model(ctx, st)
+    bst = st if sp.baseline_states is None else sp.baseline_states  # windows: the nominal angles
     paths = {
         "ours": sp.best,
         "nearest_ik": sp.baselines["nearest_ik"],
         "ladder": sp.baselines["ladder"],
-        "random_greedy_sample": random_greedy_path(st, model, seed),
+        "random_greedy_sample": random_greedy_path(bst, model, seed),
     }
     methods = {
         k: path_metrics(
             k,
-            st,
+            st if k == "ours" else bst,
             p,
             ctx.robot,
             ctx.tool,
@@ -662,8 +664,14 @@ def compare_seam(
         )
         for k, p in paths.items()
     }
-    rg = RandomGreedySummary.from_stats(random_greedy_stats(st.state_sets(), exact=True))
-    rg_phys = RandomGreedySummary.from_stats(random_greedy_stats(list(sp.physical.state_sets), exact=True))
+    rg = RandomGreedySummary.from_stats(random_greedy_stats(bst.state_sets(), exact=True))
+    if sp.baseline_states is None:
+        phys_sets = list(sp.physical.state_sets)
+    else:  # the nominal-angle states' own physical labels
+        bc = bst.candidates
+        label = physical_labels(bc, bst.state, int(bst.n_states), ctx.cell.planner.eps_cont)
+        phys_sets = list(physical_state_sets(bc.waypoint, bst.state, label, int(bc.n_waypoints)))
+    rg_phys = RandomGreedySummary.from_stats(random_greedy_stats(phys_sets, exact=True))
     return SeamComparison(**common, methods=methods, random_greedy=rg, random_greedy_physical=rg_phys)
 
 

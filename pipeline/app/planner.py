@@ -142,6 +142,9 @@ class SeamPlan:
         physical: the states with their 2π twins merged and ``num_optimal_physical``, the number of
             distinct physical branch lists among the optimal ones (:mod:`pipeline.planning.physical`);
             set by :func:`plan_seam` unless ``fast``.
+        baseline_states: the states the baselines were computed on (their candidate indices refer
+            to it): with torch-angle windows the nominal-angle subset (:func:`nominal_states`), else
+            None (= ``states``).
     """
 
     seam: Seam
@@ -151,6 +154,7 @@ class SeamPlan:
     baselines: dict
     timings: dict[str, float]
     physical: PhysicalBranches | None = None
+    baseline_states: States | None = None
 
     @property
     def chosen(self) -> np.ndarray:
@@ -439,7 +443,9 @@ def plan_seam(ctx: Context, seam: Seam, *, fast: bool = False) -> SeamPlan:
     nominal = nominal_states(sampled)  # a window's baselines: at the nominal angles (if they reach)
     baselines = compute_baselines(ctx, nominal, model) if nominal.candidates.q.shape[0] else {}
     timings["baselines"] = time.perf_counter() - t0
-    return SeamPlan(seam, states, solution, best, baselines, timings, physical)
+    return SeamPlan(
+        seam, states, solution, best, baselines, timings, physical, None if nominal is sampled else nominal
+    )
 
 
 def orientation_samples(cell: Cell) -> Orientations | None:
@@ -461,7 +467,8 @@ def nominal_states(states: States) -> States:
 
     What the paper's baselines are run on: a window multiplies the candidates by its samples, and the
     baselines (random greedy, nearest IK, ladder) compare branch choices, not torch angles. ``counts``
-    stay those of the whole set. States without windows are returned as they are.
+    stay those of the whole set; the states are numbered again (0.., by first appearance). States
+    without windows are returned as they are.
     """
     c = states.candidates
     if c.orientations is None or not c.orientations.windowed:
@@ -479,7 +486,10 @@ def nominal_states(states: States) -> States:
         counts=c.counts,
         orientations=c.orientations,
     )
-    return replace(states, candidates=sub, state=states.state[keep])
+    _u, first, label = np.unique(states.state[keep], return_index=True, return_inverse=True)
+    rank = np.empty(first.size, dtype=np.int64)
+    rank[np.argsort(first, kind="stable")] = np.arange(first.size)  # numbered by first appearance again
+    return replace(states, candidates=sub, state=rank[label.ravel()], n_states=int(first.size))
 
 
 def _windowed(ctx: Context, seam: Seam, states: States) -> tuple[States, CandidatePath]:
