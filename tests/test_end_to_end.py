@@ -12,6 +12,7 @@ from conftest import TEE, seamplan, start_held
 
 from pipeline.app.job import run_plan
 from pipeline.app.planner import load_context
+from pipeline.app.recorded import TorchWindow
 from pipeline.app.verify import verify_trajectory
 from pipeline.cell.load import load_spec
 from pipeline.io.mcap_read import read_mcap
@@ -61,6 +62,9 @@ def test_plan_then_verify_has_zero_violations(planned):
         free_spin=ctx.cell.planner.tool_spin is not None,
         pos_tol=pr.path_tolerance,
         ang_tol=pr.angle_tolerance,
+        window=TorchWindow(  # from the spec: the torch's angles inside its windows (tee_window.yaml)
+            pr.work_angle, pr.travel_angle, pr.work_angle_tolerance, pr.travel_angle_tolerance, None
+        ),
     )
     bad = [c for c in res.checks if not c.ok]
     assert res.ok, f"{name}: {bad}"
