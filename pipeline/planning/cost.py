@@ -518,7 +518,7 @@ class CycleTimeModel:
         return out
 
     def run_ramps(
-        self, elem_step, q_prev, q_elem, inner, prev, nxt, lanes_in=None, lanes_out=None
+        self, elem_step, q_prev, q_elem, inner, prev, nxt, lanes_in=None, lanes_out=None, needed=None
     ) -> tuple[np.ndarray, np.ndarray]:
         """Start ramp (+ half a period of rounding) and stop ramp [s] of a track at each element.
 
@@ -537,6 +537,8 @@ class CycleTimeModel:
             nxt: (E,) same-run successor or -1.
             lanes_in: elements (K,) whose start ramp is wanted (default all).
             lanes_out: elements (K',) whose stop ramp is wanted (default all).
+            needed: optional (E,) bool, the elements the lanes' chains can reach (e.g. the runs of the
+                lanes): step data is computed only for them (the same result, less work).
 
         Returns:
             (ramp_in (K,), ramp_out (K',)): the extra time of a track that starts at (ends at) the element.
@@ -549,8 +551,9 @@ class CycleTimeModel:
         h = np.zeros(E)
         A = np.full(E, float(self.path_acc))
         J = np.full(E, float(self.path_jerk))
-        hi, Ai, Ji = self.step_limits(elem_step[inner], q_prev[inner], q_elem[inner])
-        h[inner], A[inner], J[inner] = hi, Ai, Ji
+        use = inner if needed is None else inner & needed
+        hi, Ai, Ji = self.step_limits(elem_step[use], q_prev[use], q_elem[use])
+        h[use], A[use], J[use] = hi, Ai, Ji
         first = nxt[lanes_in]
         ramp_in = self.ramp_overhead(first, nxt, h, A, J) + np.where(first >= 0, 0.5 * self.period, 0.0)
         back = np.where(inner, prev, -1)
@@ -672,11 +675,15 @@ def evaluate_path(waypoint, state, q, model: CycleTimeModel, candidate) -> Candi
     bt = model.bridge_time(qq[m0[recon]], qq[m1[recon]])
     ramps = 0.0
     if model.ramps:  # start and stop ramps of every track, along its state's run (CycleTimeModel.run_ramps)
-        inner, prev, nxt = _run_links(wp, build_runs(wp, st, n, elements=True, dedupe=False, where=where))
+        runs = build_runs(wp, st, n, elements=True, dedupe=False, where=where)
+        inner, prev, nxt = _run_links(wp, runs)
         starts = ch[~np.concatenate([[False], same])]  # first candidate of each track
         ends = ch[~np.concatenate([same, [False]])]  # last candidate of each track
         step = np.where(inner, wp - 1, 0)
-        r_in, r_out = model.run_ramps(step, qq[np.maximum(prev, 0)], qq, inner, prev, nxt, starts, ends)
+        needed = np.isin(runs.elem_run, runs.elem_run[ch])  # ramps follow the chosen candidates' runs
+        r_in, r_out = model.run_ramps(
+            step, qq[np.maximum(prev, 0)], qq, inner, prev, nxt, starts, ends, needed=needed
+        )
         ramps = float(r_in.sum() + r_out.sum())
     track = float(tt.sum()) + ramps
     if model.switch_tracked:
