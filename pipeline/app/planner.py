@@ -489,7 +489,7 @@ def nominal_states(states: States) -> States:
     _u, first, label = np.unique(states.state[keep], return_index=True, return_inverse=True)
     rank = np.empty(first.size, dtype=np.int64)
     rank[np.argsort(first, kind="stable")] = np.arange(first.size)  # numbered by first appearance again
-    return replace(states, candidates=sub, state=rank[label.ravel()], n_states=int(first.size))
+    return replace(states, candidates=sub, state=rank[label.ravel()], n_states=int(first.size), links=None)
 
 
 def _windowed(ctx: Context, seam: Seam, states: States) -> tuple[States, CandidatePath]:
@@ -507,6 +507,7 @@ def _windowed(ctx: Context, seam: Seam, states: States) -> tuple[States, Candida
         "max_rate": ctx.cell.process.max_angle_rate,
         "angle_weight": pl.angle_weight,
         "q_home": ctx.home,
+        "links": states.links,
     }
     model = cycle_time_model(ctx, states, twins=True)
     path = None

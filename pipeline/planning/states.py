@@ -54,6 +54,8 @@ class States:
         n_states: number of distinct states.
         inserted: number of waypoints inserted by resampling.
         unreachable: waypoint index ranges (i0, i1) inclusive with no candidate.
+        links: the connectable pairs of these candidates (:func:`link_candidates`), or None; they
+            index ``candidates`` (a States with other candidates must drop them).
     """
 
     s: np.ndarray
@@ -63,6 +65,7 @@ class States:
     n_states: int
     inserted: int
     unreachable: tuple[tuple[int, int], ...]
+    links: Links | None = None
 
     def __post_init__(self) -> None:
         n = self.s.shape[0]
@@ -441,4 +444,4 @@ def assign_states(
         links = link_candidates(cands, eps_cont)
     state, n_states = label_states(cands, links)
     unreachable = _runs(cands.per_waypoint == 0)
-    return States(s, Ts, cands, state, n_states, inserted, unreachable)
+    return States(s, Ts, cands, state, n_states, inserted, unreachable, links)

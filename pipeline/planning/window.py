@@ -35,7 +35,7 @@ reconfigurations than the nominal one on the same waypoints.
 
 A window multiplies the candidates (25 samples x up to 8 branches x their 2π twins: ~2,000 per
 waypoint on the tee), so reconfiguration moves are evaluated from the :data:`SOURCES` lift-off
-candidates of step i with the least value + lift-off time (among the 4·SOURCES of least value)
+candidates of step i with the least value + lift-off time (among the 2·SOURCES of least value)
 into the :data:`TARGETS` landing candidates of step i+1 nearest to them (value + joint-speed time
 of the straight move), all of them when there are fewer. Every useful landing at a step has the
 same number of reconfigurations still to go, so the count stays exact; the cost of a
@@ -52,7 +52,7 @@ from pipeline.errors import PlanningError
 from pipeline.planning.candidates import Candidates
 from pipeline.planning.cost import CycleTimeModel, LiftRows, _LiftCache
 from pipeline.planning.orientations import Orientations
-from pipeline.planning.states import _candidate_pairs, _physical, link_candidates
+from pipeline.planning.states import Links, _candidate_pairs, _physical, link_candidates
 
 SOURCES = 24
 """Lift-off candidates per step from which :func:`best_windowed` evaluates the reconfiguration moves."""
@@ -152,6 +152,7 @@ def best_windowed(
     max_rate: float,
     angle_weight: float,
     q_home: np.ndarray | None = None,
+    links: Links | None = None,
 ) -> WindowPath:
     """The fewest reconfigurations over the orientation window, then the least cost (module doc).
 
@@ -163,6 +164,7 @@ def best_windowed(
         max_rate: largest angular speed of the torch while welding [rad/s].
         angle_weight: weight of the angle penalty [1/rad] (0: cycle time only).
         q_home: home configuration (6,) [rad] or None (no approach/return moves in the cost).
+        links: the states' links of these candidates (:attr:`States.links`), else computed here.
 
     Raises:
         PlanningError: the waypoints disagree with the model.
@@ -174,7 +176,7 @@ def best_windowed(
     wp, q, spin = cands.waypoint, cands.q, cands.spin
     starts = np.searchsorted(wp, np.arange(n + 1))
     dt = model.track_dt
-    links = link_candidates(cands, eps_cont)
+    links = link_candidates(cands, eps_cont) if links is None else links
     ca, cb = cross_links(cands, orientations, eps_cont, max_rate * dt if n > 1 else np.zeros(1))
     src = np.concatenate([links.src, ca])
     dst = np.concatenate([links.dst, cb])
@@ -223,8 +225,8 @@ def best_windowed(
             useful[starts[i] : starts[i + 1]] & np.isfinite(V[starts[i] : starts[i + 1]])
         ]
         # reconfigurations into ys from the best SOURCES lift-offs at i
-        if xs.size > 4 * SOURCES:  # lift-offs are costly: only of the best-valued ones
-            xs = np.sort(xs[np.lexsort((xs, V[xs]))[: 4 * SOURCES]])
+        if xs.size > 2 * SOURCES:  # lift-offs are costly: only of the best-valued ones
+            xs = np.sort(xs[np.lexsort((xs, V[xs]))[: 2 * SOURCES]])
         lx = lift(xs) if lift is not None else LiftRows(np.zeros((xs.size, q.shape[1])), np.zeros(xs.size))
         if xs.size > SOURCES:
             keep = np.lexsort((xs, V[xs] + lx.time))[:SOURCES]
