@@ -233,3 +233,23 @@ def test_windowed_tee_files(tmp_path):
     assert ta["max_sample_turn_rate"] <= cell.process.max_angle_rate * (1 + 1e-9)
     assert 0 < ta["max_turn_rate"] < ta["max_sample_turn_rate"]  # the tracks smooth the turns
     assert ta["samples"] == 25 and np.unique(z["orientation"]).size == 25
+
+
+def test_windowed_order_plans_the_chosen_variants_with_the_windows(tmp_path, bundled_parts):
+    """sphere_ring (two loops, 8 variants each): variants compared at nominal, chosen ones windowed."""
+    import json
+
+    from pipeline.app.job import run_plan
+    from pipeline.resources import workpieces_dir
+
+    text = (workpieces_dir() / "sphere_ring.yaml").read_text()
+    text = text.replace("process:\n", "process:\n  work_angle_tolerance: 5\n  travel_angle_tolerance: 5\n", 1)
+    spec = tmp_path / "sphere_ring_window.yaml"
+    spec.write_text(text.replace("meshes/", f"{workpieces_dir()}/meshes/"))
+    run_plan(spec, tmp_path / "ring.mcap")
+    doc = json.loads((tmp_path / "ring.plan.json").read_text())
+    nominal = json.loads(bundled_parts["sphere_ring"].mcap.with_suffix(".plan.json").read_text())
+    assert [s["torch_angles"]["samples"] for s in doc["seams"]] == [9, 9]  # ±5° at 5°: 3 x 3
+    assert doc["sequence"] == nominal["sequence"]  # the order chosen at the nominal angles
+    for w, n in zip(doc["seams"], nominal["seams"], strict=True):
+        assert w["reconfigurations"] <= n["reconfigurations"]

@@ -3,7 +3,7 @@
 # 5 deg (planner.angle_step: 25 orientations per waypoint). With the nominal angles the wall stops
 # each arm configuration's elbow on a different stretch of the saddle and the plan reconfigures once;
 # inside the windows one configuration welds the whole saddle: the torch tilts up to 10 deg in work
-# and 5 deg in travel along the stretch by the wall and comes back (smoothed: at most 27 deg/s).
+# and 5 deg in travel along the stretch by the wall and comes back (smoothed: at most 22 deg/s).
 # Measured (UR5 + torch22, spacing 1 mm): 0 reconfigurations (tee.yaml: 1), cycle 30.23 s (35.80 s),
 # 208 of 244 waypoints off the nominal angles, largest deviation 11.2 deg; `seamplan verify` ok (the
 # torch's work and travel angles inside their windows, measured from FK against the part's seam).

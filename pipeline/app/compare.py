@@ -90,9 +90,17 @@ from pathlib import Path
 
 import numpy as np
 
-from pipeline.app.planner import Context, SeamPlan, cycle_time_model, load_context, order_seams, plan_seam
+from pipeline.app.planner import (
+    Context,
+    SeamPlan,
+    cycle_time_model,
+    is_windowed,
+    load_context,
+    nominal_cell,
+    order_seams,
+    plan_seam,
+)
 from pipeline.cell.load import load_spec
-from pipeline.cell.model import Cell
 from pipeline.errors import PlanningError
 from pipeline.geometry.arrays import readonly
 from pipeline.planning.baselines import RandomGreedyStats, random_greedy_stats
@@ -679,17 +687,6 @@ def compare_seam(
 # torch-angle windows: nominal-only vs windowed
 
 
-def is_windowed(cell: Cell) -> bool:
-    """True if the spec has a torch-angle window (either tolerance > 0)."""
-    pr = cell.process
-    return pr.work_angle_tolerance > 0.0 or pr.travel_angle_tolerance > 0.0
-
-
-def nominal_cell(cell: Cell) -> Cell:
-    """The same cell with the windows removed (both tolerances 0; every other key unchanged)."""
-    return replace(cell, process=replace(cell.process, work_angle_tolerance=0.0, travel_angle_tolerance=0.0))
-
-
 def _union_measure(seam, spans: list[tuple[float, float]]) -> float:
     """Joint length [m] of the union of the path-parameter intervals ``spans`` (pivots weld none)."""
     out, cur = 0.0, None
@@ -861,8 +858,6 @@ __all__ = [
     "compare_spec",
     "compare_windows",
     "home_moves_time",
-    "is_windowed",
-    "nominal_cell",
     "path_metrics",
     "random_greedy_path",
     "straight_moves",

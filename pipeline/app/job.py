@@ -294,17 +294,20 @@ def _air_between_seams(plan: Plan | None, traj: Trajectory) -> float:
     )
 
 
-def _turn_rate(ctx: Context, plan: Plan | None, seam: str) -> dict:
-    """``max_turn_rate``: the fastest torch rotation between a seam's track points [rad/s].
+def _turn_rate(ctx: Context, plan: Plan | None, sp: SeamPlan) -> dict:
+    """``max_turn_rate``: the fastest turn of the torch against its nominal frame along a seam [rad/s].
 
-    At travel speed, what the tracks weld (smoothed samples, inner points); {} without the plan.
+    The rotation between consecutive track points of ``R_nominal(s)ᵀ · R_tcp`` (the seam's own
+    curvature left out) at travel speed: what the tracks weld (smoothed samples, inner points); {}
+    without the plan.
     """
     if plan is None:
         return {}
     rate = 0.0
     for seg in plan.segments:
-        if isinstance(seg, TrackSegment) and seg.seam == seam and len(seg.s) > 1:
-            R = seg.T_world_tcp[:, :3, :3]
+        if isinstance(seg, TrackSegment) and seg.seam == sp.seam.name and len(seg.s) > 1:
+            R_nom = sp.seam.poses_at(seg.s)[:, :3, :3]
+            R = np.swapaxes(R_nom, 1, 2) @ seg.T_world_tcp[:, :3, :3]
             ang = rotation_angle(R[:-1], R[1:])
             dt = np.diff(seg.s) / ctx.cell.process.travel_speed
             rate = max(rate, float(np.max(ang / dt)))
@@ -351,7 +354,7 @@ def build_summary(
                 "num_optimal_physical": str(sp.physical.num_optimal),
                 "estimated_time": float(sp.best.time),
                 "unreachable": ranges[sp.seam.name],
-                "torch_angles": {**sp.torch_angles(ctx.cell), **_turn_rate(ctx, plan, sp.seam.name)},
+                "torch_angles": {**sp.torch_angles(ctx.cell), **_turn_rate(ctx, plan, sp)},
                 "rejections": st.candidates.reason_totals(),
                 "baselines": _baselines(sp),
                 "timings": {k: round(v, 6) for k, v in sp.timings.items()},

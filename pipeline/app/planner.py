@@ -763,6 +763,10 @@ def order_seams(
     listed = listed_order(ctx.cell, seams)
     fixed = mode == "given" or len(seams) == 1  # one seam: nothing to order, its own variant only
     variants = [[(False, 0.0)] if fixed else seam_variants(ctx, sm) for sm in seams]
+    windows = not fixed and is_windowed(ctx.cell)
+    # with torch-angle windows the variants are compared at the nominal angles (each a plan of one
+    # orientation sample, ~25x cheaper); the chosen ones are planned with the windows below
+    vctx = replace(ctx, cell=nominal_cell(ctx.cell)) if windows else ctx
     if plans is None:
         plans = []
         for sm, vs in zip(seams, variants, strict=True):
@@ -773,7 +777,7 @@ def order_seams(
                     f"plan seam {sm.name}"
                     + ("" if own else f" ({'reverse' if rev else 'forward'}, from {f:g})")
                 )
-                row.append(plan_seam(ctx, sm if own else sm.reoriented(rev, f)))
+                row.append(plan_seam(vctx, sm if own else sm.reoriented(rev, f)))
             plans.append(row)
     t0 = time.perf_counter()
     welding = [i for i in range(len(seams)) if np.any(plans[i][0].chosen >= 0)]
@@ -819,6 +823,12 @@ def order_seams(
             order = [live[s] for s in chosen.seams] + rest
         else:
             order = listed
+    if windows:  # the chosen variants with the windows (a windowed plan is never worse than its nominal)
+        for i in order:
+            sp = plans[i][picks[i]]
+            if sp.states.candidates.orientations is None or not sp.states.candidates.orientations.windowed:
+                say(f"plan seam {seams[i].name} with the torch-angle windows")
+                plans[i][picks[i]] = plan_seam(ctx, sp.seam)
     welds = tuple(
         Weld(
             plans[i][picks[i]],
@@ -845,6 +855,16 @@ def order_seams(
         lifts=lifts or {},
         feasible=feasible,
     )
+
+
+def is_windowed(cell: Cell) -> bool:
+    """True if the spec has a torch-angle window (either tolerance > 0)."""
+    return cell.process.work_angle_tolerance > 0.0 or cell.process.travel_angle_tolerance > 0.0
+
+
+def nominal_cell(cell: Cell) -> Cell:
+    """The same cell with the windows removed (both tolerances 0; every other key unchanged)."""
+    return replace(cell, process=replace(cell.process, work_angle_tolerance=0.0, travel_angle_tolerance=0.0))
 
 
 def _end_lifts(ctx: Context, sp: SeamPlan) -> tuple[int, int]:
