@@ -316,6 +316,15 @@ def _lifts_free_the_tip(ctx: Context, seam: Seam) -> bool:
     return bool(ctx.tool.tip) and seam.kind != "waypoints"
 
 
+def _top_or_mid_hits(ctx: Context, top: np.ndarray, mid: np.ndarray) -> np.ndarray:
+    """(K,) True where the lifted configuration collides in the air or the lift's midpoint collides."""
+    hit = ctx.world.check(top, air=True)
+    free = np.flatnonzero(~hit)
+    if free.size:  # the midpoint only where the top is free
+        hit[free] = ctx.world.check(mid[free])
+    return hit
+
+
 def _checked_lift(ctx: Context, lift: LiftFn, twins: bool = False) -> LiftFn:
     """``lift`` (Q (K, 6) -> dq (K, 6), NaN rows: no lift), NaN also where the lift visibly collides.
 
@@ -337,9 +346,9 @@ def _checked_lift(ctx: Context, lift: LiftFn, twins: bool = False) -> LiftFn:
                     np.hstack([wt, np.rint(dq[rows] * 1e9)]), axis=0, return_index=True, return_inverse=True
                 )
                 inv = inv.ravel()
-                hit = (ctx.world.check(top[first], air=True) | ctx.world.check(mid[first]))[inv]
+                hit = _top_or_mid_hits(ctx, top[first], mid[first])[inv]
             else:
-                hit = ctx.world.check(top, air=True) | ctx.world.check(mid)
+                hit = _top_or_mid_hits(ctx, top, mid)
             dq[rows[hit]] = np.nan
         return dq
 

@@ -148,8 +148,16 @@ class _Physical:
 def _physical(cands: Candidates) -> _Physical:
     """Group candidates by (waypoint, spin, branch, θ to 1e-9 rad): the 2π shifts of one solution.
 
-    θ = q − 2πk with k = round(q / 2π), so θ ∈ [−π, π].
+    θ = q − 2πk with k = round(q / 2π), so θ ∈ [−π, π]. Computed once per candidate set (the set is
+    immutable; the states' links and the window's cross links both need it).
     """
+    memo = cands._memo.get("physical")
+    if memo is None:
+        memo = cands._memo["physical"] = _physical_of(cands)
+    return memo
+
+
+def _physical_of(cands: Candidates) -> _Physical:
     q, wp = cands.q, cands.waypoint
     kf = np.rint(q * (0.5 / np.pi))
     theta = q - (2 * np.pi) * kf  # in [-π, π]

@@ -233,10 +233,8 @@ def best_windowed(
             xs, lx = xs[keep], LiftRows(lx.dq[keep], lx.time[keep])
         pair = f[ys][:, None] == f[xs][None, :] + 1  # (Y, X)
         if ys.size > TARGETS and xs.size:  # the landings nearest (joint time) to a lift-off
-            near = np.full(ys.size, np.inf)
-            for k, x in enumerate(xs):
-                jt = model.joint_time(np.broadcast_to(q[x], (ys.size, q.shape[1])), q[ys]) + V[x]
-                near = np.minimum(near, np.where(pair[:, k], jt, np.inf))
+            jt = (np.abs(q[ys][:, None, :] - q[xs][None, :, :]) / model.vmax).max(axis=2) + V[xs][None, :]
+            near = np.where(pair, jt, np.inf).min(axis=1)
             pick = np.zeros(ys.size, dtype=bool)
             pick[np.lexsort((ys, near))[:TARGETS]] = True
             pair &= pick[:, None]
