@@ -68,7 +68,8 @@ class Candidates:
     counts: np.ndarray
     orientations: Orientations | None = None
     _starts: np.ndarray = field(repr=False, default=None)  # type: ignore[assignment]
-    _memo: dict = field(init=False, repr=False, compare=False, default_factory=dict)  # derived data of this set
+    # data derived from this (immutable) set, e.g. its physical grouping; not copied by replace()
+    _memo: dict = field(init=False, repr=False, compare=False, default_factory=dict)
 
     def __post_init__(self) -> None:
         m = self.q.shape[0]
