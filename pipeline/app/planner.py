@@ -483,18 +483,7 @@ def nominal_states(states: States) -> States:
     if c.orientations is None or not c.orientations.windowed:
         return states
     keep = c.orientations.deviation[c.spin] == 0.0
-    sub = Candidates(
-        q=c.q[keep],
-        waypoint=c.waypoint[keep],
-        branch=c.branch[keep],
-        spin=c.spin[keep],
-        manipulability=c.manipulability[keep],
-        n_waypoints=c.n_waypoints,
-        spins=c.spins,
-        reasons=c.reasons,
-        counts=c.counts,
-        orientations=c.orientations,
-    )
+    sub = c.take(keep)
     _u, first, label = np.unique(states.state[keep], return_index=True, return_inverse=True)
     rank = np.empty(first.size, dtype=np.int64)
     rank[np.argsort(first, kind="stable")] = np.arange(first.size)  # numbered by first appearance again

@@ -91,6 +91,24 @@ class Candidates:
             return self.orientations.D[k]
         return np.stack([rot_z(phi) for phi in self.spins])[k] if len(k) else np.zeros((0, 3, 3))
 
+    def take(self, keep: np.ndarray, counts: np.ndarray | None = None) -> Candidates:
+        """The candidates where ``keep`` (M,) bool is True (same waypoints, samples and reasons).
+
+        ``counts``: the rejection counts of the result (default: these, unchanged).
+        """
+        return Candidates(
+            q=self.q[keep],
+            waypoint=self.waypoint[keep],
+            branch=self.branch[keep],
+            spin=self.spin[keep],
+            manipulability=self.manipulability[keep],
+            n_waypoints=self.n_waypoints,
+            spins=self.spins,
+            reasons=self.reasons,
+            counts=self.counts if counts is None else counts,
+            orientations=self.orientations,
+        )
+
     def slice_of(self, i: int) -> slice:
         """Index range of waypoint ``i``'s candidates in the flat arrays."""
         return slice(int(self._starts[i]), int(self._starts[i + 1]))
@@ -248,18 +266,7 @@ def reject(cands: Candidates, mask: np.ndarray, reason: str = "singular") -> Can
     per = np.bincount(removed, minlength=cands.n_waypoints)
     counts[:, cands.reasons.index("valid")] -= per
     counts[:, cands.reasons.index(reason)] += per
-    return Candidates(
-        q=cands.q[keep],
-        waypoint=cands.waypoint[keep],
-        branch=cands.branch[keep],
-        spin=cands.spin[keep],
-        manipulability=cands.manipulability[keep],
-        n_waypoints=cands.n_waypoints,
-        spins=cands.spins,
-        reasons=cands.reasons,
-        counts=counts,
-        orientations=cands.orientations,
-    )
+    return cands.take(keep, counts)
 
 
 def merge_candidates(parts: list[Candidates], order: np.ndarray) -> Candidates:
