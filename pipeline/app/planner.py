@@ -472,17 +472,22 @@ def orientation_samples(cell: Cell) -> Orientations | None:
 
 
 def nominal_states(states: States) -> States:
-    """The states restricted to the candidates at the nominal work and travel angles (every tool spin).
+    """The states restricted to the candidates at the nominal orientation (angles, spin nearest 0).
 
-    What the paper's baselines are run on: a window multiplies the candidates by its samples, and the
-    baselines (random greedy, nearest IK, ladder) compare branch choices, not torch angles. ``counts``
-    stay those of the whole set; the states are numbered again (0.., by first appearance). States
-    without windows are returned as they are.
+    The nominal work and travel angles and the tool-spin sample nearest 0.
+
+    What the paper's baselines are run on: windows and spins multiply the candidates by their samples
+    (the Descartes-like ladder compares every pair of consecutive waypoints' candidates: 79 s on the
+    tee with ``tool_spin: [-60, 60, 5]``), and the baselines compare branch choices, not torch angles.
+    ``counts`` stay those of the whole set; the states are numbered again (0.., by first appearance).
+    States of one orientation are returned as they are.
     """
     c = states.candidates
-    if c.orientations is None or not c.orientations.windowed:
+    if c.orientations is None:
         return states
-    keep = c.orientations.deviation[c.spin] == 0.0
+    a = c.orientations.angles
+    spin0 = a[np.argmin(np.abs(a[:, 2])), 2]
+    keep = ((c.orientations.deviation == 0.0) & (a[:, 2] == spin0))[c.spin]
     sub = c.take(keep)
     _u, first, label = np.unique(states.state[keep], return_index=True, return_inverse=True)
     rank = np.empty(first.size, dtype=np.int64)
