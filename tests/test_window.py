@@ -189,14 +189,16 @@ def test_windowed_plans_never_need_more_reconfigurations(name, tol, fewer):
         np.testing.assert_allclose(ang, sp.sampled_angles(windowed)[sp.chosen[ok]], atol=1e-6)
 
 
-def test_fine_tool_spin_steps_plan():
+@pytest.mark.parametrize("half, samples, fewer", [(10, 5, False), (60, 25, True)])
+def test_fine_tool_spin_steps_plan(half, samples, fewer):
     """Before the window's graph, 5° spin steps made states bisect forever or fail (README, session 5)."""
     cell = load_spec("workpieces/tee.yaml")
-    spun = replace(cell, planner=replace(cell.planner, tool_spin=(-10 * D2R, 10 * D2R, 5 * D2R)))
+    spun = replace(cell, planner=replace(cell.planner, tool_spin=(-half * D2R, half * D2R, 5 * D2R)))
     _c, nominal = _plan_all(cell)
     _c, plans = _plan_all(spun)
-    assert len(plans[0].states.candidates.spins) == 5
-    assert plans[0].best.reconfigurations <= nominal[0].best.reconfigurations
+    assert len(plans[0].states.candidates.spins) == samples
+    r_n, r_s = nominal[0].best.reconfigurations, plans[0].best.reconfigurations
+    assert r_s < r_n if fewer else r_s <= r_n  # ±60°: the free spin avoids the tee's reconfiguration
 
 
 def test_windowed_tee_files(tmp_path):
