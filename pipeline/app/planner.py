@@ -22,7 +22,7 @@ from pipeline.cell.workpiece import Workpiece, build_workpiece, solid_meshes
 from pipeline.errors import PlanningError, SpecError
 from pipeline.geometry.arrays import inner_hits
 from pipeline.geometry.spline import Slerp
-from pipeline.geometry.transforms import inv_T, rot_x, rot_y, rot_z
+from pipeline.geometry.transforms import inv_T, rot_x, rot_y, rot_z, rotation_angle
 from pipeline.motion.bridge import Bridge, approach, bridge, retreat
 from pipeline.motion.lift import check_lift, landing_path, liftoff_path
 from pipeline.motion.paths import DEFAULT_MAX_STEP, DEFAULT_RESOLUTION, first_invalid_segment
@@ -39,7 +39,7 @@ from pipeline.planning.cost import (
 from pipeline.planning.order import OrderProblem, best_variants, solve_order, tour_cost
 from pipeline.planning.orientations import Orientations, sample_orientations
 from pipeline.planning.physical import PhysicalBranches, physical_branches
-from pipeline.planning.states import States, assign_states
+from pipeline.planning.states import States, assign_states, renumber_states
 from pipeline.planning.tntp import Solution, solve_tntp
 from pipeline.planning.window import best_windowed, relabel
 from pipeline.robot.collision import CollisionWorld
@@ -381,7 +381,9 @@ def plan_seam(ctx: Context, seam: Seam, *, fast: bool = False) -> SeamPlan:
     """Candidates → states (with resampling) → min reconfigurations → min estimated time → baselines.
 
     ``fast`` leaves out what only the reports need, the physical count (``physical`` is None) and the
-    baselines (empty): what ``seamplan place`` scores every placement with.
+    baselines (empty): what ``seamplan place`` scores every placement with. With several torch
+    orientation samples (angle windows, tool spin) the window's graph chooses the path over all of
+    them (:func:`_windowed`) and the states are relabelled to it before ``solve_tntp``.
     """
     timings: dict[str, float] = {}
     t0 = time.perf_counter()
@@ -489,10 +491,30 @@ def nominal_states(states: States) -> States:
     spin0 = a[np.argmin(np.abs(a[:, 2])), 2]
     keep = ((c.orientations.deviation == 0.0) & (a[:, 2] == spin0))[c.spin]
     sub = c.take(keep)
-    _u, first, label = np.unique(states.state[keep], return_index=True, return_inverse=True)
-    rank = np.empty(first.size, dtype=np.int64)
-    rank[np.argsort(first, kind="stable")] = np.arange(first.size)  # numbered by first appearance again
-    return replace(states, candidates=sub, state=rank[label.ravel()], n_states=int(first.size), links=None)
+    state, n_states = renumber_states(states.state[keep])
+    return replace(states, candidates=sub, state=state, n_states=n_states, links=None)
+
+
+CROSS_CHECKS = 8
+"""Rounds of :func:`_windowed`'s lazy check of the chosen turns (each round bans the ones that fail)."""
+
+
+def _unweldable_turns(ctx: Context, seam: Seam, states: States, path) -> np.ndarray:
+    """(K, 2) the path's cross links (a, b) on which the torch cannot turn while welding.
+
+    Checked as the tracks will weld them (:func:`_turn_points`): the inner points of the step, the
+    seam pose with the turn slerped, on the branch, within the limits and free of collisions.
+    """
+    c = states.candidates
+    ch = path.candidate
+    k = np.flatnonzero(path.linked & (c.spin[np.maximum(ch[:-1], 0)] != c.spin[np.maximum(ch[1:], 0)]))
+    out = []
+    for i in k.tolist():
+        a, b = int(ch[i]), int(ch[i + 1])
+        rel = c.rotations([a, b])
+        if _turn_points(ctx, seam, states.s[i : i + 2], c.q[[a, b]], rel, int(c.branch[a])) is None:
+            out.append((a, b))
+    return np.array(out, dtype=np.int64).reshape(-1, 2)
 
 
 def _windowed(ctx: Context, seam: Seam, states: States) -> tuple[States, CandidatePath]:
@@ -522,6 +544,12 @@ def _windowed(ctx: Context, seam: Seam, states: States) -> tuple[States, Candida
         else:
             model = strict
     if path is None:
+        path = best_windowed(c, pl.eps_cont, model, **kw)
+    for _ in range(CROSS_CHECKS):  # lazily: the chosen turns must be weldable, else banned and again
+        bad = _unweldable_turns(ctx, seam, states, path)
+        if bad.size == 0:
+            break
+        kw["banned"] = bad if kw.get("banned") is None else np.concatenate([kw["banned"], bad])
         path = best_windowed(c, pl.eps_cont, model, **kw)
     state, n_states = relabel(states.state, path.candidate, path.linked)
     states = replace(states, state=state, n_states=n_states)
@@ -1316,98 +1344,150 @@ def _track_ik(ctx: Context, branch: int, T_world_tcp: np.ndarray, q_ref: np.ndar
     return sol
 
 
+def _box2(ang: np.ndarray, k: int) -> np.ndarray:
+    """(N, 3) angles through a box filter of 2k+1 samples, twice (ends padded), first and last kept."""
+    sm = ang
+    for _ in range(2):
+        pad = np.concatenate([np.repeat(sm[:1], k, axis=0), sm, np.repeat(sm[-1:], k, axis=0)])
+        cs = np.concatenate([np.zeros((1, 3)), np.cumsum(pad, axis=0)])
+        sm = (cs[2 * k + 1 :] - cs[: -2 * k - 1]) / (2 * k + 1)
+    sm[0], sm[-1] = ang[0], ang[-1]
+    return sm
+
+
 def _smoothed(ctx: Context, sp: SeamPlan, i0: int, s: list, q: list) -> tuple[list, list, list] | None:
     """The track's torch angles smoothed (box filter of :data:`TURN_TIME`, twice) and solved again.
 
     The chosen orientation samples step from one to the next; welding through such a step turns the
     torch at up to ``process.max_angle_rate`` and jerks the wrist (the timing stage then slows the
     weld down). Smoothed in the angles (work, travel, spin: the window is a box, an average of angles
-    inside it stays inside), each waypoint is solved again on its branch; the first and last points
-    keep their configurations (bridges and track ends meet them). Tried at TURN_TIME, 1/2 and 1/4 of
-    it; None if no width gives a valid continuous track (then the steps stay, with inner points).
+    inside it stays inside), each waypoint near a turn is solved again on its branch; the first and
+    last points keep their configurations (bridges and track ends meet them). Turns farther apart than
+    the filter reaches are smoothed independently, each at TURN_TIME, else 1/2 or 1/4 of it, else left
+    as a step (then it gets inner points). None if nothing could be smoothed.
     """
     c = sp.states.candidates
     ch = sp.chosen[i0 : i0 + len(s)]
     ang = sp.sampled_angles(ctx.cell)[ch]
-    if len(s) < 3 or np.all(ang == ang[0]):
+    n = len(s)
+    if n < 3 or np.all(ang == ang[0]):
         return None
     pr = ctx.cell.process
     R0 = rot_x(pr.work_angle) @ rot_y(pr.travel_angle)
-    T_nom = sp.states.Ts_world_tcp[i0 : i0 + len(s)]
+    T_nom = sp.states.Ts_world_tcp[i0 : i0 + n]
     dt = float(np.median(np.diff(s))) / pr.travel_speed
     branch = c.branch[ch]
-    for width in (TURN_TIME, TURN_TIME / 2, TURN_TIME / 4):
-        k = int(round(0.5 * width / dt))
-        if k < 1:
-            break
-        sm = ang
-        for _ in range(2):
-            pad = np.concatenate([np.repeat(sm[:1], k, axis=0), sm, np.repeat(sm[-1:], k, axis=0)])
-            cs = np.concatenate([np.zeros((1, 3)), np.cumsum(pad, axis=0)])
-            sm = (cs[2 * k + 1 :] - cs[: -2 * k - 1]) / (2 * k + 1)
-        sm[0], sm[-1] = ang[0], ang[-1]
-        D = np.stack([rot_x(a) @ rot_y(b) @ rot_z(g) for a, b, g in sm])
-        Ts = T_nom.copy()
-        Ts[:, :3, :3] = T_nom[:, :3, :3] @ R0.T @ D
-        sol = np.array(q, dtype=float)
-        ok = True
-        for b in np.unique(branch):  # a track may change branch only at a singular touch: per branch
-            rows = np.flatnonzero(branch == b)
-            got = _track_ik(ctx, int(b), Ts[rows], sol[rows])
-            if got is None:
-                ok = False
+    ks = [
+        k
+        for k in dict.fromkeys(int(round(0.5 * w / dt)) for w in (TURN_TIME, TURN_TIME / 2, TURN_TIME / 4))
+        if k >= 1
+    ]
+    if not ks:
+        return None
+    steps = np.flatnonzero(np.any(ang[1:] != ang[:-1], axis=1))
+    reach = 2 * ks[0] + 1  # how far the widest filter spreads a step (each side)
+    groups = np.split(steps, np.flatnonzero(np.diff(steps) > 2 * reach) + 1)
+    sol = np.array(q, dtype=float)
+    Ts = np.array(T_nom, dtype=float)
+    Ts[:, :3, :3] = T_nom[:, :3, :3] @ R0.T @ np.stack([rot_x(a) @ rot_y(b) @ rot_z(g) for a, b, g in ang])
+    done = False
+    eps = ctx.cell.planner.eps_cont
+    for g in groups:
+        for k in ks:
+            lo, hi = max(1, int(g[0]) - 2 * k), min(n - 2, int(g[-1]) + 2 * k + 1)
+            if hi < lo:
                 break
-            sol[rows] = got
-        if ok and np.abs(np.diff(sol, axis=0)).max() < ctx.cell.planner.eps_cont:
-            sol[0], sol[-1] = q[0], q[-1]
-            Ts[0], Ts[-1] = sp.tcp_poses(i0, i0)[0], sp.tcp_poses(i0 + len(s) - 1, i0 + len(s) - 1)[0]
-            return list(s), list(sol), list(Ts)
-    return None
+            rows = np.arange(lo, hi + 1)
+            sm = _box2(ang, k)[rows]
+            T_try = T_nom[rows].copy()
+            T_try[:, :3, :3] = (
+                T_nom[rows, :3, :3] @ R0.T @ np.stack([rot_x(a) @ rot_y(b) @ rot_z(z) for a, b, z in sm])
+            )
+            got = np.array(sol[rows])
+            ok = True
+            for b in np.unique(branch[rows]):  # a track may change branch only at a singular touch
+                sel = np.flatnonzero(branch[rows] == b)
+                res = _track_ik(ctx, int(b), T_try[sel], got[sel])
+                if res is None:
+                    ok = False
+                    break
+                got[sel] = res
+            span = np.concatenate([sol[lo - 1 : lo], got, sol[hi + 1 : hi + 2]])
+            if ok and np.abs(np.diff(span, axis=0)).max() < eps:
+                sol[rows], Ts[rows] = got, T_try
+                done = True
+                break
+    if not done:
+        return None
+    return list(s), list(sol), list(Ts)
+
+
+TURN_JOINT_STEP = 0.02
+"""Largest joint step [rad] between consecutive track points while the torch turns against its nominal
+frame: a turning step of max |Δq| gets at least ceil(max |Δq| / TURN_JOINT_STEP) - 1 inner points."""
+
+
+def _turn_points(ctx: Context, seam: Seam, s2, q2, rel2, branch: int):
+    """Inner points (s (K,), q (K, 6), T (K, 4, 4)) of one seam step on which the torch turns, or None.
+
+    The step goes from s2[0] to s2[1] [m], configurations q2 (2, 6), torch rotations against the
+    nominal frame rel2 (2, 3, 3), on closed-form ``branch``. Points every :data:`TURN_STEP` of turn and
+    :data:`TURN_JOINT_STEP` of joint motion: the seam pose with the relative rotation slerped, solved
+    on the branch at the 2π shift nearest the joint interpolation. None unless every point exists,
+    stays within ``eps_cont`` of the interpolation, within the limits and free of collisions: the
+    torch cannot turn there while welding.
+    """
+    turn = float(rotation_angle(rel2[:1], rel2[1:])[0])
+    jump = float(np.abs(q2[1] - q2[0]).max())
+    m = max(2, math.ceil(max(turn / TURN_STEP, jump / TURN_JOINT_STEP) - 1e-9))
+    f = np.arange(1, m) / m
+    sf = s2[0] + f * (s2[1] - s2[0])
+    Tf = seam.poses_at(sf)
+    Tf[:, :3, :3] = Tf[:, :3, :3] @ Slerp([0.0, 1.0], rel2)(f)
+    qi = q2[0][None] + f[:, None] * (q2[1] - q2[0])[None]
+    qs, ok = ctx.robot.ik_branches(ctx.T_base_world @ Tf @ inv_T(ctx.tool.T_tool0_tcp))
+    sol = qs[:, branch]
+    sol = sol + (2 * np.pi) * np.rint((qi - sol) / (2 * np.pi))
+    good = ok[:, branch] & (np.abs(sol - qi).max(axis=1) < ctx.cell.planner.eps_cont)
+    good &= np.all((sol >= ctx.robot.lower) & (sol <= ctx.robot.upper), axis=1)
+    if not good.all() or not ctx.are_free(sol).all():
+        return None
+    return sf, sol, Tf
 
 
 def _with_turns(ctx: Context, sp: SeamPlan, i0: int, s: list, q: list, T: list) -> tuple[list, list, list]:
-    """Track points (s, q, T lists of waypoints i0..) with inner points on the steps where the torch turns.
+    """Track points (s, q, T lists of waypoints i0..) where the torch turns between orientation samples.
 
-    A step between two orientation samples welds while the torch turns; the joint spline through its
-    two ends alone would move the TCP off the seam (the error grows with the square of the turn: up to
-    0.8 mm for 5° on the tee). Inner points at equal fractions f of the step: the seam pose at
-    ``s + f·Δs`` with the orientation slerped between the two samples, solved on the same closed-form
-    branch at the 2π shift nearest the joint interpolation. A point whose IK fails, lands farther than
-    ``eps_cont`` from the interpolation, leaves the limits or collides is left out (the step keeps
-    its plain spline there).
+    First the turns are smoothed (:func:`_smoothed`). Then every step on which the torch still turns
+    against its nominal frame by more than 2·:data:`TURN_STEP` (one the smoothing left) gets inner
+    points: welding through a turn, the joint spline through the step's
+    two ends alone would leave the seam and cut corners (up to 0.8 mm off the seam for a 5° step on
+    the tee; on paper_path the forearm touched the ball between waypoints 3.5 mm apart). Inner points at
+    equal fractions f of the step (every :data:`TURN_STEP` of turn and :data:`TURN_JOINT_STEP` of
+    joint motion): the seam pose at ``s + f·Δs`` with the turn relative to the nominal frame slerped,
+    solved on the step's closed-form branch at the 2π shift nearest the joint interpolation. A step
+    whose inner points are not all valid (IK, within ``eps_cont`` of the interpolation, limits,
+    collisions) keeps its plain spline.
     """
     c = sp.states.candidates
     ch = sp.chosen[i0 : i0 + len(s)]
-    ori = c.orientations
-    turn = ori.turn(c.spin[ch[:-1]], c.spin[ch[1:]])
-    steps = np.flatnonzero(turn > 0.0)
-    if steps.size == 0:
+    if not np.any(c.spin[ch[:-1]] != c.spin[ch[1:]]):
         return s, q, T
     smooth = _smoothed(ctx, sp, i0, s, q)
     if smooth is not None:
-        return smooth
+        s, q, T = smooth
+    S, Q, TT = np.asarray(s, dtype=float), np.asarray(q, dtype=float), np.asarray(T, dtype=float)
+    R_nom = sp.seam.poses_at(S)[:, :3, :3]
+    rel = np.swapaxes(R_nom, 1, 2) @ TT[:, :3, :3]  # the torch against its nominal frame
+    turn = rotation_angle(rel[:-1], rel[1:])
     out_s, out_q, out_T = [s[0]], [q[0]], [T[0]]
-    eps = ctx.cell.planner.eps_cont
     for k in range(len(s) - 1):
-        if turn[k] > 0.0:
-            m = math.ceil(turn[k] / TURN_STEP - 1e-9)
-            f = np.arange(1, m) / m
-            a, b = int(ch[k]), int(ch[k + 1])
-            D = Slerp([0.0, 1.0], ori.D[[c.spin[a], c.spin[b]]])(f)
-            sf = s[k] + f * (s[k + 1] - s[k])
-            Tf = sp.seam.poses_at(sf)
-            Tf[:, :3, :3] = Tf[:, :3, :3] @ D
-            qi = q[k][None] + f[:, None] * (q[k + 1] - q[k])[None]
-            qs, ok = ctx.robot.ik_branches(ctx.T_base_world @ Tf @ inv_T(ctx.tool.T_tool0_tcp))
-            br = int(c.branch[a])
-            sol = qs[:, br]
-            sol = sol + (2 * np.pi) * np.rint((qi - sol) / (2 * np.pi))
-            good = ok[:, br] & (np.abs(sol - qi).max(axis=1) < eps)
-            good &= np.all((sol >= ctx.robot.lower) & (sol <= ctx.robot.upper), axis=1)
-            if good.all() and ctx.are_free(sol).all():
-                out_s += list(sf)
-                out_q += list(sol)
-                out_T += list(Tf)
+        if turn[k] > 2 * TURN_STEP:  # a step the smoothing left (smoothed steps turn < 1.5°)
+            pts = _turn_points(ctx, sp.seam, S[k : k + 2], Q[k : k + 2], rel[k : k + 2], int(c.branch[ch[k]]))
+            if pts is not None:
+                out_s += list(pts[0])
+                out_q += list(pts[1])
+                out_T += list(pts[2])
         out_s.append(s[k + 1])
         out_q.append(q[k + 1])
         out_T.append(T[k + 1])

@@ -349,6 +349,14 @@ def label_states(cands: Candidates, links: Links) -> tuple[np.ndarray, int]:
     return number[root].astype(np.int64), int(heads.sum())
 
 
+def renumber_states(state: np.ndarray) -> tuple[np.ndarray, int]:
+    """Labels (M,) numbered 0.. again by first appearance (candidate order), and their number."""
+    _u, first, label = np.unique(np.asarray(state), return_index=True, return_inverse=True)
+    rank = np.empty(first.size, dtype=np.int64)
+    rank[np.argsort(first, kind="stable")] = np.arange(first.size)
+    return rank[label.ravel()], int(first.size)
+
+
 def _runs(mask: np.ndarray) -> tuple[tuple[int, int], ...]:
     """Inclusive index ranges where ``mask`` is True."""
     d = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))

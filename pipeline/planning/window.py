@@ -52,7 +52,7 @@ from pipeline.errors import PlanningError
 from pipeline.planning.candidates import Candidates
 from pipeline.planning.cost import CycleTimeModel, LiftRows, _LiftCache
 from pipeline.planning.orientations import Orientations
-from pipeline.planning.states import Links, _candidate_pairs, _physical, link_candidates
+from pipeline.planning.states import Links, _candidate_pairs, _physical, link_candidates, renumber_states
 
 SOURCES = 24
 """Lift-off candidates per step from which :func:`best_windowed` evaluates the reconfiguration moves."""
@@ -153,6 +153,7 @@ def best_windowed(
     angle_weight: float,
     q_home: np.ndarray | None = None,
     links: Links | None = None,
+    banned: np.ndarray | None = None,
 ) -> WindowPath:
     """The fewest reconfigurations over the orientation window, then the least cost (module doc).
 
@@ -165,6 +166,7 @@ def best_windowed(
         angle_weight: weight of the angle penalty [1/rad] (0: cycle time only).
         q_home: home configuration (6,) [rad] or None (no approach/return moves in the cost).
         links: the states' links of these candidates (:attr:`States.links`), else computed here.
+        banned: (K, 2) cross links (a, b) the torch cannot weld through (checked by the caller).
 
     Raises:
         PlanningError: the waypoints disagree with the model.
@@ -178,6 +180,9 @@ def best_windowed(
     dt = model.track_dt
     links = link_candidates(cands, eps_cont) if links is None else links
     ca, cb = cross_links(cands, orientations, eps_cont, max_rate * dt if n > 1 else np.zeros(1))
+    if banned is not None and len(banned):
+        keep = ~np.isin(ca * m + cb, banned[:, 0] * m + banned[:, 1])
+        ca, cb = ca[keep], cb[keep]
     src = np.concatenate([links.src, ca])
     dst = np.concatenate([links.dst, cb])
     o = np.argsort(dst, kind="stable")
@@ -300,6 +305,7 @@ def relabel(state: np.ndarray, cand: np.ndarray, linked: np.ndarray) -> tuple[np
 
     Tracks that turn between orientation samples get a fresh label; the rest of the states they pass
     through keep theirs (a state whose stretch is interrupted becomes two runs, each continuous).
+    Labels are then numbered again by first appearance (a state wholly taken by a track is gone).
     Returns the labels (M,) and their number.
     """
     out = np.array(state, dtype=np.int64)
@@ -318,7 +324,7 @@ def relabel(state: np.ndarray, cand: np.ndarray, linked: np.ndarray) -> tuple[np
             out[members] = nxt
             nxt += 1
         i = j + 1
-    return out, nxt
+    return renumber_states(out)
 
 
 __all__ = ["SOURCES", "WindowPath", "best_windowed", "cross_links", "path_penalty", "relabel"]
