@@ -157,7 +157,13 @@ def _plan_all(cell):
 
 @pytest.mark.parametrize(
     "name, tol, fewer",
-    [("tee", 10, True), ("offset_tee", 10, True), ("lateral", 10, True), ("kr6_fillet", 5, False)],
+    [
+        ("tee", 10, True),
+        ("offset_tee", 10, True),
+        ("lateral", 10, True),
+        ("paper_path", 10, True),
+        ("kr6_fillet", 5, False),
+    ],
 )
 def test_windowed_plans_never_need_more_reconfigurations(name, tol, fewer):
     nominal = load_spec(f"workpieces/{name}.yaml")
@@ -255,3 +261,36 @@ def test_windowed_order_plans_the_chosen_variants_with_the_windows(tmp_path, bun
     assert doc["sequence"] == nominal["sequence"]  # the order chosen at the nominal angles
     for w, n in zip(doc["seams"], nominal["seams"], strict=True):
         assert w["reconfigurations"] <= n["reconfigurations"]
+
+
+def test_windowed_paper_path_verifies(tmp_path):
+    """The ball of paper_path: a turn whose inner configurations self-collide is banned, not welded."""
+    from pipeline.app.job import run_plan
+    from pipeline.app.recorded import TorchWindow
+    from pipeline.app.verify import verify_trajectory
+    from pipeline.io.mcap_read import read_mcap
+    from pipeline.resources import workpieces_dir
+
+    text = (workpieces_dir() / "paper_path.yaml").read_text()
+    spec = tmp_path / "paper_window.yaml"
+    spec.write_text(
+        text.replace("process:\n", "process:\n  work_angle_tolerance: 10\n  travel_angle_tolerance: 10\n", 1)
+    )
+    run_plan(spec, tmp_path / "paper.mcap")
+    loaded = read_mcap(tmp_path / "paper.mcap")
+    assert loaded.summary["reconfigurations"] == 0  # paper_path.yaml: 2
+    ctx = load_context(load_spec(spec))
+    pr = ctx.cell.process
+    res = verify_trajectory(
+        loaded.trajectory,
+        ctx.robot,
+        ctx.tool,
+        ctx.world,
+        {s.name: s.poses_at for s in ctx.seams},
+        pos_tol=pr.path_tolerance,
+        ang_tol=pr.angle_tolerance,
+        window=TorchWindow(
+            pr.work_angle, pr.travel_angle, pr.work_angle_tolerance, pr.travel_angle_tolerance
+        ),
+    )
+    assert res.ok, [c for c in res.checks if not c.ok]
