@@ -241,6 +241,34 @@ def test_windowed_tee_files(tmp_path):
     assert ta["max_sample_turn_rate"] <= cell.process.max_angle_rate * (1 + 1e-9)
     assert 0 < ta["max_turn_rate"] < ta["max_sample_turn_rate"]  # the tracks smooth the turns
     assert ta["samples"] == 25 and np.unique(z["orientation"]).size == 25
+    # verify's turn-rate row (FK against the part's nominal frames): inside 60°/s, not inside 10°/s
+    from pipeline.app.recorded import TorchWindow
+    from pipeline.app.verify import RATE_ROW, verify_trajectory
+    from pipeline.io.mcap_read import read_mcap
+
+    loaded = read_mcap(tmp_path / "tee.mcap")
+    ctx = load_context(cell)
+    pr = cell.process
+
+    def rate_row(max_rate):
+        window = TorchWindow(
+            pr.work_angle, pr.travel_angle, pr.work_angle_tolerance, pr.travel_angle_tolerance
+        )
+        res = verify_trajectory(
+            loaded.trajectory,
+            ctx.robot,
+            ctx.tool,
+            ctx.world,
+            {sm.name: sm.poses_at for sm in ctx.seams},
+            pos_tol=pr.path_tolerance,
+            ang_tol=pr.angle_tolerance,
+            window=replace(window, max_rate=max_rate),
+        )
+        return next(c for c in res.checks if c.name == RATE_ROW)
+
+    assert rate_row(pr.max_angle_rate).ok
+    slow = rate_row(10 * D2R)
+    assert not slow.ok and slow.worst * 10 == pytest.approx(math.degrees(ta["max_turn_rate"]), rel=0.15)
 
 
 def test_windowed_order_plans_the_chosen_variants_with_the_windows(tmp_path, bundled_parts):

@@ -163,8 +163,13 @@ def test_verify_measures_the_same_angles_as_the_oracle(windowed, oracle):
     loaded = read_mcap(job.mcap)
     cell = cell_from_record(loaded.record, "tee_window.mcap")
     assert cell.window == TorchWindow(
-        math.radians(W0), math.radians(T0), math.radians(TOL_DEG), math.radians(TOL_DEG), None
-    )
+        math.radians(W0),
+        math.radians(T0),
+        math.radians(TOL_DEG),
+        math.radians(TOL_DEG),
+        None,
+        math.radians(60),
+    )  # max_angle_rate: the default 60°/s
     got = tracked_torch_angles(loaded.trajectory, cell.robot, cell.tool, cell.seam_poses(), cell.window)
     (sa,) = got
     np.testing.assert_array_equal(sa.k, k)

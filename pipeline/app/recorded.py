@@ -101,6 +101,8 @@ class TorchWindow:
         work_tolerance: half-width of the work-angle window [rad], >= 0.
         travel_tolerance: half-width of the travel-angle window [rad], >= 0.
         spin: (min, max) tool spin φ [rad] (``planner.tool_spin``), or None: the torch does not spin.
+        max_rate: ``process.max_angle_rate`` [rad/s]: how fast the torch may turn against its nominal
+            frame while welding, or None (not checked).
     """
 
     work_angle: float = 0.0
@@ -108,6 +110,7 @@ class TorchWindow:
     work_tolerance: float = 0.0
     travel_tolerance: float = 0.0
     spin: tuple[float, float] | None = None
+    max_rate: float | None = None
 
     @property
     def windowed(self) -> bool:
@@ -201,6 +204,7 @@ class PlannedCell:
             r.work_angle_tolerance,
             r.travel_angle_tolerance,
             None if r.tool_spin is None else (r.tool_spin[0], r.tool_spin[1]),
+            r.max_angle_rate,
         )
 
     @property
@@ -306,6 +310,7 @@ def record_of_plan(ctx: Context, seam_plans: list[SeamPlan] | tuple[SeamPlan, ..
         work_angle_tolerance=cell.process.work_angle_tolerance,
         travel_angle_tolerance=cell.process.travel_angle_tolerance,
         tool_spin=cell.planner.tool_spin,
+        max_angle_rate=cell.process.max_angle_rate,
     )
 
 

@@ -36,7 +36,10 @@ length (``F = R_nominal · (Rx(w0) Ry(t0))ᵀ``), (w, t, φ) = ``torch_angles(F�
 orientation, and three rows (:data:`WORK_ROW`, :data:`TRAVEL_ROW`, :data:`SPIN_ROW`) hold how far each
 angle is outside its window [rad] (negative: inside by that much), within ``process.angle_tolerance``:
 ``|w - w0| <= work tolerance + angle_tolerance``, the same for t, and φ within ``planner.tool_spin``'s
-[min, max] (or 0 without it) ± angle_tolerance. Plans without a window are checked as before.
+[min, max] (or 0 without it) ± angle_tolerance. A fourth, :data:`RATE_ROW`, is how fast the torch
+turns against its nominal frame (the rotation of ``R_nominalᵀ R_fk`` between consecutive samples over
+the period) as a fraction of ``process.max_angle_rate`` (records that store it). Plans without a
+window are checked as before.
 """
 
 from __future__ import annotations
@@ -291,6 +294,32 @@ class SeamAngles:
     angles: np.ndarray
 
 
+RATE_ROW = "torch turn rate against its nominal frame (max_angle_rate)"
+
+
+def turn_rates(traj, idx: np.ndarray, seam_poses, T_fk: np.ndarray) -> np.ndarray:
+    """(K,) how fast [rad/s] the torch turns against its nominal frame at tracked samples idx (K,).
+
+    The rotation of ``R_nominal(s)ᵀ · R_tcp`` (FK) from each sample to the next one of the same
+    segment, over the sample period (the seam's own curvature left out); 0 at a segment's last sample.
+    """
+    out = np.zeros(idx.size)
+    if idx.size < 2:
+        return out
+    rel = np.empty((idx.size, 3, 3))
+    seams = np.array([traj.segments[traj.segment[k]].seam for k in idx])
+    for name in np.unique(seams):
+        sel = seams == name
+        R_ref = seam_poses[str(name)](traj.s[idx[sel]])[:, :3, :3]
+        rel[sel] = np.swapaxes(R_ref, 1, 2) @ T_fk[sel, :3, :3]
+    seg = np.asarray(traj.segment)[idx]
+    same = (seg[1:] == seg[:-1]) & (np.diff(idx) == 1)
+    dt = np.diff(np.asarray(traj.t)[idx])
+    ang = rotation_angle(rel[:-1], rel[1:])
+    out[:-1] = np.where(same & (dt > 0), ang / np.where(dt > 0, dt, 1.0), 0.0)
+    return out
+
+
 def tracked_torch_angles(
     traj, robot, tool, seam_poses: Mapping[str, Callable[[np.ndarray], np.ndarray]], window: TorchWindow
 ) -> tuple[SeamAngles, ...]:
@@ -419,6 +448,9 @@ def verify_trajectory(
         if windowed:
             for k, name in enumerate((WORK_ROW, TRAVEL_ROW, SPIN_ROW)):
                 checks.append(_row(name, excess[:, k], ang_tol, "rad", t[idx]))
+            if window.max_rate is not None:
+                rate = turn_rates(traj, idx, seam_poses, T_fk)
+                checks.append(_ratio_row(RATE_ROW, rate[:, None], np.array([window.max_rate]), t[idx], 0.0))
         else:
             checks.append(_row(ORIENTATION_ROW, dang, ang_tol, "rad", t[idx]))
         on_part = np.isin(seams, list(joint_surfaces or {}))
@@ -663,6 +695,7 @@ __all__ = [
     "SPIN_ROW",
     "TIP_ROW",
     "TRAVEL_ROW",
+    "RATE_ROW",
     "WORK_ROW",
     "air_samples",
     "tip_penetration",

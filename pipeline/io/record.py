@@ -22,7 +22,8 @@ the joint row and says so. Fields added later within a format are optional keys 
 read with their defaults from a record written before them (an older seamplan ignores them):
 ``air_speed_scale``, each seam's ``breaks``, and the torch-angle window (``work_angle``,
 ``travel_angle``, ``work_angle_tolerance``, ``travel_angle_tolerance``, ``tool_spin``; absent: 0 and
-None, i.e. no window, and verify checks the nominal frames as before).
+None, i.e. no window, and verify checks the nominal frames as before) with ``max_angle_rate``
+(absent: None, the turn rate is not checked).
 """
 
 from __future__ import annotations
@@ -119,6 +120,7 @@ class PlanRecord:
         travel_angle_tolerance: half-width [rad] of the travel-angle window (0: none).
         tool_spin: ``planner.tool_spin`` (min, max, step) [rad], or None (no spin, or a record written
             before it was stored: see ``free_spin``).
+        max_angle_rate: ``process.max_angle_rate`` [rad/s], or None (a record written before it).
         format_version: the record format the file was written with (``"1"``: no solids, no stand-off).
     """
 
@@ -145,6 +147,7 @@ class PlanRecord:
     work_angle_tolerance: float = 0.0
     travel_angle_tolerance: float = 0.0
     tool_spin: tuple[float, float, float] | None = None
+    max_angle_rate: float | None = None
     format_version: str = RECORD_VERSION
 
     def __post_init__(self) -> None:
@@ -237,6 +240,7 @@ def encode_record(rec: PlanRecord) -> Iterator[tuple[str, str, bytes]]:
         "work_angle_tolerance": float(rec.work_angle_tolerance),
         "travel_angle_tolerance": float(rec.travel_angle_tolerance),
         "tool_spin": None if rec.tool_spin is None else list(rec.tool_spin),
+        "max_angle_rate": None if rec.max_angle_rate is None else float(rec.max_angle_rate),
         "obstacles": obstacles,
         "solids": solids,
         "seams": seams,
@@ -331,6 +335,7 @@ def decode_record(attachments: Mapping[str, bytes], source: str) -> PlanRecord |
             work_angle_tolerance=float(doc.get("work_angle_tolerance", 0.0)),
             travel_angle_tolerance=float(doc.get("travel_angle_tolerance", 0.0)),
             tool_spin=None if doc.get("tool_spin") is None else tuple(map(float, doc["tool_spin"])),
+            max_angle_rate=None if doc.get("max_angle_rate") is None else float(doc["max_angle_rate"]),
             format_version=str(version),
         )
     except Exception as err:  # noqa: BLE001 - any damage (missing key, bad npy, zstd) is one error
