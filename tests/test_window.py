@@ -150,6 +150,27 @@ def test_a_slow_rate_forbids_turning():
     assert slow.reconfigurations == want[0]
 
 
+def _verify_against_spec(loaded, ctx, max_rate):
+    """verify of a loaded plan against the spec's seams, tolerances and torch-angle window."""
+    from pipeline.app.recorded import TorchWindow
+    from pipeline.app.verify import verify_trajectory
+
+    pr = ctx.cell.process
+    window = TorchWindow(
+        pr.work_angle, pr.travel_angle, pr.work_angle_tolerance, pr.travel_angle_tolerance, None, max_rate
+    )
+    return verify_trajectory(
+        loaded.trajectory,
+        ctx.robot,
+        ctx.tool,
+        ctx.world,
+        {sm.name: sm.poses_at for sm in ctx.seams},
+        pos_tol=pr.path_tolerance,
+        ang_tol=pr.angle_tolerance,
+        window=window,
+    )
+
+
 def _plan_all(cell):
     ctx = load_context(cell)
     return ctx, [plan_seam(ctx, sm, fast=True) for sm in ctx.seams]
@@ -242,8 +263,7 @@ def test_windowed_tee_files(tmp_path):
     assert 0 < ta["max_turn_rate"] < ta["max_sample_turn_rate"]  # the tracks smooth the turns
     assert ta["samples"] == 25 and np.unique(z["orientation"]).size == 25
     # verify's turn-rate row (FK against the part's nominal frames): inside 60°/s, not inside 10°/s
-    from pipeline.app.recorded import TorchWindow
-    from pipeline.app.verify import RATE_ROW, verify_trajectory
+    from pipeline.app.verify import RATE_ROW
     from pipeline.io.mcap_read import read_mcap
 
     loaded = read_mcap(tmp_path / "tee.mcap")
@@ -251,19 +271,7 @@ def test_windowed_tee_files(tmp_path):
     pr = cell.process
 
     def rate_row(max_rate):
-        window = TorchWindow(
-            pr.work_angle, pr.travel_angle, pr.work_angle_tolerance, pr.travel_angle_tolerance
-        )
-        res = verify_trajectory(
-            loaded.trajectory,
-            ctx.robot,
-            ctx.tool,
-            ctx.world,
-            {sm.name: sm.poses_at for sm in ctx.seams},
-            pos_tol=pr.path_tolerance,
-            ang_tol=pr.angle_tolerance,
-            window=replace(window, max_rate=max_rate),
-        )
+        res = _verify_against_spec(loaded, ctx, max_rate)
         return next(c for c in res.checks if c.name == RATE_ROW)
 
     assert rate_row(pr.max_angle_rate).ok
@@ -294,8 +302,6 @@ def test_windowed_order_plans_the_chosen_variants_with_the_windows(tmp_path, bun
 def test_windowed_paper_path_verifies(tmp_path):
     """The ball of paper_path: a turn whose inner configurations self-collide is banned, not welded."""
     from pipeline.app.job import run_plan
-    from pipeline.app.recorded import TorchWindow
-    from pipeline.app.verify import verify_trajectory
     from pipeline.io.mcap_read import read_mcap
     from pipeline.resources import workpieces_dir
 
@@ -309,16 +315,5 @@ def test_windowed_paper_path_verifies(tmp_path):
     assert loaded.summary["reconfigurations"] == 0  # paper_path.yaml: 2
     ctx = load_context(load_spec(spec))
     pr = ctx.cell.process
-    res = verify_trajectory(
-        loaded.trajectory,
-        ctx.robot,
-        ctx.tool,
-        ctx.world,
-        {s.name: s.poses_at for s in ctx.seams},
-        pos_tol=pr.path_tolerance,
-        ang_tol=pr.angle_tolerance,
-        window=TorchWindow(
-            pr.work_angle, pr.travel_angle, pr.work_angle_tolerance, pr.travel_angle_tolerance
-        ),
-    )
+    res = _verify_against_spec(loaded, ctx, pr.max_angle_rate)
     assert res.ok, [c for c in res.checks if not c.ok]
