@@ -150,18 +150,16 @@ def lift_displacement(
     Q = np.asarray(Q, dtype=float).reshape(-1, 6)
     if clearance == 0.0 or Q.shape[0] == 0:
         return np.zeros_like(Q)
+    lo = np.full(6, -np.inf) if lower is None else np.asarray(lower, dtype=float)
+    hi = np.full(6, np.inf) if upper is None else np.asarray(upper, dtype=float)
     if twins:
         theta = Q - (2 * np.pi) * np.rint(Q * (0.5 / np.pi))
         _u, first, inv = np.unique(np.rint(theta * 1e9), axis=0, return_index=True, return_inverse=True)
         inv = inv.ravel()
         if first.size < Q.shape[0]:
-            dq_u, d0u = _jacobian_lift(robot, tool, theta[first], clearance)
+            _unit, d0u, _det, dq_u = _lift_estimate(robot, tool, theta[first], clearance, with_det=False)
             dq = dq_u[inv]
-            lo = np.full(6, -np.inf) if lower is None else np.asarray(lower, dtype=float)
-            hi = np.full(6, np.inf) if upper is None else np.asarray(upper, dtype=float)
-            change = np.abs(dq_u - clearance * d0u).max(axis=1)
-            rough_u = change > _LIFT_NONLINEAR * np.abs(clearance * d0u).max(axis=1)
-            rough = rough_u[inv]
+            rough = _nonlinear(dq_u, d0u, clearance)[inv]
             if rough.any():  # as the rows alone (their own integration and limits)
                 dq[rough] = lift_displacement(
                     robot,
@@ -188,25 +186,12 @@ def lift_displacement(
                     done |= take
                 dq[out] = res
             return dq
-    unit = np.zeros((Q.shape[0], 6, 1))
-    unit[:, :3, 0] = -robot.fk_tcp_batch(Q, tool)[:, :3, 2]  # TCP velocity per metre of lift
+    unit, d0, det0, dq = _lift_estimate(robot, tool, Q, clearance)
 
     def rate(Qs: np.ndarray, rows, with_det: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
-        """Joint rate [rad/m] of the lift at Qs, and det J (None unless ``with_det``)."""
-        Js = robot.jacobian_batch(Qs, tool)
-        try:
-            d = np.linalg.solve(Js, unit[rows])[:, :, 0]
-        except np.linalg.LinAlgError:  # an exactly singular row: least squares for all
-            d = (np.linalg.pinv(Js) @ unit[rows])[:, :, 0]
-        return d, (np.linalg.det(Js) if with_det else None)
+        return _lift_rate(robot, tool, Qs, unit[rows], with_det)
 
-    every = np.arange(Q.shape[0])
-    d0, det0 = rate(Q, every)
-    dq = clearance * rate(Q + 0.5 * clearance * d0, every, False)[0]
-    lo = np.full(6, -np.inf) if lower is None else np.asarray(lower, dtype=float)
-    hi = np.full(6, np.inf) if upper is None else np.asarray(upper, dtype=float)
-    change = np.abs(dq - clearance * d0).max(axis=1)
-    rough = change > _LIFT_NONLINEAR * np.abs(clearance * d0).max(axis=1)
+    rough = _nonlinear(dq, d0, clearance)
     rough |= np.any((Q + dq < lo) | (Q + dq > hi), axis=1)  # leaves the limits: find where
     rough = np.flatnonzero(rough)
     if rough.size == 0:
@@ -237,20 +222,33 @@ def lift_displacement(
     return dq
 
 
-def _jacobian_lift(robot, tool, Q: np.ndarray, clearance: float) -> tuple[np.ndarray, np.ndarray]:
-    """Midpoint-rule lift displacement (K, D) and its first-order estimate (K, D) [rad] from Q (K, D)."""
+def _lift_rate(robot, tool, Qs: np.ndarray, unit: np.ndarray, with_det: bool = True):
+    """Joint rate [rad/m] (K, D) of a lift at Qs (K, D) along ``unit`` (K, 6, 1), and det J (or None)."""
+    Js = robot.jacobian_batch(Qs, tool)
+    try:
+        d = np.linalg.solve(Js, unit)[:, :, 0]
+    except np.linalg.LinAlgError:  # an exactly singular row: least squares for all
+        d = (np.linalg.pinv(Js) @ unit)[:, :, 0]
+    return d, (np.linalg.det(Js) if with_det else None)
+
+
+def _lift_estimate(robot, tool, Q: np.ndarray, clearance: float, with_det: bool = True):
+    """The midpoint-rule lift from Q (K, D): (unit (K, 6, 1), d0 (K, D), det J (K,) or None, dq (K, D)).
+
+    ``unit``: the TCP velocity per metre of lift (-z_tcp, no rotation); ``d0``: the joint rate at Q
+    [rad/m]; ``dq``: ``clearance`` times the rate at the midpoint Q + d0·clearance/2 [rad].
+    """
     unit = np.zeros((Q.shape[0], 6, 1))
-    unit[:, :3, 0] = -robot.fk_tcp_batch(Q, tool)[:, :3, 2]
+    unit[:, :3, 0] = -robot.fk_tcp_batch(Q, tool)[:, :3, 2]  # TCP velocity per metre of lift
+    d0, det0 = _lift_rate(robot, tool, Q, unit, with_det)
+    dq = clearance * _lift_rate(robot, tool, Q + 0.5 * clearance * d0, unit, False)[0]
+    return unit, d0, det0, dq
 
-    def rate(Qs):
-        Js = robot.jacobian_batch(Qs, tool)
-        try:
-            return np.linalg.solve(Js, unit)[:, :, 0]
-        except np.linalg.LinAlgError:
-            return (np.linalg.pinv(Js) @ unit)[:, :, 0]
 
-    d0 = rate(Q)
-    return clearance * rate(Q + 0.5 * clearance * d0), d0
+def _nonlinear(dq: np.ndarray, d0: np.ndarray, clearance: float) -> np.ndarray:
+    """(K,) the midpoint changes the first-order lift by more than :data:`_LIFT_NONLINEAR`."""
+    change = np.abs(dq - clearance * d0).max(axis=1)
+    return change > _LIFT_NONLINEAR * np.abs(clearance * d0).max(axis=1)
 
 
 # ----------------------------------------------------------------------------------------------------------
