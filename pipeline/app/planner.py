@@ -664,6 +664,8 @@ class WeldOrder:
         banned: moves timed as impossible (:func:`plan_in_order`).
         lifts: (landing, lift-off) clearance masks per variant key (:func:`_end_lifts`).
         feasible: the sequence avoids every banned move.
+        windowed: with torch-angle windows, the variants planned again with them, per variant key
+            (``table`` holds the nominal-angle plans the sequence is chosen on; :func:`_windowed_weld`).
     """
 
     mode: str | tuple[str, ...]
@@ -680,6 +682,7 @@ class WeldOrder:
     banned: frozenset = frozenset()
     lifts: dict = field(default_factory=dict, repr=False, compare=False)
     feasible: bool = True
+    windowed: dict = field(default_factory=dict, repr=False, compare=False)
 
     def as_given(self, reason: str) -> WeldOrder:
         """The spec's sequence instead (``method`` ``given``): e.g. a bridge of the chosen one failed."""
@@ -772,6 +775,7 @@ def order_seams(
     plans: list[list[SeamPlan]] | None = None,
     banned: frozenset[Move] = frozenset(),
     lifts: dict[tuple[int, int], tuple[int, int]] | None = None,
+    windowed: dict[tuple[int, int], SeamPlan] | None = None,
 ) -> WeldOrder:
     """Plan every seam, in each of its variants if the order is optimised, and choose the sequence.
 
@@ -787,7 +791,9 @@ def order_seams(
     ``plans``: the variant plans of an earlier call (``WeldOrder.table``; nothing is planned again);
     ``banned``: moves that failed to plan (:class:`TransferFailed`), timed as impossible; moves onto
     (off) a variant whose first (last) configuration no lift frees are avoided too where possible
-    (``lifts``: the clearance masks of :func:`_end_lifts`, computed once).
+    (``lifts``: the clearance masks of :func:`_end_lifts`, computed once). With torch-angle windows
+    the variants are planned and compared at the nominal angles and the chosen ones planned again
+    with the windows (``windowed``: those of an earlier call, reused).
     """
     say = progress or (lambda _m: None)
     seams, mode = ctx.seams, ctx.cell.planner.order
@@ -854,18 +860,19 @@ def order_seams(
             order = [live[s] for s in chosen.seams] + rest
         else:
             order = listed
-    if windows:  # the chosen variants with the windows (a windowed plan is never worse than its nominal)
-        for i in order:
-            sp = plans[i][picks[i]]
-            if sp.states.candidates.orientations is None or not sp.states.candidates.orientations.windowed:
-                say(f"plan seam {seams[i].name} with the torch-angle windows")
-                plans[i][picks[i]] = plan_seam(ctx, sp.seam)
+    cache = {} if windowed is None else windowed
     welds = tuple(
-        Weld(
-            plans[i][picks[i]],
-            variants[i][picks[i]][0],
-            _start(seams[i], *variants[i][picks[i]]),
-            (i, picks[i]),
+        _windowed_weld(
+            ctx,
+            plans,
+            cache,
+            Weld(
+                plans[i][picks[i]],
+                variants[i][picks[i]][0],
+                _start(seams[i], *variants[i][picks[i]]),
+                (i, picks[i]),
+            ),
+            say,
         )
         for i in order
     )
@@ -885,7 +892,24 @@ def order_seams(
         banned=banned,
         lifts=lifts or {},
         feasible=feasible,
+        windowed=cache,
     )
+
+
+def _windowed_weld(ctx: Context, table, cache: dict, weld: Weld, say: Progress | None = None) -> Weld:
+    """``weld`` with its variant planned with the torch-angle windows, if the table's plan is not.
+
+    A windowed plan is never worse than the nominal one of the same variant (:mod:`pipeline.planning.
+    window`); planned once per variant key (``cache``).
+    """
+    c = weld.plan.states.candidates
+    if not is_windowed(ctx.cell) or (c.orientations is not None and c.orientations.windowed):
+        return weld
+    if weld.key not in cache:
+        if say is not None:
+            say(f"plan seam {weld.plan.seam.name} with the torch-angle windows")
+        cache[weld.key] = plan_seam(ctx, table[weld.key[0]][weld.key[1]].seam)
+    return replace(weld, plan=cache[weld.key])
 
 
 def is_windowed(cell: Cell) -> bool:
@@ -986,9 +1010,14 @@ def plan_in_order(ctx: Context, order: WeldOrder, progress: Progress | None = No
                     plans=order.table,
                     banned=order.banned | {move},
                     lifts=order.lifts,
+                    windowed=order.windowed,
                 )
             if new is None or not new.feasible:
                 order = order.as_given(str(fail.error))
+                welds = tuple(
+                    _windowed_weld(ctx, order.table, order.windowed, w, progress) for w in order.welds
+                )
+                order = replace(order, welds=welds)
                 try:
                     return order, build_plan(ctx, order.seam_plans, progress)
                 except TransferFailed as again:
