@@ -1353,22 +1353,32 @@ TURN_TIME = 0.5
 between two orientation samples becomes an S-shaped turn over 2·TURN_TIME (5° at no more than 10°/s)."""
 
 
-def _track_ik(ctx: Context, branch: int, T_world_tcp: np.ndarray, q_ref: np.ndarray) -> np.ndarray | None:
+def _branch_ik(ctx: Context, branch: int, T_world_tcp: np.ndarray, q_ref: np.ndarray) -> np.ndarray | None:
     """Configurations (K, 6) of TCP poses (K, 4, 4) on one branch, at the 2π shift nearest q_ref (K, 6).
 
-    None unless every one exists, lies within the limits, is not singular, is free and stays within
-    ``eps_cont`` of its reference and of its neighbour (a continuous track).
+    None unless every one exists, stays within ``eps_cont`` of its reference, lies within the limits
+    and is free of collisions.
     """
     rb = ctx.robot
     qs, ok = rb.ik_branches(ctx.T_base_world @ T_world_tcp @ inv_T(ctx.tool.T_tool0_tcp))
     sol = qs[:, branch]
     sol = sol + (2 * np.pi) * np.rint((q_ref - sol) / (2 * np.pi))
-    eps = ctx.cell.planner.eps_cont
-    good = ok[:, branch] & (np.abs(sol - q_ref).max(axis=1) < eps)
+    good = ok[:, branch] & (np.abs(sol - q_ref).max(axis=1) < ctx.cell.planner.eps_cont)
     good &= np.all((sol >= rb.lower) & (sol <= rb.upper), axis=1)
-    if not good.all() or (len(sol) > 1 and np.abs(np.diff(sol, axis=0)).max() >= eps):
+    if not good.all() or not ctx.are_free(sol).all():
         return None
-    if np.any(rb.manipulability_batch(sol) < ctx.cell.planner.eps_sing) or not ctx.are_free(sol).all():
+    return sol
+
+
+def _track_ik(ctx: Context, branch: int, T_world_tcp: np.ndarray, q_ref: np.ndarray) -> np.ndarray | None:
+    """:func:`_branch_ik` of a track's points: also None where one is singular or jumps.
+
+    Every configuration must be above ``eps_sing`` and within ``eps_cont`` of its neighbour.
+    """
+    sol = _branch_ik(ctx, branch, T_world_tcp, q_ref)
+    if sol is None or (len(sol) > 1 and np.abs(np.diff(sol, axis=0)).max() >= ctx.cell.planner.eps_cont):
+        return None
+    if np.any(ctx.robot.manipulability_batch(sol) < ctx.cell.planner.eps_sing):
         return None
     return sol
 
@@ -1474,14 +1484,8 @@ def _turn_points(ctx: Context, seam: Seam, s2, q2, rel2, branch: int):
     Tf = seam.poses_at(sf)
     Tf[:, :3, :3] = Tf[:, :3, :3] @ Slerp([0.0, 1.0], rel2)(f)
     qi = q2[0][None] + f[:, None] * (q2[1] - q2[0])[None]
-    qs, ok = ctx.robot.ik_branches(ctx.T_base_world @ Tf @ inv_T(ctx.tool.T_tool0_tcp))
-    sol = qs[:, branch]
-    sol = sol + (2 * np.pi) * np.rint((qi - sol) / (2 * np.pi))
-    good = ok[:, branch] & (np.abs(sol - qi).max(axis=1) < ctx.cell.planner.eps_cont)
-    good &= np.all((sol >= ctx.robot.lower) & (sol <= ctx.robot.upper), axis=1)
-    if not good.all() or not ctx.are_free(sol).all():
-        return None
-    return sf, sol, Tf
+    sol = _branch_ik(ctx, branch, Tf, qi)
+    return None if sol is None else (sf, sol, Tf)
 
 
 def _with_turns(ctx: Context, sp: SeamPlan, i0: int, s: list, q: list, T: list) -> tuple[list, list, list]:
