@@ -22,7 +22,7 @@ from pipeline.cell.workpiece import Workpiece, build_workpiece, solid_meshes
 from pipeline.errors import PlanningError, SpecError
 from pipeline.geometry.arrays import inner_hits
 from pipeline.geometry.spline import Slerp
-from pipeline.geometry.transforms import inv_T, rot_x, rot_y, rot_z, rotation_angle
+from pipeline.geometry.transforms import inv_T, rotation_angle
 from pipeline.motion.bridge import Bridge, approach, bridge, retreat
 from pipeline.motion.lift import check_lift, landing_path, liftoff_path
 from pipeline.motion.paths import DEFAULT_MAX_STEP, DEFAULT_RESOLUTION, first_invalid_segment
@@ -37,7 +37,7 @@ from pipeline.planning.cost import (
     lift_displacement,
 )
 from pipeline.planning.order import OrderProblem, best_variants, solve_order, tour_cost
-from pipeline.planning.orientations import Orientations, sample_orientations
+from pipeline.planning.orientations import Orientations, rotations_from_nominal, sample_orientations
 from pipeline.planning.physical import PhysicalBranches, physical_branches
 from pipeline.planning.states import States, assign_states, renumber_states
 from pipeline.planning.tntp import Solution, solve_tntp
@@ -1394,7 +1394,9 @@ def _box2(ang: np.ndarray, k: int) -> np.ndarray:
     return sm
 
 
-def _smoothed(ctx: Context, sp: SeamPlan, i0: int, s: list, q: list) -> tuple[list, list, list] | None:
+def _smoothed(
+    ctx: Context, sp: SeamPlan, i0: int, s: list, q: list, T: list
+) -> tuple[list, list, list] | None:
     """The track's torch angles smoothed (box filter of :data:`TURN_TIME`, twice) and solved again.
 
     The chosen orientation samples step from one to the next; welding through such a step turns the
@@ -1412,7 +1414,6 @@ def _smoothed(ctx: Context, sp: SeamPlan, i0: int, s: list, q: list) -> tuple[li
     if n < 3 or np.all(ang == ang[0]):
         return None
     pr = ctx.cell.process
-    R0 = rot_x(pr.work_angle) @ rot_y(pr.travel_angle)
     T_nom = sp.states.Ts_world_tcp[i0 : i0 + n]
     dt = float(np.median(np.diff(s))) / pr.travel_speed
     branch = c.branch[ch]
@@ -1426,9 +1427,7 @@ def _smoothed(ctx: Context, sp: SeamPlan, i0: int, s: list, q: list) -> tuple[li
     steps = np.flatnonzero(np.any(ang[1:] != ang[:-1], axis=1))
     reach = 2 * ks[0] + 1  # how far the widest filter spreads a step (each side)
     groups = np.split(steps, np.flatnonzero(np.diff(steps) > 2 * reach) + 1)
-    sol = np.array(q, dtype=float)
-    Ts = np.array(T_nom, dtype=float)
-    Ts[:, :3, :3] = T_nom[:, :3, :3] @ R0.T @ np.stack([rot_x(a) @ rot_y(b) @ rot_z(g) for a, b, g in ang])
+    sol, Ts = np.array(q, dtype=float), np.array(T, dtype=float)  # the samples' own poses off the turns
     done = False
     eps = ctx.cell.planner.eps_cont
     for g in groups:
@@ -1439,8 +1438,8 @@ def _smoothed(ctx: Context, sp: SeamPlan, i0: int, s: list, q: list) -> tuple[li
             rows = np.arange(lo, hi + 1)
             sm = _box2(ang, k)[rows]
             T_try = T_nom[rows].copy()
-            T_try[:, :3, :3] = (
-                T_nom[rows, :3, :3] @ R0.T @ np.stack([rot_x(a) @ rot_y(b) @ rot_z(z) for a, b, z in sm])
+            T_try[:, :3, :3] = T_nom[rows, :3, :3] @ rotations_from_nominal(
+                sm, pr.work_angle, pr.travel_angle
             )
             got = np.array(sol[rows])
             ok = True
@@ -1506,7 +1505,7 @@ def _with_turns(ctx: Context, sp: SeamPlan, i0: int, s: list, q: list, T: list) 
     ch = sp.chosen[i0 : i0 + len(s)]
     if not np.any(c.spin[ch[:-1]] != c.spin[ch[1:]]):
         return s, q, T
-    smooth = _smoothed(ctx, sp, i0, s, q)
+    smooth = _smoothed(ctx, sp, i0, s, q, T)
     if smooth is not None:
         s, q, T = smooth
     S, Q, TT = np.asarray(s, dtype=float), np.asarray(q, dtype=float), np.asarray(T, dtype=float)

@@ -118,11 +118,19 @@ def sample_orientations(
     iw, it, isp = np.meshgrid(np.arange(dw.size), np.arange(dt.size), np.arange(ph.size), indexing="ij")
     grid = np.stack([iw.ravel(), it.ravel(), isp.ravel()], axis=1).astype(np.int64)
     angles = np.stack([dw[grid[:, 0]], dt[grid[:, 1]], ph[grid[:, 2]]], axis=1)
-    R0 = rot_x(work_angle) @ rot_y(travel_angle)
-    D = np.stack([R0.T @ rot_x(work_angle + a) @ rot_y(travel_angle + b) @ rot_z(c) for a, b, c in angles])
+    D = rotations_from_nominal(angles + np.array([work_angle, travel_angle, 0.0]), work_angle, travel_angle)
     if dw.size == 1 and dt.size == 1:  # spin only: exactly the rotations the planner always applied
         D = np.stack([rot_z(c) for c in angles[:, 2]])
     return Orientations(angles, D, grid, float(work_angle), float(travel_angle))
+
+
+def rotations_from_nominal(angles: np.ndarray, work_angle: float, travel_angle: float) -> np.ndarray:
+    """(K, 3, 3) ``D = (Rx(w0) Ry(t0))ᵀ · Rx(w) · Ry(t) · Rz(φ)`` of torch angles (K, 3) (w, t, φ) [rad].
+
+    The torch at those angles as a rotation of the nominal TCP frame: ``T = T_nominal · D``.
+    """
+    R0 = rot_x(work_angle) @ rot_y(travel_angle)
+    return np.stack([R0.T @ rot_x(a) @ rot_y(b) @ rot_z(c) for a, b, c in np.asarray(angles, dtype=float)])
 
 
 def torch_angles(R_seam_tcp: np.ndarray) -> np.ndarray:
@@ -138,4 +146,4 @@ def torch_angles(R_seam_tcp: np.ndarray) -> np.ndarray:
     return np.stack([w, t, phi], axis=1)
 
 
-__all__ = ["Orientations", "sample_orientations", "torch_angles"]
+__all__ = ["Orientations", "rotations_from_nominal", "sample_orientations", "torch_angles"]
