@@ -198,6 +198,12 @@ def _physical_of(cands: Candidates) -> _Physical:
     return _Physical(phys, srt[new_group], theta, k, grp)
 
 
+def _theta_steps(th_p: np.ndarray, pa: np.ndarray, pb: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Raw and wrapped (to [−π, π)) joint differences (L, 6) between physical solutions pb and pa."""
+    raw = th_p[pb] - th_p[pa]
+    return raw, np.mod(raw + np.pi, 2 * np.pi) - np.pi
+
+
 def _wrapped_phys_pairs(
     cands: Candidates, ph: _Physical, r: float
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -218,8 +224,7 @@ def _wrapped_phys_pairs(
     lo = 0
     for hi in np.unique(np.minimum(bounds + 1, len(key_p))):
         pa, pb = _consecutive_pairs(key_p, cands.n_waypoints * ns, lo, int(hi), step=ns)
-        raw = th_p[pb] - th_p[pa]
-        delta = np.mod(raw + np.pi, 2 * np.pi) - np.pi
+        raw, delta = _theta_steps(th_p, pa, pb)
         keep = np.abs(delta).max(axis=1) < r
         parts.append((pa[keep], pb[keep], raw[keep], delta[keep]))
         lo = int(hi)
@@ -310,10 +315,7 @@ def link_candidates(cands: Candidates, eps_cont: float) -> Links:
     suspicious = empty
     if sel.any():
         pa, pb = pa[sel], pb[sel]
-        th = ph.theta[ph.first]
-        raw = th[pb] - th[pa]
-        delta = np.mod(raw + np.pi, 2 * np.pi) - np.pi
-        ca, cb = _candidate_pairs(cands, ph, np.pi, (pa, pb, raw, delta))
+        ca, cb = _candidate_pairs(cands, ph, np.pi, (pa, pb, *_theta_steps(ph.theta[ph.first], pa, pb)))
         hit = (out_deg[ca] == 0) & (in_deg[cb] == 0)
         suspicious = np.unique(wp[ca[hit]])
     return Links(src, dst, ambiguous, suspicious)

@@ -52,7 +52,14 @@ from pipeline.errors import PlanningError
 from pipeline.planning.candidates import Candidates
 from pipeline.planning.cost import CycleTimeModel, LiftRows, _LiftCache
 from pipeline.planning.orientations import Orientations
-from pipeline.planning.states import Links, _candidate_pairs, _physical, link_candidates, renumber_states
+from pipeline.planning.states import (
+    Links,
+    _candidate_pairs,
+    _physical,
+    _theta_steps,
+    link_candidates,
+    renumber_states,
+)
 
 SOURCES = 24
 """Lift-off candidates per step from which :func:`best_windowed` evaluates the reconfiguration moves."""
@@ -71,16 +78,12 @@ class WindowPath:
         reconfigurations: R*, state switches + unreachable gaps.
         cost: the sweep's objective [s] (cycle-time estimate without ramps, moves from/to home and the
             angle penalty).
-        penalty: the angle-penalty part of ``cost`` [s].
-        cross: (E, 2) the cross links (a, b) the graph had (candidate indices).
     """
 
     candidate: np.ndarray
     linked: np.ndarray
     reconfigurations: int
     cost: float
-    penalty: float
-    cross: np.ndarray
 
 
 def cross_links(
@@ -114,12 +117,15 @@ def cross_links(
     turn = orientations.turn(sp[pa], sp[pb])
     ok = turn <= max_turn[cands.waypoint[f[pa]]] * (1 + 1e-9)
     pa, pb = pa[ok], pb[ok]
-    th = ph.theta[f]
-    raw = th[pb] - th[pa]
-    delta = np.mod(raw + np.pi, 2 * np.pi) - np.pi
-    a, b = _candidate_pairs(cands, ph, eps_cont, (pa, pb, raw, delta))
+    a, b = _candidate_pairs(cands, ph, eps_cont, (pa, pb, *_theta_steps(ph.theta[f], pa, pb)))
     close = np.abs(cands.q[a] - cands.q[b]).max(axis=1) < eps_cont
     return a[close], b[close]
+
+
+def _argmin_per(group: np.ndarray, val: np.ndarray, tie: np.ndarray) -> np.ndarray:
+    """Index of the least ``val`` in each ``group`` (ties: least ``tie``), one per group present."""
+    order = np.lexsort((tie, val, group))
+    return order[np.concatenate([[True], group[order][1:] != group[order][:-1]])]
 
 
 def _count_sweep(n: int, starts: np.ndarray, src: np.ndarray, dst: np.ndarray, wp_of_dst: np.ndarray):
@@ -187,9 +193,8 @@ def best_windowed(
     dst = np.concatenate([links.dst, cb])
     o = np.argsort(dst, kind="stable")
     src, dst = src[o], dst[o]
-    cross = np.stack([ca, cb], axis=1) if ca.size else np.zeros((0, 2), dtype=np.int64)
     if m == 0:
-        return WindowPath(np.full(n, -1, dtype=np.int64), np.zeros(max(n - 1, 0), bool), 0, 0.0, 0.0, cross)
+        return WindowPath(np.full(n, -1, dtype=np.int64), np.zeros(max(n - 1, 0), bool), 0, 0.0)
 
     # 1. counts: forward f, backward b (the same sweep on the reversed graph)
     f = _count_sweep(n, starts, src, dst, wp[dst])
@@ -252,8 +257,7 @@ def best_windowed(
             val = V[xs[xx]] + model.bridge_time(q[xs[xx]], q[ys[yy]], lxx, ly)
             if j == i + 1:  # a switch between consecutive waypoints welds its step
                 val = val + (dt[i] if model.switch_tracked else 0.0) + w * dt[i] * dev[ys[yy]]
-            order = np.lexsort((xx, val, yy))
-            first = order[np.concatenate([[True], yy[order][1:] != yy[order][:-1]])]
+            first = _argmin_per(yy, val, xx)
             best_r[yy[first]] = val[first]
             arg_r[yy[first]] = xs[xx[first]]
         V[ys], back[ys] = best_r, arg_r
@@ -262,8 +266,7 @@ def best_windowed(
             if es.size:
                 val = V[src[es]] + e_cost[es]
                 d = dst[es]
-                order = np.lexsort((src[es], val, d))
-                first = order[np.concatenate([[True], d[order][1:] != d[order][:-1]])]
+                first = _argmin_per(d, val, src[es])
                 better = val[first] <= V[d[first]]  # ties: weld on rather than reconfigure
                 tgt = d[first][better]
                 V[tgt], back[tgt], free[tgt] = val[first][better], src[es][first][better], True
@@ -283,21 +286,7 @@ def best_windowed(
         if free[k]:
             linked[wp[k] - 1] = True
         k = int(back[k])
-    return WindowPath(
-        cand, linked, r_star, cost, path_penalty(cands, orientations, cand, linked, dt, w), cross
-    )
-
-
-def path_penalty(cands, orientations, cand, linked, dt, weight: float) -> float:
-    """The angle penalty [s] of a candidate path (module doc): deviation per welded second, turns."""
-    n = cand.size
-    if n < 2 or weight == 0.0:
-        return 0.0
-    i = np.flatnonzero((cand[:-1] >= 0) & (cand[1:] >= 0))
-    sp = cands.spin
-    dev = orientations.deviation[sp[cand[i + 1]]]
-    turn = np.where(linked[i], orientations.turn(sp[cand[i]], sp[cand[i + 1]]), 0.0)
-    return float(weight * (np.sum(dt[i] * dev) + np.sum(turn)))
+    return WindowPath(cand, linked, r_star, cost)
 
 
 def relabel(state: np.ndarray, cand: np.ndarray, linked: np.ndarray) -> tuple[np.ndarray, int]:
@@ -327,4 +316,4 @@ def relabel(state: np.ndarray, cand: np.ndarray, linked: np.ndarray) -> tuple[np
     return renumber_states(out)
 
 
-__all__ = ["SOURCES", "WindowPath", "best_windowed", "cross_links", "path_penalty", "relabel"]
+__all__ = ["SOURCES", "TARGETS", "WindowPath", "best_windowed", "cross_links", "relabel"]
