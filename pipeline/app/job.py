@@ -22,7 +22,6 @@ from pipeline.app.recorded import record_of_plan
 from pipeline.cell.load import load_spec
 from pipeline.cell.model import Cell
 from pipeline.errors import ExitCode, ExportError, SeamplanError, SpecError
-from pipeline.geometry.transforms import rotation_angle
 from pipeline.io.atomic import check_writable, output_set
 from pipeline.io.mcap_write import urdf_tf_frames, write_mcap
 from pipeline.io.npz import write_npz
@@ -32,6 +31,7 @@ from pipeline.motion.plan import Plan, TrackSegment
 from pipeline.motion.timing import build_trajectory
 from pipeline.motion.trajectory import SegmentInfo, Trajectory
 from pipeline.planning.cost import cycle_time_estimate
+from pipeline.planning.orientations import relative_turns
 from pipeline.robot.description import resolve_model_file
 from pipeline.robot.urdf import urdf_with_tool
 from pipeline.testhooks import checkpoint
@@ -306,9 +306,7 @@ def _turn_rate(ctx: Context, plan: Plan | None, sp: SeamPlan) -> dict:
     rate = 0.0
     for seg in plan.segments:
         if isinstance(seg, TrackSegment) and seg.seam == sp.seam.name and len(seg.s) > 1:
-            R_nom = sp.seam.poses_at(seg.s)[:, :3, :3]
-            R = np.swapaxes(R_nom, 1, 2) @ seg.T_world_tcp[:, :3, :3]
-            ang = rotation_angle(R[:-1], R[1:])
+            _rel, ang = relative_turns(sp.seam.poses_at(seg.s)[:, :3, :3], seg.T_world_tcp[:, :3, :3])
             dt = np.diff(seg.s) / ctx.cell.process.travel_speed
             rate = max(rate, float(np.max(ang / dt)))
     return {"max_turn_rate": rate}

@@ -37,7 +37,12 @@ from pipeline.planning.cost import (
     lift_displacement,
 )
 from pipeline.planning.order import OrderProblem, best_variants, solve_order, tour_cost
-from pipeline.planning.orientations import Orientations, rotations_from_nominal, sample_orientations
+from pipeline.planning.orientations import (
+    Orientations,
+    relative_turns,
+    rotations_from_nominal,
+    sample_orientations,
+)
 from pipeline.planning.physical import PhysicalBranches, physical_branches
 from pipeline.planning.states import States, assign_states, renumber_states
 from pipeline.planning.tntp import Solution, solve_tntp
@@ -170,13 +175,17 @@ class SeamPlan:
             Ts[:, :3, :3] = Ts[:, :3, :3] @ c.rotations(idx)  # the rotations compute_candidates applied
         return Ts
 
-    def sampled_angles(self, cell: Cell) -> np.ndarray:
-        """(M, 3) work angle, travel angle and spin [rad] of every candidate's orientation sample."""
+    def sampled_angles(self, cell: Cell, idx: np.ndarray | None = None) -> np.ndarray:
+        """(K, 3) work angle, travel angle and spin [rad] of the orientation samples of candidates idx.
+
+        All M candidates if ``idx`` is None.
+        """
         c = self.states.candidates
+        k = c.spin if idx is None else c.spin[np.asarray(idx, dtype=np.int64)]
         dev = (
-            c.orientations.angles[c.spin]
+            c.orientations.angles[k]
             if c.orientations is not None
-            else np.stack([np.zeros(c.spin.size), np.zeros(c.spin.size), np.asarray(c.spins)[c.spin]], axis=1)
+            else np.stack([np.zeros(k.size), np.zeros(k.size), np.asarray(c.spins)[k]], axis=1)
         )
         return dev + np.array([cell.process.work_angle, cell.process.travel_angle, 0.0])
 
@@ -192,7 +201,7 @@ class SeamPlan:
         pr = cell.process
         ch = self.chosen
         ok = ch >= 0
-        ang = self.sampled_angles(cell)[ch[ok]] - np.array([pr.work_angle, pr.travel_angle, 0.0])
+        ang = self.sampled_angles(cell, ch[ok]) - np.array([pr.work_angle, pr.travel_angle, 0.0])
         dev = np.hypot(ang[:, 0], ang[:, 1])
         c = self.states.candidates
         rate = 0.0
@@ -1409,7 +1418,7 @@ def _smoothed(
     """
     c = sp.states.candidates
     ch = sp.chosen[i0 : i0 + len(s)]
-    ang = sp.sampled_angles(ctx.cell)[ch]
+    ang = sp.sampled_angles(ctx.cell, ch)
     n = len(s)
     if n < 3 or np.all(ang == ang[0]):
         return None
@@ -1509,9 +1518,7 @@ def _with_turns(ctx: Context, sp: SeamPlan, i0: int, s: list, q: list, T: list) 
     if smooth is not None:
         s, q, T = smooth
     S, Q, TT = np.asarray(s, dtype=float), np.asarray(q, dtype=float), np.asarray(T, dtype=float)
-    R_nom = sp.seam.poses_at(S)[:, :3, :3]
-    rel = np.swapaxes(R_nom, 1, 2) @ TT[:, :3, :3]  # the torch against its nominal frame
-    turn = rotation_angle(rel[:-1], rel[1:])
+    rel, turn = relative_turns(sp.seam.poses_at(S)[:, :3, :3], TT[:, :3, :3])
     out_s, out_q, out_T = [s[0]], [q[0]], [T[0]]
     for k in range(len(s) - 1):
         if turn[k] > 2 * TURN_STEP:  # a step the smoothing left (smoothed steps turn < 1.5°)

@@ -61,7 +61,7 @@ from pipeline.geometry.shapes import Shape
 from pipeline.geometry.transforms import rotation_angle
 from pipeline.io.mcap_read import Published, read_mcap
 from pipeline.io.plan_json import plan_json_path, without_timings
-from pipeline.planning.orientations import torch_angles
+from pipeline.planning.orientations import relative_turns, torch_angles
 from pipeline.robot.collision import environment_geometry, tip_geometry
 from pipeline.robot.ik import wrap_to_pi
 from pipeline.robot.urdf import TCP_LINK, urdf_joints
@@ -297,25 +297,20 @@ class SeamAngles:
 RATE_ROW = "torch turn rate against its nominal frame (max_angle_rate)"
 
 
-def turn_rates(traj, idx: np.ndarray, seam_poses, T_fk: np.ndarray) -> np.ndarray:
+def turn_rates(traj, idx: np.ndarray, R_ref: np.ndarray, R_fk: np.ndarray) -> np.ndarray:
     """(K,) how fast [rad/s] the torch turns against its nominal frame at tracked samples idx (K,).
 
-    The rotation of ``R_nominal(s)ᵀ · R_tcp`` (FK) from each sample to the next one of the same
-    segment, over the sample period (the seam's own curvature left out); 0 at a segment's last sample.
+    The rotation of ``R_nominal(s)ᵀ · R_tcp`` (R_ref, R_fk (K, 3, 3)) from each sample to the next
+    one of the same segment, over the sample period (the seam's own curvature left out); 0 at a
+    segment's last sample.
     """
     out = np.zeros(idx.size)
     if idx.size < 2:
         return out
-    rel = np.empty((idx.size, 3, 3))
-    seams = np.array([traj.segments[traj.segment[k]].seam for k in idx])
-    for name in np.unique(seams):
-        sel = seams == name
-        R_ref = seam_poses[str(name)](traj.s[idx[sel]])[:, :3, :3]
-        rel[sel] = np.swapaxes(R_ref, 1, 2) @ T_fk[sel, :3, :3]
+    _rel, ang = relative_turns(R_ref, R_fk)
     seg = np.asarray(traj.segment)[idx]
     same = (seg[1:] == seg[:-1]) & (np.diff(idx) == 1)
     dt = np.diff(np.asarray(traj.t)[idx])
-    ang = rotation_angle(rel[:-1], rel[1:])
     out[:-1] = np.where(same & (dt > 0), ang / np.where(dt > 0, dt, 1.0), 0.0)
     return out
 
@@ -431,10 +426,12 @@ def verify_trajectory(
         dpos = np.zeros(len(idx))
         dang = np.zeros(len(idx))
         excess = np.zeros((len(idx), 3))
+        R_ref = np.zeros((len(idx), 3, 3))  # the nominal frames (the turn-rate row)
         seams = np.array([traj.segments[traj.segment[k]].seam for k in idx])
         for name in np.unique(seams):
             sel = seams == name
             T_ref = seam_poses[str(name)](traj.s[idx[sel]])
+            R_ref[sel] = T_ref[:, :3, :3]
             dpos[sel] = np.linalg.norm(T_fk[sel, :3, 3] - T_ref[:, :3, 3], axis=1)
             if windowed:
                 angles = seam_torch_angles(window, T_ref[:, :3, :3], T_fk[sel, :3, :3])
@@ -449,7 +446,7 @@ def verify_trajectory(
             for k, name in enumerate((WORK_ROW, TRAVEL_ROW, SPIN_ROW)):
                 checks.append(_row(name, excess[:, k], ang_tol, "rad", t[idx]))
             if window.max_rate is not None:
-                rate = turn_rates(traj, idx, seam_poses, T_fk)
+                rate = turn_rates(traj, idx, R_ref, T_fk[:, :3, :3])
                 checks.append(_ratio_row(RATE_ROW, rate[:, None], np.array([window.max_rate]), t[idx], 0.0))
         else:
             checks.append(_row(ORIENTATION_ROW, dang, ang_tol, "rad", t[idx]))

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pipeline.geometry.arrays import freeze
-from pipeline.geometry.transforms import rot_x, rot_y, rot_z
+from pipeline.geometry.transforms import rot_x, rot_y, rot_z, rotation_angle
 
 
 @dataclass(frozen=True)
@@ -133,6 +133,16 @@ def rotations_from_nominal(angles: np.ndarray, work_angle: float, travel_angle: 
     return np.stack([R0.T @ rot_x(a) @ rot_y(b) @ rot_z(c) for a, b, c in np.asarray(angles, dtype=float)])
 
 
+def relative_turns(R_nominal: np.ndarray, R_tcp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The torch against its nominal frame and how far it turns from point to point.
+
+    Returns ``R_nominalᵀ · R_tcp`` (K, 3, 3) of K consecutive points and the rotation angle [rad]
+    (K-1,) from each to the next (the seam's own curvature left out).
+    """
+    rel = np.swapaxes(np.asarray(R_nominal, dtype=float), 1, 2) @ np.asarray(R_tcp, dtype=float)
+    return rel, rotation_angle(rel[:-1], rel[1:])
+
+
 def torch_angles(R_seam_tcp: np.ndarray) -> np.ndarray:
     """(K, 3) work angle, travel angle and spin [rad] of TCP rotations R_seam_tcp (K, 3, 3) in seam frames.
 
@@ -146,4 +156,4 @@ def torch_angles(R_seam_tcp: np.ndarray) -> np.ndarray:
     return np.stack([w, t, phi], axis=1)
 
 
-__all__ = ["Orientations", "rotations_from_nominal", "sample_orientations", "torch_angles"]
+__all__ = ["Orientations", "relative_turns", "rotations_from_nominal", "sample_orientations", "torch_angles"]
