@@ -58,9 +58,10 @@ waypoints next to them), so it equals ``plan.json``'s ``welded_length`` unless a
 plan leaves a hole. Per column also the torch's deviation from the nominal angles on the reachable
 waypoints of the chosen candidates (``Orientations.angles`` of their samples): ``max_deviation``
 (``hypot(dw, dt)``), ``max_work_deviation``, ``max_travel_deviation`` [rad], ``deviating_waypoints``
-(deviation > :data:`DEVIATION_EPS`) of ``reachable_waypoints``, and ``samples`` (orientation samples
-per waypoint). The nominal column's deviations are 0 by construction, and the windowed column never
-has more reconfigurations (the nominal samples are part of its graph).
+(any deviation: plan.json's per-seam ``torch_angles``, summed) of ``reachable_waypoints``, and
+``samples`` (orientation samples per waypoint). The nominal column's deviations are 0 by
+construction, and the windowed column never has more reconfigurations (the nominal samples are part
+of its graph).
 
 JSON (:meth:`Comparison.to_dict`): ``{name, spec, robot, tool, max_step, seams: [{seam, length,
 waypoints, candidates, states, optimum, num_optimal, num_optimal_physical, unreachable, methods: {ours,
@@ -94,6 +95,7 @@ from pipeline.app.planner import (
     Context,
     SeamPlan,
     cycle_time_model,
+    estimated_cycle_time,
     is_windowed,
     load_context,
     nominal_cell,
@@ -102,9 +104,9 @@ from pipeline.app.planner import (
 )
 from pipeline.cell.load import load_spec
 from pipeline.errors import PlanningError
-from pipeline.geometry.arrays import readonly
+from pipeline.geometry.arrays import merge_intervals, readonly
 from pipeline.planning.baselines import RandomGreedyStats, random_greedy_stats
-from pipeline.planning.cost import CandidatePath, CycleTimeModel, cycle_time_estimate, evaluate_path
+from pipeline.planning.cost import CandidatePath, CycleTimeModel, evaluate_path
 from pipeline.planning.physical import physical_labels, physical_state_sets
 
 METHODS = ("ours", "nearest_ik", "ladder", "random_greedy_sample")
@@ -119,9 +121,6 @@ METHOD_TITLES = {
 
 DEFAULT_MAX_STEP = 0.02
 """Largest joint step [rad] between samples of a reconfiguration move."""
-
-DEVIATION_EPS = 1e-9
-"""A chosen candidate deviates from the nominal torch angles if ``hypot(dw, dt)`` exceeds this [rad]."""
 
 Progress = Callable[[str], None]
 
@@ -336,8 +335,7 @@ class WindowRow:
         estimated_cycle_time: home-to-home estimate of the weld sequence [s] (``plan.json``'s
             ``estimated_cycle_time``).
         reachable_waypoints: waypoints with a chosen candidate, over every seam.
-        deviating_waypoints: those whose chosen orientation deviates from the nominal work/travel angles
-            by more than :data:`DEVIATION_EPS`.
+        deviating_waypoints: those whose chosen orientation is off the nominal work/travel angles.
         max_deviation: largest ``hypot(dw, dt)`` of a chosen candidate [rad] (0 with nothing reachable).
         max_work_deviation: largest ``|dw|`` [rad].
         max_travel_deviation: largest ``|dt|`` [rad].
@@ -689,17 +687,7 @@ def compare_seam(
 
 def _union_measure(seam, spans: list[tuple[float, float]]) -> float:
     """Joint length [m] of the union of the path-parameter intervals ``spans`` (pivots weld none)."""
-    out, cur = 0.0, None
-    for a, b in sorted(spans):
-        if cur is not None and a <= cur[1]:
-            cur[1] = max(cur[1], b)
-            continue
-        if cur is not None:
-            out += seam.weld_measure(cur[0], cur[1])
-        cur = [a, b]
-    if cur is not None:
-        out += seam.weld_measure(cur[0], cur[1])
-    return out
+    return sum(seam.weld_measure(a, b) for a, b in merge_intervals(spans))
 
 
 def window_row(ctx: Context, seam_plans) -> WindowRow:
@@ -723,32 +711,14 @@ def window_row(ctx: Context, seam_plans) -> WindowRow:
             (float(s[max(i0 - 1, 0)]), min(float(s[min(i1 + 1, len(s) - 1)]), length)) for i0, i1 in ranges
         ]
         welded += float(seam.weld_length) - _union_measure(seam, widened)
-        c = sp.states.candidates
-        chosen = np.asarray(sp.chosen)
-        idx = chosen[chosen >= 0]
-        reach += int(idx.size)
-        ori = c.orientations
-        if ori is not None:
-            samples = max(samples, len(ori))
-        elif c.spins:
-            samples = max(samples, len(c.spins))
-        if ori is None or idx.size == 0:
-            continue
-        o = c.spin[idx]  # the orientation sample of each chosen candidate
-        d = ori.deviation[o]
-        deviating += int(np.count_nonzero(d > DEVIATION_EPS))
-        dev = max(dev, float(d.max()))
-        dw = max(dw, float(np.abs(ori.angles[o, 0]).max()))
-        dt = max(dt, float(np.abs(ori.angles[o, 1]).max()))
-    welds = [sp for sp in seam_plans if np.any(sp.chosen >= 0)]
-    estimated = 0.0
-    if welds:  # as build_summary: the second cost's estimate of the sequence, home to home
-        ends = [sp.states.candidates.q[sp.chosen[sp.chosen >= 0][[0, -1]]] for sp in welds]
-        estimated = cycle_time_estimate(
-            cycle_time_model(ctx, welds[0].states),
-            ctx.home,
-            [(sp.best.time, e[0], e[1]) for sp, e in zip(welds, ends, strict=True)],
-        )
+        reach += int(np.count_nonzero(sp.chosen >= 0))
+        ta = sp.torch_angles(ctx.cell)  # plan.json's per-seam torch_angles
+        samples = max(samples, ta["samples"])
+        deviating += ta["deviated_waypoints"]
+        dev = max(dev, ta["max_deviation"])
+        dw = max(dw, ta["max_work_deviation"])
+        dt = max(dt, ta["max_travel_deviation"])
+    estimated = estimated_cycle_time(ctx, seam_plans)  # as plan.json: the sequence, home to home
     return WindowRow(
         reconfigurations=sum(int(sp.solution.reconfigurations) for sp in seam_plans),
         gaps=sum(int(sp.solution.gaps) for sp in seam_plans),
@@ -844,7 +814,6 @@ def compare_spec(
 
 __all__ = [
     "DEFAULT_MAX_STEP",
-    "DEVIATION_EPS",
     "METHODS",
     "METHOD_TITLES",
     "Comparison",

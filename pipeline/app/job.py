@@ -22,6 +22,7 @@ from pipeline.app.recorded import record_of_plan
 from pipeline.cell.load import load_spec
 from pipeline.cell.model import Cell
 from pipeline.errors import ExitCode, ExportError, SeamplanError, SpecError
+from pipeline.geometry.arrays import merge_intervals
 from pipeline.io.atomic import check_writable, output_set
 from pipeline.io.mcap_write import urdf_tf_frames, write_mcap
 from pipeline.io.npz import write_npz
@@ -30,7 +31,6 @@ from pipeline.io.scene import scene_box, scene_cylinder, scene_line, scene_mesh,
 from pipeline.motion.plan import Plan, TrackSegment
 from pipeline.motion.timing import build_trajectory
 from pipeline.motion.trajectory import SegmentInfo, Trajectory
-from pipeline.planning.cost import cycle_time_estimate
 from pipeline.planning.orientations import relative_turns
 from pipeline.robot.description import resolve_model_file
 from pipeline.robot.urdf import urdf_with_tool
@@ -261,14 +261,7 @@ def _weld_coverage(seam_plans: list[SeamPlan], traj: Trajectory, ranges: dict) -
         tracks = [seg for seg in traj.segments if seg.kind == "track" and seg.seam == sp.seam.name]
         spans = sorted((max(0.0, seg.s0), seg.s1) for seg in tracks)
         overlap += sum(max(0.0, s1 - max(s0, length)) for s0, s1 in spans)
-        covered = []
-        for s0, s1 in ((s0, min(s1, length)) for s0, s1 in spans):
-            if s1 <= s0:
-                continue
-            if covered and s0 <= covered[-1][1]:
-                covered[-1][1] = max(covered[-1][1], s1)
-            else:
-                covered.append([s0, s1])
+        covered = merge_intervals((s0, min(s1, length)) for s0, s1 in spans)
         welded += sum(sp.seam.weld_measure(s0, s1) for s0, s1 in covered)
         bounds = [0.0] + [x for c in covered for x in c] + [length]
         for h0, h1 in zip(bounds[::2], bounds[1::2], strict=True):
@@ -372,18 +365,7 @@ def build_summary(
         segments.append(d)
     welded, overlap, holes = _weld_coverage(seam_plans, traj, ranges)
     by_name = {sp.seam.name: sp.seam for sp in seam_plans}
-    # the second cost's estimate of the chosen plan, same scope as cycle_time (home to home)
-    welds = [sp for sp in seam_plans if np.any(sp.chosen >= 0)]
-    ends = [sp.states.candidates.q[sp.chosen[sp.chosen >= 0][[0, -1]]] for sp in welds]
-    estimated = (
-        cycle_time_estimate(
-            planner.cycle_time_model(ctx, welds[0].states),
-            ctx.home,
-            [(sp.best.time, e[0], e[1]) for sp, e in zip(welds, ends, strict=True)],
-        )
-        if welds
-        else 0.0
-    )
+    estimated = planner.estimated_cycle_time(ctx, seam_plans)  # same scope as cycle_time
     return {
         "name": ctx.cell.name,
         "spec": str(ctx.cell.source),

@@ -33,6 +33,7 @@ from pipeline.planning.cost import (
     CandidatePath,
     CycleTimeModel,
     best_by_cost,
+    cycle_time_estimate,
     evaluate_path,
     lift_displacement,
 )
@@ -563,6 +564,22 @@ def _windowed(ctx: Context, seam: Seam, states: States) -> tuple[States, Candida
     state, n_states = relabel(states.state, path.candidate, path.linked)
     states = replace(states, state=state, n_states=n_states)
     return states, evaluate_path(c.waypoint, state, c.q, model, path.candidate)
+
+
+def estimated_cycle_time(ctx: Context, seam_plans: list[SeamPlan]) -> float:
+    """The second cost's home-to-home estimate [s] of seam plans welded in this order.
+
+    ``plan.json``'s ``estimated_cycle_time`` (and ``seamplan compare``'s); 0 with nothing to weld.
+    """
+    welds = [sp for sp in seam_plans if np.any(sp.chosen >= 0)]
+    if not welds:
+        return 0.0
+    ends = [sp.states.candidates.q[sp.chosen[sp.chosen >= 0][[0, -1]]] for sp in welds]
+    return cycle_time_estimate(
+        cycle_time_model(ctx, welds[0].states),
+        ctx.home,
+        [(sp.best.time, e[0], e[1]) for sp, e in zip(welds, ends, strict=True)],
+    )
 
 
 def compute_baselines(ctx: Context, states: States, model: CycleTimeModel) -> dict:

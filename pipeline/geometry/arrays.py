@@ -48,4 +48,17 @@ def inner_hits(s: np.ndarray, values, tol: float = 1e-12) -> list[int]:
     return (np.flatnonzero(hit) + 1).tolist()
 
 
-__all__ = ["freeze", "inner_hits", "readonly"]
+def merge_intervals(spans) -> list[list[float]]:
+    """The union of intervals ``spans`` ((a, b) pairs): sorted disjoint [a, b] lists, empty ones dropped."""
+    out: list[list[float]] = []
+    for a, b in sorted((float(a), float(b)) for a, b in spans):
+        if b <= a:
+            continue
+        if out and a <= out[-1][1]:
+            out[-1][1] = max(out[-1][1], b)
+        else:
+            out.append([a, b])
+    return out
+
+
+__all__ = ["freeze", "inner_hits", "merge_intervals", "readonly"]
